@@ -1,0 +1,276 @@
+//! The tick executor.
+//!
+//! A [`TreeDocument`] is compiled once into a flat plan (SubTrees inlined, children contiguous,
+//! leaves bound to behaviours from a [`BehaviorRegistry`], FOL conditions compiled against the
+//! [`KnowledgeBase`]). Ticking then walks the plan without allocating (unless a trace is being
+//! recorded).
+//!
+//! Semantics (thesis Table 2.1 and the corrected Alg 8–10, see `../shared/ERRATA.md`):
+//! - **Sequence** (memory, Alg 8): resumes at the RUNNING/PAUSED child, else starts at the first;
+//!   returns the first status that is not SUCCESS. *Reactive*: starts at the first child every
+//!   tick and halts a later child that was running. *MemoryAcrossFailure* (BT.CPP
+//!   `SequenceWithMemory`): also resumes at a child that failed.
+//! - **Fallback** (memory, Alg 9 with `tick(f.children[i])`): mirror image on FAILURE.
+//! - **Parallel** (Alg 10 corrected): each tick, ticks every child that is not itself paused;
+//!   SUCCESS iff ≥ m succeed, FAILURE iff > N − m fail, RUNNING if any runs, else PAUSED.
+//! - **PAUSED** propagates like RUNNING through sequences, fallbacks and decorators. A node that
+//!   returned PAUSED stays flagged until it returns something else, is halted, or
+//!   [`Executor::resume`] is called — which is what the HRC dispatcher does when the human's
+//!   expected effects appear (thesis §6.3.2, eq 6.8).
+//! - **Decorators**: Inverter, Repeat(n), RetryUntilSuccess(n), ForceSuccess, ForceFailure,
+//!   Timeout(ticks), δ_p(λ) (§6.4.4); see [`crate::tree::NodeKind`].
+//! - **Halting**: a composite that finishes while a child is RUNNING/PAUSED halts it
+//!   (recursively); halted nodes become idle and their behaviours get [`ActionBehavior::halt`].
+
+mod plan;
+mod registry;
+pub mod script;
+mod tick;
+mod trace;
+
+pub use plan::{CompileError, CompileProblem, MAX_TREE_DEPTH, PhaseRef, PlanIndex};
+pub use registry::{ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction};
+pub use trace::{TraceEvent, trace_digest};
+
+use plan::{LeafRuntime, Plan, PlanOp};
+use tick::{NodeState, Ticker};
+
+use crate::kb::KnowledgeBase;
+use crate::logic::CompiledFormula;
+use crate::status::Status;
+use crate::tree::{NodeId, TreeDocument};
+
+/// The phase a PHAST tree is in before any second-level sequence ran (thesis Alg 11, p₀).
+pub const INITIAL_PHASE: &str = "p0";
+
+/// A compiled tree ready to be ticked. `W` is the world type behaviours see (default `()`).
+pub struct Executor<W = ()> {
+    plan: Plan,
+    state: Vec<NodeState>,
+    leaves: Vec<LeafRuntime<W>>,
+    formulas: Vec<CompiledFormula>,
+    barrier_values: Vec<f64>,
+    tick_count: u64,
+    phase: PhaseRef,
+    visited_last_tick: u64,
+    trace: Option<Vec<TraceEvent>>,
+}
+
+/// A node instance of the plan, as seen from outside (for status colours and traces).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NodeInstance<'a> {
+    /// The instance index.
+    pub index: PlanIndex,
+    /// The tree the node belongs to.
+    pub tree: &'a str,
+    /// The node within that tree.
+    pub node: NodeId,
+    /// The parent instance (`None` for the root).
+    pub parent: Option<PlanIndex>,
+    /// Status of the last tick that reached it; `None` if idle.
+    pub status: Option<Status>,
+    /// The tick at which it was last ticked (0 = never).
+    pub ticked_at: u64,
+}
+
+impl<W: 'static> Executor<W> {
+    /// Compiles the document's main tree.
+    pub fn new(document: &TreeDocument, registry: &BehaviorRegistry<W>, kb: &mut KnowledgeBase) -> Result<Self, CompileError> {
+        let Some(name) = document.main_tree_name() else {
+            let message = if document.trees.is_empty() {
+                "the document has no trees".to_owned()
+            } else {
+                format!("the document has {} trees and names no main tree", document.trees.len())
+            };
+            return Err(CompileError { problems: vec![CompileProblem { tree: String::new(), node: None, message }] });
+        };
+        Self::for_tree(document, name, &[], registry, kb)
+    }
+
+    /// Compiles the tree `tree_name`; SubTree references resolve in the document, then in
+    /// `libraries` in order.
+    pub fn for_tree(
+        document: &TreeDocument,
+        tree_name: &str,
+        libraries: &[&TreeDocument],
+        registry: &BehaviorRegistry<W>,
+        kb: &mut KnowledgeBase,
+    ) -> Result<Self, CompileError> {
+        let compiled = plan::compile(document, tree_name, libraries, registry, kb)?;
+        let nodes = compiled.plan.nodes.len();
+        let leaves = compiled.leaves.len();
+        Ok(Self {
+            plan: compiled.plan,
+            state: vec![NodeState::default(); nodes],
+            leaves: compiled.leaves,
+            formulas: compiled.formulas,
+            barrier_values: vec![f64::NAN; leaves],
+            tick_count: 0,
+            phase: PhaseRef::Initial,
+            visited_last_tick: 0,
+            trace: None,
+        })
+    }
+
+    /// Ticks the root once and returns its status.
+    pub fn tick(&mut self, kb: &mut KnowledgeBase, world: &mut W) -> Status {
+        self.tick_count += 1;
+        let mut ticker = Ticker {
+            plan: &self.plan,
+            state: &mut self.state,
+            leaves: &mut self.leaves,
+            formulas: &mut self.formulas,
+            barrier_values: &mut self.barrier_values,
+            kb,
+            world,
+            tick: self.tick_count,
+            phase: self.phase,
+            visited: 0,
+            trace: self.trace.as_mut(),
+        };
+        let status = ticker.tick_node(0);
+        self.visited_last_tick = ticker.visited;
+        self.update_phase();
+        status
+    }
+
+    /// Halts every running or paused node (they become idle; behaviours get `halt`).
+    pub fn halt(&mut self, kb: &mut KnowledgeBase, world: &mut W) {
+        let mut ticker = Ticker {
+            plan: &self.plan,
+            state: &mut self.state,
+            leaves: &mut self.leaves,
+            formulas: &mut self.formulas,
+            barrier_values: &mut self.barrier_values,
+            kb,
+            world,
+            tick: self.tick_count,
+            phase: self.phase,
+            visited: 0,
+            trace: self.trace.as_mut(),
+        };
+        ticker.halt(0);
+    }
+
+    /// Halts the tree and forgets all statuses, counters, the phase and the tick count.
+    pub fn reset(&mut self, kb: &mut KnowledgeBase, world: &mut W) {
+        self.halt(kb, world);
+        self.state.fill(NodeState::default());
+        self.barrier_values.fill(f64::NAN);
+        self.tick_count = 0;
+        self.phase = PhaseRef::Initial;
+        self.visited_last_tick = 0;
+        if let Some(trace) = &mut self.trace {
+            trace.clear();
+        }
+    }
+}
+
+impl<W> Executor<W> {
+    /// Clears every PAUSED flag so paused children of parallel nodes are ticked again — the
+    /// dispatcher's `activate(t)` of thesis §6.3.2.
+    pub fn resume(&mut self) {
+        for state in &mut self.state {
+            state.paused = false;
+        }
+    }
+
+    /// `true` if the root returned PAUSED on the last tick.
+    pub fn is_paused(&self) -> bool {
+        self.state.first().is_some_and(|state| state.status == Some(Status::Paused))
+    }
+
+    /// Number of ticks so far.
+    pub fn tick_count(&self) -> u64 {
+        self.tick_count
+    }
+
+    /// Number of node ticks during the last root tick (each visit counted).
+    pub fn visited_last_tick(&self) -> u64 {
+        self.visited_last_tick
+    }
+
+    /// Number of node instances in the plan.
+    pub fn instance_count(&self) -> usize {
+        self.plan.nodes.len()
+    }
+
+    /// The instance at `index`.
+    pub fn instance(&self, index: PlanIndex) -> Option<NodeInstance<'_>> {
+        let node = self.plan.nodes.get(index as usize)?;
+        let state = self.state[index as usize];
+        Some(NodeInstance {
+            index,
+            tree: &self.plan.tree_names[node.tree as usize],
+            node: node.node,
+            parent: node.parent,
+            status: state.status,
+            ticked_at: state.ticked_at,
+        })
+    }
+
+    /// All instances in depth-first (tick) order.
+    pub fn instances(&self) -> impl Iterator<Item = NodeInstance<'_>> {
+        (0..self.plan.nodes.len() as PlanIndex).filter_map(|index| self.instance(index))
+    }
+
+    /// The instances of `node` of tree `tree` (several if the tree is used by several SubTrees).
+    pub fn instances_of(&self, tree: &str, node: NodeId) -> impl Iterator<Item = NodeInstance<'_>> {
+        self.instances().filter(move |instance| instance.tree == tree && instance.node == node)
+    }
+
+    /// The last status of the first instance of `node` in `tree` (`None`: idle or absent).
+    pub fn status_of(&self, tree: &str, node: NodeId) -> Option<Status> {
+        self.instances_of(tree, node).next().and_then(|instance| instance.status)
+    }
+
+    /// The root's last status.
+    pub fn root_status(&self) -> Option<Status> {
+        self.state.first().and_then(|state| state.status)
+    }
+
+    /// The last h(x) of a CBF instance (NaN before its first tick; `None` if not a CBF).
+    pub fn barrier_value(&self, index: PlanIndex) -> Option<f64> {
+        match self.plan.nodes.get(index as usize)?.op {
+            PlanOp::Leaf(leaf) if matches!(self.leaves[leaf as usize], LeafRuntime::Barrier(_)) => Some(self.barrier_values[leaf as usize]),
+            _ => None,
+        }
+    }
+
+    /// The current PHAST phase: the label of the root child ticked last in the previous tick,
+    /// or [`INITIAL_PHASE`].
+    pub fn phase(&self) -> PhaseRef {
+        self.phase
+    }
+
+    /// Starts recording a trace (clearing a previous one).
+    pub fn record_trace(&mut self) {
+        self.trace = Some(Vec::new());
+    }
+
+    /// The recorded trace (empty if not recording).
+    pub fn trace(&self) -> &[TraceEvent] {
+        self.trace.as_deref().unwrap_or(&[])
+    }
+
+    /// Takes the recorded trace, leaving recording on with an empty trace.
+    pub fn take_trace(&mut self) -> Vec<TraceEvent> {
+        self.trace.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    fn update_phase(&mut self) {
+        let Some(root) = self.plan.nodes.first() else { return };
+        let start = root.children.start as usize;
+        let kids = &self.plan.children[start..start + root.children.len as usize];
+        if let Some(position) = kids.iter().rposition(|&child| self.state[child as usize].ticked_at == self.tick_count) {
+            self.phase = PhaseRef::RootChild(position as u32);
+        }
+    }
+}
+
+impl Executor<()> {
+    /// Ticks a tree whose behaviours need no world (`W = ()`).
+    pub fn tick_kb(&mut self, kb: &mut KnowledgeBase) -> Status {
+        self.tick(kb, &mut ())
+    }
+}

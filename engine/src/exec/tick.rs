@@ -1,0 +1,351 @@
+//! Tick semantics: thesis Table 2.1, with PAUSED handled per the corrected Alg 8–10.
+
+use super::plan::{ChildRange, LeafRuntime, PhaseRef, Plan, PlanIndex, PlanNode, PlanOp};
+use super::registry::{ConditionContext, LeafContext};
+use super::trace::TraceEvent;
+use crate::kb::KnowledgeBase;
+use crate::logic::CompiledFormula;
+use crate::status::Status;
+use crate::tree::{FallbackMode, SequenceMode};
+
+/// Run-time state of one plan node.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct NodeState {
+    /// Status returned by the last tick; `None` = idle (never ticked, halted or reset).
+    pub status: Option<Status>,
+    /// Memory composites: the child to resume at.
+    pub child_index: u32,
+    /// Repeat / Retry / Timeout counters.
+    pub counter: u32,
+    /// Set when the node returned PAUSED; cleared when it returns anything else, is halted,
+    /// or the executor is resumed (Alg 10: a parallel does not re-tick paused children).
+    pub paused: bool,
+    /// Tick number of the last tick (0 = never).
+    pub ticked_at: u64,
+}
+
+impl NodeState {
+    fn is_active(self) -> bool {
+        self.status.is_some_and(Status::is_active)
+    }
+}
+
+/// One root tick's view of the executor: split borrows of plan (shared) and run-time state.
+pub(crate) struct Ticker<'a, W> {
+    pub plan: &'a Plan,
+    pub state: &'a mut [NodeState],
+    pub leaves: &'a mut [LeafRuntime<W>],
+    pub formulas: &'a mut [CompiledFormula],
+    pub barrier_values: &'a mut [f64],
+    pub kb: &'a mut KnowledgeBase,
+    pub world: &'a mut W,
+    pub tick: u64,
+    pub phase: PhaseRef,
+    pub visited: u64,
+    pub trace: Option<&'a mut Vec<TraceEvent>>,
+}
+
+fn children(plan: &Plan, range: ChildRange) -> &[PlanIndex] {
+    &plan.children[range.start as usize..(range.start + range.len) as usize]
+}
+
+impl<W> Ticker<'_, W> {
+    /// Ticks the node at `index` and records its status.
+    pub fn tick_node(&mut self, index: PlanIndex) -> Status {
+        let node = self.plan.nodes[index as usize];
+        let previous = self.state[index as usize];
+        self.visited += 1;
+        let status = match node.op {
+            PlanOp::Sequence(mode) => self.sequence(index, node, mode, previous),
+            PlanOp::Fallback(mode) => self.fallback(index, node, mode, previous),
+            PlanOp::Parallel(threshold) => self.parallel(node, threshold),
+            PlanOp::Inverter => match self.tick_only_child(node) {
+                Status::Success => Status::Failure,
+                Status::Failure => Status::Success,
+                other => other,
+            },
+            PlanOp::ForceSuccess => match self.tick_only_child(node) {
+                Status::Failure => Status::Success,
+                other => other,
+            },
+            PlanOp::ForceFailure => match self.tick_only_child(node) {
+                Status::Success => Status::Failure,
+                other => other,
+            },
+            PlanOp::Repeat(times) => self.repeat(index, node, times, previous),
+            PlanOp::Retry(attempts) => self.retry(index, node, attempts, previous),
+            PlanOp::Timeout(ticks) => self.timeout(index, node, ticks, previous),
+            PlanOp::Delta(phase) => {
+                // δ_p(λ) ≙ (s = p) ∧ λ (thesis §6.4.4).
+                if phase == self.phase {
+                    self.tick_only_child(node)
+                } else {
+                    self.halt_children(node.children);
+                    Status::Failure
+                }
+            }
+            PlanOp::SubTree => self.tick_only_child(node),
+            PlanOp::Formula(formula) => {
+                if self.formulas[formula as usize].evaluate(self.kb) {
+                    Status::Success
+                } else {
+                    Status::Failure
+                }
+            }
+            PlanOp::Leaf(leaf) => self.leaf(node, leaf),
+            PlanOp::Invalid => Status::Failure,
+        };
+        let state = &mut self.state[index as usize];
+        state.status = Some(status);
+        state.paused = status == Status::Paused;
+        state.ticked_at = self.tick;
+        if let Some(trace) = self.trace.as_deref_mut() {
+            trace.push(TraceEvent { tick: self.tick, instance: index, status: Some(status) });
+        }
+        status
+    }
+
+    fn tick_only_child(&mut self, node: PlanNode) -> Status {
+        match children(self.plan, node.children).first() {
+            Some(&child) => self.tick_node(child),
+            None => Status::Failure,
+        }
+    }
+
+    /// Sequence. Memory modes follow Alg 8: resume at `child_index` if the sequence is RUNNING
+    /// or PAUSED, else start at the first child; return the first non-SUCCESS status. Reactive
+    /// mode restarts at the first child every tick and halts a later child that was running.
+    fn sequence(&mut self, index: PlanIndex, node: PlanNode, mode: SequenceMode, previous: NodeState) -> Status {
+        let plan = self.plan;
+        let kids = children(plan, node.children);
+        if mode == SequenceMode::Reactive {
+            for (position, &child) in kids.iter().enumerate() {
+                let status = self.tick_node(child);
+                if status != Status::Success {
+                    self.halt_all(&kids[position + 1..]);
+                    return status;
+                }
+            }
+            return Status::Success;
+        }
+        let resume = previous.is_active() || (mode == SequenceMode::MemoryAcrossFailure && previous.status == Some(Status::Failure));
+        let start = if resume { previous.child_index as usize } else { 0 };
+        for (position, &child) in kids.iter().enumerate().skip(start) {
+            let status = self.tick_node(child);
+            if status != Status::Success {
+                self.state[index as usize].child_index = position as u32;
+                return status;
+            }
+        }
+        self.state[index as usize].child_index = 0;
+        Status::Success
+    }
+
+    /// Fallback: Alg 9 (corrected: ticks `f.children[i]`) for memory mode; reactive mode
+    /// restarts at the first child every tick and halts a later child that was running.
+    fn fallback(&mut self, index: PlanIndex, node: PlanNode, mode: FallbackMode, previous: NodeState) -> Status {
+        let plan = self.plan;
+        let kids = children(plan, node.children);
+        if mode == FallbackMode::Reactive {
+            for (position, &child) in kids.iter().enumerate() {
+                let status = self.tick_node(child);
+                if status != Status::Failure {
+                    self.halt_all(&kids[position + 1..]);
+                    return status;
+                }
+            }
+            return Status::Failure;
+        }
+        let start = if previous.is_active() { previous.child_index as usize } else { 0 };
+        for (position, &child) in kids.iter().enumerate().skip(start) {
+            let status = self.tick_node(child);
+            if status != Status::Failure {
+                self.state[index as usize].child_index = position as u32;
+                return status;
+            }
+        }
+        self.state[index as usize].child_index = 0;
+        Status::Failure
+    }
+
+    /// Parallel, Alg 10 corrected: every tick, tick each child that is not itself paused (a
+    /// paused child counts as PAUSED until the executor is resumed); SUCCESS iff ≥ m children
+    /// succeed, FAILURE iff more than N − m fail (N − F < m), RUNNING if any child runs, else
+    /// PAUSED. Children still running or paused when the parallel finishes are halted.
+    fn parallel(&mut self, node: PlanNode, threshold: u32) -> Status {
+        let plan = self.plan;
+        let kids = children(plan, node.children);
+        let (mut successes, mut failures, mut running) = (0_u32, 0_u32, 0_u32);
+        for &child in kids {
+            let status = if self.state[child as usize].paused { Status::Paused } else { self.tick_node(child) };
+            match status {
+                Status::Success => successes += 1,
+                Status::Failure => failures += 1,
+                Status::Running => running += 1,
+                Status::Paused => {}
+            }
+        }
+        let n = kids.len() as u32;
+        if successes >= threshold {
+            self.halt_all(kids);
+            Status::Success
+        } else if n - failures < threshold {
+            self.halt_all(kids);
+            Status::Failure
+        } else if running > 0 {
+            Status::Running
+        } else {
+            Status::Paused
+        }
+    }
+
+    /// Repeat: the child must succeed `times` times; within one tick a synchronously succeeding
+    /// child is re-ticked (bounded by `times`); `None` repeats forever, one success per tick.
+    fn repeat(&mut self, index: PlanIndex, node: PlanNode, times: Option<u32>, previous: NodeState) -> Status {
+        if !previous.is_active() {
+            self.state[index as usize].counter = 0;
+        }
+        if times == Some(0) {
+            return Status::Success;
+        }
+        loop {
+            match self.tick_only_child(node) {
+                Status::Success => {
+                    let counter = &mut self.state[index as usize].counter;
+                    *counter = counter.saturating_add(1);
+                    match times {
+                        Some(n) if *counter >= n => {
+                            *counter = 0;
+                            return Status::Success;
+                        }
+                        Some(_) => {}
+                        None => return Status::Running,
+                    }
+                }
+                Status::Failure => {
+                    self.state[index as usize].counter = 0;
+                    return Status::Failure;
+                }
+                other => return other,
+            }
+        }
+    }
+
+    /// RetryUntilSuccess: re-ticks a failing child up to `attempts` times (bounded within one
+    /// tick); `None` retries forever, one attempt per tick.
+    fn retry(&mut self, index: PlanIndex, node: PlanNode, attempts: Option<u32>, previous: NodeState) -> Status {
+        if !previous.is_active() {
+            self.state[index as usize].counter = 0;
+        }
+        if attempts == Some(0) {
+            return Status::Failure;
+        }
+        loop {
+            match self.tick_only_child(node) {
+                Status::Failure => {
+                    let counter = &mut self.state[index as usize].counter;
+                    *counter = counter.saturating_add(1);
+                    match attempts {
+                        Some(n) if *counter >= n => {
+                            *counter = 0;
+                            return Status::Failure;
+                        }
+                        Some(_) => {}
+                        None => return Status::Running,
+                    }
+                }
+                Status::Success => {
+                    self.state[index as usize].counter = 0;
+                    return Status::Success;
+                }
+                other => return other,
+            }
+        }
+    }
+
+    /// Timeout: the k-th tick since the child started; if the child is still RUNNING or PAUSED
+    /// at k ≥ `ticks`, it is halted and the decorator fails.
+    fn timeout(&mut self, index: PlanIndex, node: PlanNode, ticks: u32, previous: NodeState) -> Status {
+        if !previous.is_active() {
+            self.state[index as usize].counter = 0;
+        }
+        let counter = &mut self.state[index as usize].counter;
+        *counter = counter.saturating_add(1);
+        let elapsed = *counter;
+        let status = self.tick_only_child(node);
+        if status.is_active() && elapsed >= ticks {
+            self.halt_children(node.children);
+            return Status::Failure;
+        }
+        status
+    }
+
+    fn leaf(&mut self, node: PlanNode, leaf: u32) -> Status {
+        let plan = self.plan;
+        let info = &plan.leaf_info[leaf as usize];
+        let tree = plan.tree_names[node.tree as usize].as_str();
+        match &mut self.leaves[leaf as usize] {
+            LeafRuntime::Action(behavior) | LeafRuntime::Human(behavior) => {
+                let mut ctx = LeafContext { kb: self.kb, world: self.world, call: &info.call, model: info.model.as_ref(), node: (tree, node.node), tick: self.tick };
+                behavior.tick(&mut ctx)
+            }
+            LeafRuntime::HumanExpectation(formula) => {
+                if self.formulas[*formula as usize].evaluate(self.kb) {
+                    Status::Success
+                } else {
+                    Status::Paused
+                }
+            }
+            LeafRuntime::Condition(behavior) => {
+                let ctx = ConditionContext { kb: self.kb, world: self.world, call: &info.call, node: (tree, node.node), tick: self.tick };
+                if behavior.check(&ctx) { Status::Success } else { Status::Failure }
+            }
+            LeafRuntime::Barrier(function) => {
+                let ctx = ConditionContext { kb: self.kb, world: self.world, call: &info.call, node: (tree, node.node), tick: self.tick };
+                let value = function.value(&ctx);
+                self.barrier_values[leaf as usize] = value;
+                if value >= 0.0 { Status::Success } else { Status::Failure }
+            }
+            LeafRuntime::SharedControl(function) => {
+                let mut ctx = LeafContext { kb: self.kb, world: self.world, call: &info.call, model: info.model.as_ref(), node: (tree, node.node), tick: self.tick };
+                function.apply(&mut ctx);
+                Status::Success
+            }
+        }
+    }
+
+    fn halt_children(&mut self, range: ChildRange) {
+        let plan = self.plan;
+        self.halt_all(children(plan, range));
+    }
+
+    fn halt_all(&mut self, nodes: &[PlanIndex]) {
+        for &node in nodes {
+            self.halt(node);
+        }
+    }
+
+    /// Halts a RUNNING or PAUSED node and its active descendants; they become idle. Finished
+    /// nodes hold no resources and keep their last status.
+    pub fn halt(&mut self, index: PlanIndex) {
+        let state = self.state[index as usize];
+        if !state.is_active() {
+            return;
+        }
+        let node = self.plan.nodes[index as usize];
+        self.halt_children(node.children);
+        if let PlanOp::Leaf(leaf) = node.op {
+            let plan = self.plan;
+            let info = &plan.leaf_info[leaf as usize];
+            let tree = plan.tree_names[node.tree as usize].as_str();
+            if let LeafRuntime::Action(behavior) | LeafRuntime::Human(behavior) = &mut self.leaves[leaf as usize] {
+                let mut ctx = LeafContext { kb: self.kb, world: self.world, call: &info.call, model: info.model.as_ref(), node: (tree, node.node), tick: self.tick };
+                behavior.halt(&mut ctx);
+            }
+        }
+        self.state[index as usize] = NodeState { ticked_at: state.ticked_at, ..NodeState::default() };
+        if let Some(trace) = self.trace.as_deref_mut() {
+            trace.push(TraceEvent { tick: self.tick, instance: index, status: None });
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! Tree file formats.
+
+pub mod json;

@@ -1,0 +1,26 @@
+//! # Umbra engine
+//!
+//! The core every other Umbra crate stands on: the behavior-tree model ([`tree`]), the tick
+//! executor with the PAUSED status of Human Action Nodes ([`exec`]), the knowledge base
+//! ([`kb`]), first-order-logic conditions ([`logic`]), STRIPS action models ([`model`]) and
+//! the tree file formats ([`format`]: canonical JSON and BehaviorTree.CPP v4 XML).
+//!
+//! This crate has no GUI, no threads and no file-system access, and compiles to
+//! `wasm32-unknown-unknown`; readers of included files are supplied by the caller.
+
+pub mod exec;
+pub mod format;
+pub mod kb;
+pub mod logic;
+pub mod model;
+pub mod sexpr;
+pub mod span;
+mod status;
+pub mod tree;
+
+pub use exec::INITIAL_PHASE;
+pub use kb::KnowledgeBase;
+pub use model::ActionModel;
+pub use span::{LineCol, SourceError, Span};
+pub use status::Status;
+pub use tree::{Node, NodeId, NodeKind, Tree, TreeDocument};

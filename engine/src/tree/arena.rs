@@ -1,0 +1,199 @@
+//! [`Tree`]: an arena of nodes with stable ids, and read-only queries over it.
+
+use std::collections::BTreeMap;
+
+use super::node::{Node, NodeClass, NodeId, NodeKind};
+
+/// One behavior tree: an arena of [`Node`]s addressed by stable [`NodeId`]s and a root.
+///
+/// Ids are never reused, so the studio, diagnostics and traces can keep referring to a node
+/// across edits. Structure is changed only through the validated editing methods of
+/// [`super::edit`], which keep every decorator at ≤ 1 child and every leaf at none.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tree {
+    pub(crate) slots: Vec<Option<Node>>,
+    pub(crate) root: Option<NodeId>,
+    /// Free-text description of the tree.
+    pub description: Option<String>,
+    /// Free key/value metadata of the tree.
+    pub metadata: BTreeMap<String, String>,
+    /// Where the tree came from when it was pulled in by a BT.CPP `<include path>`; exporters
+    /// write the include instead of the tree.
+    pub origin: Option<String>,
+}
+
+impl Tree {
+    /// An empty tree (no root).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A tree whose root is a new node of `kind`; returns the tree and the root id.
+    pub fn with_root(kind: NodeKind) -> (Self, NodeId) {
+        let mut tree = Self::new();
+        let root = tree.alloc(Node::new(kind));
+        tree.root = Some(root);
+        (tree, root)
+    }
+
+    /// The root node id, `None` for an empty tree.
+    pub fn root(&self) -> Option<NodeId> {
+        self.root
+    }
+
+    /// The node with this id, if it exists.
+    pub fn get(&self, id: NodeId) -> Option<&Node> {
+        self.slots.get(id.index()).and_then(Option::as_ref)
+    }
+
+    /// Mutable access to a node's non-structural data (kind, label, metadata, model).
+    ///
+    /// Changing the kind here is not validated; use [`Tree::replace_kind`] for that.
+    pub fn get_mut(&mut self, id: NodeId) -> Option<&mut Node> {
+        self.slots.get_mut(id.index()).and_then(Option::as_mut)
+    }
+
+    /// `true` if a node with this id exists.
+    pub fn contains(&self, id: NodeId) -> bool {
+        self.get(id).is_some()
+    }
+
+    /// The number of live nodes.
+    pub fn len(&self) -> usize {
+        self.slots.iter().filter(|slot| slot.is_some()).count()
+    }
+
+    /// `true` when the tree has no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.root.is_none()
+    }
+
+    /// One past the largest id ever allocated (the arena capacity in ids).
+    pub fn id_bound(&self) -> u32 {
+        self.slots.len() as u32
+    }
+
+    /// The children of `id` in tick order (empty for unknown ids).
+    pub fn children(&self, id: NodeId) -> &[NodeId] {
+        self.get(id).map_or(&[], |node| node.children.as_slice())
+    }
+
+    /// The parent of `id`.
+    pub fn parent(&self, id: NodeId) -> Option<NodeId> {
+        self.get(id).and_then(|node| node.parent)
+    }
+
+    /// The position of `id` among its parent's children.
+    pub fn index_in_parent(&self, id: NodeId) -> Option<usize> {
+        let parent = self.parent(id)?;
+        self.children(parent).iter().position(|&child| child == id)
+    }
+
+    /// Live nodes in id order.
+    pub fn iter(&self) -> impl Iterator<Item = (NodeId, &Node)> {
+        self.slots
+            .iter()
+            .enumerate()
+            .filter_map(|(index, slot)| slot.as_ref().map(|node| (NodeId(index as u32), node)))
+    }
+
+    /// Node ids of the subtree at `start` in depth-first pre-order (tick order).
+    pub fn depth_first(&self, start: NodeId) -> Vec<NodeId> {
+        let mut order = Vec::new();
+        let mut stack = vec![start];
+        while let Some(id) = stack.pop() {
+            if let Some(node) = self.get(id) {
+                order.push(id);
+                stack.extend(node.children.iter().rev());
+            }
+        }
+        order
+    }
+
+    /// Node ids of the whole tree in depth-first pre-order.
+    pub fn depth_first_from_root(&self) -> Vec<NodeId> {
+        self.root.map(|root| self.depth_first(root)).unwrap_or_default()
+    }
+
+    /// The ids from the root down to `id`, both included.
+    pub fn path_to(&self, id: NodeId) -> Vec<NodeId> {
+        let mut path = Vec::new();
+        let mut current = Some(id);
+        while let Some(node) = current {
+            path.push(node);
+            current = self.parent(node);
+        }
+        path.reverse();
+        path
+    }
+
+    /// The depth of `id` (root = 0).
+    pub fn depth(&self, id: NodeId) -> usize {
+        self.path_to(id).len().saturating_sub(1)
+    }
+
+    /// `true` if `ancestor` is `node` or lies on the path from the root to `node`.
+    pub fn is_ancestor_or_self(&self, ancestor: NodeId, node: NodeId) -> bool {
+        let mut current = Some(node);
+        while let Some(id) = current {
+            if id == ancestor {
+                return true;
+            }
+            current = self.parent(id);
+        }
+        false
+    }
+
+    /// The names of trees referenced by `SubTree` nodes of this tree, in depth-first order.
+    pub fn subtree_references(&self) -> Vec<(NodeId, &str)> {
+        self.depth_first_from_root()
+            .into_iter()
+            .filter_map(|id| match &self.get(id)?.kind {
+                NodeKind::SubTree { tree, .. } => Some((id, tree.as_str())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Structural problems that editing tolerates but execution does not: a control node
+    /// without children and a decorator without its child (Definition 2.3.1).
+    pub fn structure_problems(&self) -> Vec<StructureProblem> {
+        let mut problems = Vec::new();
+        for id in self.depth_first_from_root() {
+            let Some(node) = self.get(id) else { continue };
+            let count = node.children.len();
+            match node.kind.class() {
+                NodeClass::Control if count == 0 => {
+                    problems.push(StructureProblem { node: id, message: "a control node needs at least one child".to_owned() });
+                }
+                NodeClass::Decorator if count != 1 => {
+                    problems.push(StructureProblem { node: id, message: "a decorator needs exactly one child".to_owned() });
+                }
+                _ => {}
+            }
+            if let NodeKind::Parallel { success_threshold } = node.kind
+                && (success_threshold == 0 || success_threshold as usize > count.max(1)) {
+                    problems.push(StructureProblem {
+                        node: id,
+                        message: format!("parallel threshold m = {success_threshold} must satisfy 1 ≤ m ≤ N = {count}"),
+                    });
+                }
+        }
+        problems
+    }
+
+    pub(crate) fn alloc(&mut self, node: Node) -> NodeId {
+        let id = NodeId(self.slots.len() as u32);
+        self.slots.push(Some(node));
+        id
+    }
+}
+
+/// A structural problem found by [`Tree::structure_problems`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StructureProblem {
+    /// The offending node.
+    pub node: NodeId,
+    /// What is wrong.
+    pub message: String,
+}
