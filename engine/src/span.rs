@@ -110,10 +110,6 @@ impl fmt::Display for SourceError {
             write!(f, "{file}:")?;
         }
         write!(f, "{}: expected {}", self.location, self.expected)?;
-        if self.found.is_empty() {
-            f.write_str(", found end of input")
-        } else {
-            write!(f, ", found `{}`", self.found)
-        }
+        if self.found.is_empty() { f.write_str(", found end of input") } else { write!(f, ", found `{}`", self.found) }
     }
 }

@@ -29,7 +29,9 @@ mod tick;
 mod trace;
 
 pub use plan::{CompileError, CompileProblem, MAX_TREE_DEPTH, PhaseRef, PlanIndex};
-pub use registry::{ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction};
+pub use registry::{
+    ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction,
+};
 pub use trace::{TraceEvent, trace_digest};
 
 use plan::{LeafRuntime, Plan, PlanOp};

@@ -196,7 +196,13 @@ impl<'a, W: 'static> Compiler<'a, W> {
 
     fn node(&mut self, tree: &Tree, tree_index: u16, id: NodeId, parent: Option<PlanIndex>, depth: usize) -> PlanIndex {
         let index = self.plan.nodes.len() as PlanIndex;
-        self.plan.nodes.push(PlanNode { op: PlanOp::Invalid, children: ChildRange { start: 0, len: 0 }, tree: tree_index, node: id, parent });
+        self.plan.nodes.push(PlanNode {
+            op: PlanOp::Invalid,
+            children: ChildRange { start: 0, len: 0 },
+            tree: tree_index,
+            node: id,
+            parent,
+        });
         let tree_name = self.plan.tree_names[tree_index as usize].clone();
         let Some(node) = tree.get(id) else {
             self.problem(&tree_name, Some(id), "dangling node reference".to_owned());
@@ -208,16 +214,22 @@ impl<'a, W: 'static> Compiler<'a, W> {
         }
         let child_count = node.children().len();
         match node.kind.class() {
-            NodeClass::Control if child_count == 0 => self.problem(&tree_name, Some(id), "a control node needs at least one child".to_owned()),
-            NodeClass::Decorator if child_count != 1 => self.problem(&tree_name, Some(id), "a decorator needs exactly one child".to_owned()),
+            NodeClass::Control if child_count == 0 => {
+                self.problem(&tree_name, Some(id), "a control node needs at least one child".to_owned());
+            }
+            NodeClass::Decorator if child_count != 1 => {
+                self.problem(&tree_name, Some(id), "a decorator needs exactly one child".to_owned());
+            }
             _ => {}
         }
         let op = self.op(&tree_name, id, node, index);
-        let mut child_indices: Vec<PlanIndex> = node.children().iter().map(|&child| self.node(tree, tree_index, child, Some(index), depth + 1)).collect();
+        let mut child_indices: Vec<PlanIndex> =
+            node.children().iter().map(|&child| self.node(tree, tree_index, child, Some(index), depth + 1)).collect();
         if let (NodeKind::SubTree { tree: referenced, .. }, PlanOp::SubTree) = (&node.kind, op)
-            && let Some(child) = self.inline_subtree(&tree_name, id, referenced, index, depth) {
-                child_indices.push(child);
-            }
+            && let Some(child) = self.inline_subtree(&tree_name, id, referenced, index, depth)
+        {
+            child_indices.push(child);
+        }
         let start = self.plan.children.len() as u32;
         self.plan.children.extend(&child_indices);
         let plan_node = &mut self.plan.nodes[index as usize];
@@ -364,7 +376,14 @@ impl<'a, W: 'static> Compiler<'a, W> {
         }
     }
 
-    fn leaf(&mut self, tree_name: &str, id: NodeId, call: &LeafCall, model: Option<&ActionModel>, made: Result<LeafRuntime<W>, String>) -> PlanOp {
+    fn leaf(
+        &mut self,
+        tree_name: &str,
+        id: NodeId,
+        call: &LeafCall,
+        model: Option<&ActionModel>,
+        made: Result<LeafRuntime<W>, String>,
+    ) -> PlanOp {
         match made {
             Ok(runtime) => {
                 self.leaves.push(runtime);
@@ -381,7 +400,8 @@ impl<'a, W: 'static> Compiler<'a, W> {
     /// δ_p(λ) waits for the root child labelled p (the phases of a PHAST tree, §6.4.4).
     fn resolve_deltas(&mut self) {
         let Some(root) = self.plan.nodes.first().copied() else { return };
-        let root_children: Vec<PlanIndex> = self.plan.children[root.children.start as usize..(root.children.start + root.children.len) as usize].to_vec();
+        let root_children: Vec<PlanIndex> =
+            self.plan.children[root.children.start as usize..(root.children.start + root.children.len) as usize].to_vec();
         for (delta, phase) in std::mem::take(&mut self.deltas) {
             let reference = if phase == INITIAL_PHASE {
                 Some(PhaseRef::Initial)
@@ -389,9 +409,15 @@ impl<'a, W: 'static> Compiler<'a, W> {
                 root_children.iter().position(|&child| self.label_of(child) == Some(phase.as_str())).map(|i| PhaseRef::RootChild(i as u32))
             };
             let node = self.plan.nodes[delta as usize];
-            if let Some(reference) = reference { self.plan.nodes[delta as usize].op = PlanOp::Delta(reference) } else {
+            if let Some(reference) = reference {
+                self.plan.nodes[delta as usize].op = PlanOp::Delta(reference);
+            } else {
                 let tree = self.plan.tree_names[node.tree as usize].clone();
-                self.problem(&tree, Some(node.node), format!("δ phase `{phase}` is neither `{INITIAL_PHASE}` nor the label of a child of the root"));
+                self.problem(
+                    &tree,
+                    Some(node.node),
+                    format!("δ phase `{phase}` is neither `{INITIAL_PHASE}` nor the label of a child of the root"),
+                );
             }
         }
     }

@@ -122,12 +122,20 @@ impl<W: 'static> BehaviorRegistry<W> {
 
     /// Registers a Human Action Node behaviour. An unregistered HAN with a designer-given model
     /// is PAUSED until the model's effects are observed (thesis eq 6.8), then SUCCESS.
-    pub fn register_human_action(&mut self, name: &str, factory: impl Fn(&LeafCall) -> Result<Box<dyn ActionBehavior<W>>, String> + 'static) {
+    pub fn register_human_action(
+        &mut self,
+        name: &str,
+        factory: impl Fn(&LeafCall) -> Result<Box<dyn ActionBehavior<W>>, String> + 'static,
+    ) {
         self.human_actions.insert(name.to_owned(), Rc::new(factory));
     }
 
     /// Registers a named-condition factory.
-    pub fn register_condition(&mut self, name: &str, factory: impl Fn(&LeafCall) -> Result<Box<dyn ConditionBehavior<W>>, String> + 'static) {
+    pub fn register_condition(
+        &mut self,
+        name: &str,
+        factory: impl Fn(&LeafCall) -> Result<Box<dyn ConditionBehavior<W>>, String> + 'static,
+    ) {
         self.conditions.insert(name.to_owned(), Rc::new(factory));
     }
 

@@ -26,7 +26,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use thiserror::Error;
 
 use super::registry::{ActionBehavior, BehaviorRegistry, ConditionBehavior, ConditionContext, LeafContext};
@@ -47,7 +47,7 @@ pub struct Script {
 #[derive(Debug, Error)]
 pub enum ScriptError {
     /// The JSON is malformed (the message has line and column).
-    #[error("script: {0}")]
+    #[error("the script is not valid script JSON")]
     Json(#[from] serde_json::Error),
     /// A status pattern has a letter other than S, F, R, P.
     #[error("script: {place}: character {position} `{found}` is not a status; expected S, F, R or P")]
@@ -58,6 +58,15 @@ pub enum ScriptError {
         position: usize,
         /// The character.
         found: char,
+    },
+    /// A leaf entry is neither a pattern string nor an activations object.
+    #[error("script: leaves.{key}: expected a pattern string like \"RRS\" or {{\"activations\": [\"RS\", \"F\"], \"then\": \"cycle\"}}")]
+    BadEntry {
+        /// The leaf key.
+        key: String,
+        /// What serde found wrong.
+        #[source]
+        error: serde_json::Error,
     },
     /// A pattern is empty.
     #[error("script: {0}: the pattern is empty; expected letters S, F, R or P")]
@@ -84,29 +93,26 @@ struct ScriptEvent {
     facts: Vec<String>,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScriptFile {
     #[serde(default)]
-    leaves: BTreeMap<String, LeafEntry>,
+    leaves: BTreeMap<String, serde_json::Value>,
     #[serde(default)]
     events: Vec<EventEntry>,
     #[serde(default)]
     default: Option<String>,
 }
 
-#[derive(Deserialize, Serialize)]
-#[serde(untagged)]
-enum LeafEntry {
-    Pattern(String),
-    Activations {
-        activations: Vec<String>,
-        #[serde(default)]
-        then: Then,
-    },
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActivationsEntry {
+    activations: Vec<String>,
+    #[serde(default)]
+    then: Then,
 }
 
-#[derive(Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Default, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 enum Then {
     #[default]
@@ -114,7 +120,7 @@ enum Then {
     Cycle,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct EventEntry {
     tick: u64,
@@ -127,8 +133,11 @@ fn parse_pattern(place: &str, text: &str) -> Result<Vec<Status>, ScriptError> {
         if character.is_whitespace() || character == ',' {
             continue;
         }
-        let status = Status::from_code(&character.to_string())
-            .ok_or_else(|| ScriptError::BadPattern { place: place.to_owned(), position: position + 1, found: character })?;
+        let status = Status::from_code(&character.to_string()).ok_or_else(|| ScriptError::BadPattern {
+            place: place.to_owned(),
+            position: position + 1,
+            found: character,
+        })?;
         statuses.push(status);
     }
     if statuses.is_empty() {
@@ -150,8 +159,12 @@ impl Script {
         for (key, entry) in file.leaves {
             let normalized: String = key.chars().filter(|c| !c.is_whitespace()).collect();
             let script = match entry {
-                LeafEntry::Pattern(pattern) => LeafScript { activations: vec![parse_pattern(&format!("leaves.{key}"), &pattern)?], cycle: false },
-                LeafEntry::Activations { activations, then } => {
+                serde_json::Value::String(pattern) => {
+                    LeafScript { activations: vec![parse_pattern(&format!("leaves.{key}"), &pattern)?], cycle: false }
+                }
+                other => {
+                    let ActivationsEntry { activations, then } =
+                        serde_json::from_value(other).map_err(|error| ScriptError::BadEntry { key: key.clone(), error })?;
                     let parsed = activations
                         .iter()
                         .enumerate()
@@ -265,9 +278,10 @@ impl<W> ActionBehavior<W> for ScriptedAction {
     fn tick(&mut self, ctx: &mut LeafContext<'_, W>) -> Status {
         if !self.running {
             if let Some(model) = ctx.model
-                && !preconditions_hold(model, ctx.kb) {
-                    return Status::Failure;
-                }
+                && !preconditions_hold(model, ctx.kb)
+            {
+                return Status::Failure;
+            }
             self.running = true;
             self.step = 0;
         }
@@ -278,9 +292,10 @@ impl<W> ActionBehavior<W> for ScriptedAction {
             self.running = false;
             self.activation += 1;
             if status == Status::Success
-                && let Some(model) = ctx.model {
-                    apply_effects(model, ctx.kb);
-                }
+                && let Some(model) = ctx.model
+            {
+                apply_effects(model, ctx.kb);
+            }
         }
         status
     }

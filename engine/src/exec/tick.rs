@@ -286,7 +286,14 @@ impl<W> Ticker<'_, W> {
         let tree = plan.tree_names[node.tree as usize].as_str();
         match &mut self.leaves[leaf as usize] {
             LeafRuntime::Action(behavior) | LeafRuntime::Human(behavior) => {
-                let mut ctx = LeafContext { kb: self.kb, world: self.world, call: &info.call, model: info.model.as_ref(), node: (tree, node.node), tick: self.tick };
+                let mut ctx = LeafContext {
+                    kb: self.kb,
+                    world: self.world,
+                    call: &info.call,
+                    model: info.model.as_ref(),
+                    node: (tree, node.node),
+                    tick: self.tick,
+                };
                 behavior.tick(&mut ctx)
             }
             LeafRuntime::HumanExpectation(formula) => {
@@ -307,7 +314,14 @@ impl<W> Ticker<'_, W> {
                 if value >= 0.0 { Status::Success } else { Status::Failure }
             }
             LeafRuntime::SharedControl(function) => {
-                let mut ctx = LeafContext { kb: self.kb, world: self.world, call: &info.call, model: info.model.as_ref(), node: (tree, node.node), tick: self.tick };
+                let mut ctx = LeafContext {
+                    kb: self.kb,
+                    world: self.world,
+                    call: &info.call,
+                    model: info.model.as_ref(),
+                    node: (tree, node.node),
+                    tick: self.tick,
+                };
                 function.apply(&mut ctx);
                 Status::Success
             }
@@ -339,7 +353,14 @@ impl<W> Ticker<'_, W> {
             let info = &plan.leaf_info[leaf as usize];
             let tree = plan.tree_names[node.tree as usize].as_str();
             if let LeafRuntime::Action(behavior) | LeafRuntime::Human(behavior) = &mut self.leaves[leaf as usize] {
-                let mut ctx = LeafContext { kb: self.kb, world: self.world, call: &info.call, model: info.model.as_ref(), node: (tree, node.node), tick: self.tick };
+                let mut ctx = LeafContext {
+                    kb: self.kb,
+                    world: self.world,
+                    call: &info.call,
+                    model: info.model.as_ref(),
+                    node: (tree, node.node),
+                    tick: self.tick,
+                };
                 behavior.halt(&mut ctx);
             }
         }

@@ -38,7 +38,7 @@ pub const FORMAT_NAME: &str = "umbra-tree";
 #[derive(Debug, Error)]
 pub enum JsonError {
     /// Not valid JSON or not the document schema; the message has line and column.
-    #[error("{0}")]
+    #[error(transparent)]
     Syntax(#[from] serde_json::Error),
     /// The `format` field is not `umbra-tree`.
     #[error("expected `\"format\": \"{FORMAT_NAME}\"`, found {0:?}")]
@@ -175,9 +175,14 @@ pub fn from_json(text: &str) -> Result<TreeDocument, JsonError> {
         trees.insert(name, tree);
     }
     if let Some(main) = &file.main_tree
-        && !trees.contains_key(main) {
-            return Err(JsonError::Structure { tree: main.clone(), node: None, message: "`main_tree` names no tree of the document".to_owned() });
-        }
+        && !trees.contains_key(main)
+    {
+        return Err(JsonError::Structure {
+            tree: main.clone(),
+            node: None,
+            message: "`main_tree` names no tree of the document".to_owned(),
+        });
+    }
     Ok(TreeDocument {
         trees,
         main_tree: file.main_tree,
@@ -219,7 +224,12 @@ fn build_tree(name: &str, file: TreeFile) -> Result<Tree, JsonError> {
         if node.children.len() > node.kind.max_children() {
             return Err(error(
                 Some(id),
-                format!("a {} node takes at most {} child(ren), found {}", node.kind.type_name(), node.kind.max_children(), node.children.len()),
+                format!(
+                    "a {} node takes at most {} child(ren), found {}",
+                    node.kind.type_name(),
+                    node.kind.max_children(),
+                    node.children.len()
+                ),
             ));
         }
         for &child in &node.children {

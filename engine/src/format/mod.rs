@@ -1,3 +1,4 @@
 //! Tree file formats.
 
+pub mod btcpp;
 pub mod json;

@@ -123,10 +123,7 @@ impl KnowledgeBase {
 
     /// The file form of this KB (versions are not stored).
     pub fn to_file(&self) -> KnowledgeBaseFile {
-        let types = self
-            .types()
-            .filter_map(|(ty, parent)| parent.map(|parent| (ty.to_owned(), parent.to_owned())))
-            .collect();
+        let types = self.types().filter_map(|(ty, parent)| parent.map(|parent| (ty.to_owned(), parent.to_owned()))).collect();
         let objects = self.objects().map(|(object, ty)| (object.to_owned(), ty.to_owned())).collect();
         let facts = self.true_atoms().iter().map(|(predicate, args)| render_term(predicate, args)).collect();
         let fluents = self.fluents().into_iter().map(|(function, args, value)| (render_term(&function, &args), value)).collect();
@@ -246,14 +243,8 @@ pub(crate) fn describe(kb: &KnowledgeBase) -> String {
     for (function, args, pose) in kb.poses() {
         let t = pose.translation.vector;
         let (roll, pitch, yaw) = pose.rotation.euler_angles();
-        let _ = writeln!(
-            out,
-            "{} = xyz [{:.3} {:.3} {:.3}] rpy [{roll:.3} {pitch:.3} {yaw:.3}]",
-            render_term(&function, &args),
-            t.x,
-            t.y,
-            t.z
-        );
+        let _ =
+            writeln!(out, "{} = xyz [{:.3} {:.3} {:.3}] rpy [{roll:.3} {pitch:.3} {yaw:.3}]", render_term(&function, &args), t.x, t.y, t.z);
     }
     out
 }

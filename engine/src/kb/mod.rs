@@ -48,7 +48,7 @@ pub enum KbError {
         requested: String,
     },
     /// A fact or value in text form could not be parsed.
-    #[error("{0}")]
+    #[error(transparent)]
     Syntax(#[from] SourceError),
     /// A fluent value is not a finite number.
     #[error("fluent {0} must be a finite number")]
@@ -311,24 +311,16 @@ impl KnowledgeBase {
 
     /// All true atoms as `(predicate, args)` name lists, sorted.
     pub fn true_atoms(&self) -> Vec<(String, Vec<String>)> {
-        let mut atoms: Vec<(String, Vec<String>)> = self
-            .atoms
-            .iter()
-            .filter(|(_, entry)| entry.value)
-            .map(|(key, _)| self.key_names(key))
-            .collect();
+        let mut atoms: Vec<(String, Vec<String>)> =
+            self.atoms.iter().filter(|(_, entry)| entry.value).map(|(key, _)| self.key_names(key)).collect();
         atoms.sort();
         atoms
     }
 
     /// Atoms (true or retracted) that changed after `version`, as `(key, now_true)`.
     pub fn atoms_changed_since(&self, version: u64) -> Vec<(&[Symbol], bool)> {
-        let mut changed: Vec<(&[Symbol], bool)> = self
-            .atoms
-            .iter()
-            .filter(|(_, entry)| entry.version > version)
-            .map(|(key, entry)| (&**key, entry.value))
-            .collect();
+        let mut changed: Vec<(&[Symbol], bool)> =
+            self.atoms.iter().filter(|(_, entry)| entry.version > version).map(|(key, entry)| (&**key, entry.value)).collect();
         changed.sort_by(|a, b| a.0.cmp(b.0));
         changed
     }

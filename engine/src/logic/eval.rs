@@ -55,7 +55,12 @@ enum Op {
     And(Range),
     Or(Range),
     Imply(u32, u32),
-    Quantifier { universal: bool, slot: u16, types: Range, body: u32 },
+    Quantifier {
+        universal: bool,
+        slot: u16,
+        types: Range,
+        body: u32,
+    },
     Compare(Comparison, u32, u32),
 }
 

@@ -222,10 +222,16 @@ fn write_variables(f: &mut fmt::Formatter<'_>, variables: &[TypedVariable]) -> f
             f.write_str(" ")?;
         }
         f.write_str(&variable.name)?;
-        match variable.types.as_slice() {
-            [] => {}
-            [ty] => write!(f, " - {ty}")?,
-            types => write!(f, " - (either {})", types.join(" "))?,
+        // Write the type after the last variable of a run of equally typed ones: `?a ?b - t`.
+        let last_of_group = variables.get(index + 1).is_none_or(|next| next.types != variable.types);
+        if last_of_group {
+            match variable.types.as_slice() {
+                // Untyped variables may only trail a list; earlier ones need an explicit type.
+                [] if variables[index + 1..].iter().any(|later| !later.types.is_empty()) => f.write_str(" - object")?,
+                [] => {}
+                [ty] => write!(f, " - {ty}")?,
+                types => write!(f, " - (either {})", types.join(" "))?,
+            }
         }
     }
     f.write_str(")")

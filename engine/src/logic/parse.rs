@@ -34,7 +34,8 @@ pub fn typed_variables(source: &str, items: &[SExpr]) -> Result<Vec<TypedVariabl
     Parser { source }.typed_variables(items)
 }
 
-const FORMULA_EXPECTED: &str = "a formula: `(and …)`, `(or …)`, `(not …)`, `(imply …)`, `(forall …)`, `(exists …)`, a comparison or `(predicate args…)`";
+const FORMULA_EXPECTED: &str =
+    "a formula: `(and …)`, `(or …)`, `(not …)`, `(imply …)`, `(forall …)`, `(exists …)`, a comparison or `(predicate args…)`";
 
 struct Parser<'a> {
     source: &'a str,
@@ -168,10 +169,9 @@ impl Parser<'_> {
         }
         let items = expr.as_list().unwrap_or(&[]);
         match items.split_first() {
-            Some((head, types)) if head.as_atom().is_some_and(|h| h.eq_ignore_ascii_case("either")) && !types.is_empty() => types
-                .iter()
-                .map(|ty| ty.as_atom().map(str::to_lowercase).ok_or_else(|| self.error(ty.span(), "a type name")))
-                .collect(),
+            Some((head, types)) if head.as_atom().is_some_and(|h| h.eq_ignore_ascii_case("either")) && !types.is_empty() => {
+                types.iter().map(|ty| ty.as_atom().map(str::to_lowercase).ok_or_else(|| self.error(ty.span(), "a type name"))).collect()
+            }
             _ => Err(self.error(expr.span(), "a type name or `(either type…)`")),
         }
     }

@@ -91,10 +91,7 @@ impl Tree {
 
     /// Live nodes in id order.
     pub fn iter(&self) -> impl Iterator<Item = (NodeId, &Node)> {
-        self.slots
-            .iter()
-            .enumerate()
-            .filter_map(|(index, slot)| slot.as_ref().map(|node| (NodeId(index as u32), node)))
+        self.slots.iter().enumerate().filter_map(|(index, slot)| slot.as_ref().map(|node| (NodeId(index as u32), node)))
     }
 
     /// Node ids of the subtree at `start` in depth-first pre-order (tick order).
@@ -172,12 +169,13 @@ impl Tree {
                 _ => {}
             }
             if let NodeKind::Parallel { success_threshold } = node.kind
-                && (success_threshold == 0 || success_threshold as usize > count.max(1)) {
-                    problems.push(StructureProblem {
-                        node: id,
-                        message: format!("parallel threshold m = {success_threshold} must satisfy 1 ≤ m ≤ N = {count}"),
-                    });
-                }
+                && (success_threshold == 0 || success_threshold as usize > count.max(1))
+            {
+                problems.push(StructureProblem {
+                    node: id,
+                    message: format!("parallel threshold m = {success_threshold} must satisfy 1 ≤ m ≤ N = {count}"),
+                });
+            }
         }
         problems
     }

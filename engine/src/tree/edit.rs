@@ -313,9 +313,10 @@ impl Tree {
             copy.parent = new_parent;
             let id = self.alloc(copy);
             if let Some(new_parent) = new_parent.filter(|_| new_root.is_some())
-                && let Some(Some(parent_node)) = self.slots.get_mut(new_parent.index()) {
-                    parent_node.children.push(id);
-                }
+                && let Some(Some(parent_node)) = self.slots.get_mut(new_parent.index())
+            {
+                parent_node.children.push(id);
+            }
             new_root.get_or_insert(id);
             for &child in node.children.iter().rev() {
                 stack.push((child, Some(id)));

@@ -2,6 +2,7 @@
 //! several named trees (thesis Definition 2.3.1).
 
 mod arena;
+pub mod build;
 mod document;
 mod edit;
 mod node;

@@ -70,11 +70,7 @@ pub struct LeafCall {
 impl LeafCall {
     /// A call with positional arguments and no ports.
     pub fn new(name: impl Into<String>, args: &[&str]) -> Self {
-        Self {
-            name: name.into(),
-            args: args.iter().map(|a| (*a).to_owned()).collect(),
-            ports: BTreeMap::new(),
-        }
+        Self { name: name.into(), args: args.iter().map(|a| (*a).to_owned()).collect(), ports: BTreeMap::new() }
     }
 
     /// Adds a named port (builder style).
@@ -197,11 +193,9 @@ impl NodeKind {
     /// The structural class (how many children the node takes).
     pub fn class(&self) -> NodeClass {
         match self {
-            Self::Sequence { .. }
-            | Self::Fallback { .. }
-            | Self::Parallel { .. }
-            | Self::DynamicSequence
-            | Self::CustomControl(_) => NodeClass::Control,
+            Self::Sequence { .. } | Self::Fallback { .. } | Self::Parallel { .. } | Self::DynamicSequence | Self::CustomControl(_) => {
+                NodeClass::Control
+            }
             Self::Inverter
             | Self::Repeat { .. }
             | Self::RetryUntilSuccess { .. }
@@ -327,15 +321,7 @@ pub struct Node {
 impl Node {
     /// A detached node of the given kind with no label, description, metadata or model.
     pub fn new(kind: NodeKind) -> Self {
-        Self {
-            kind,
-            label: None,
-            description: None,
-            metadata: BTreeMap::new(),
-            model: None,
-            children: Vec::new(),
-            parent: None,
-        }
+        Self { kind, label: None, description: None, metadata: BTreeMap::new(), model: None, children: Vec::new(), parent: None }
     }
 
     /// Sets the label (builder style).

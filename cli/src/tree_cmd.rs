@@ -1,0 +1,193 @@
+//! `umbra tree …`: convert, show and run tree documents.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context as _, Result, bail};
+use clap::{Subcommand, ValueEnum};
+use umbra_engine::exec::script::Script;
+use umbra_engine::exec::{BehaviorRegistry, Executor};
+use umbra_engine::{KnowledgeBase, NodeId, Tree, TreeDocument};
+
+use crate::files::{load_kb, load_tree, read_text, save_tree};
+
+/// `umbra tree` subcommands.
+#[derive(Subcommand)]
+pub enum TreeCommand {
+    /// Convert between Umbra JSON and BehaviorTree.CPP XML (by file extension).
+    Convert {
+        /// Input document (`.json` or `.xml`).
+        input: PathBuf,
+        /// Output document (`.json` or `.xml`).
+        output: PathBuf,
+    },
+    /// Print the trees of a document as indented text.
+    Show {
+        /// The document (`.json` or `.xml`).
+        file: PathBuf,
+    },
+    /// Tick a tree against a knowledge base with scripted leaf outcomes.
+    Run {
+        /// The document (`.json` or `.xml`).
+        file: PathBuf,
+        /// Knowledge-base JSON file with the initial state (default: empty).
+        #[arg(long)]
+        kb: Option<PathBuf>,
+        /// Script JSON file with leaf outcomes and KB events (default: every action succeeds
+        /// when its model's preconditions hold).
+        #[arg(long)]
+        script: Option<PathBuf>,
+        /// Number of ticks.
+        #[arg(long, default_value_t = 10)]
+        ticks: u64,
+        /// The tree to run (default: the document's main tree).
+        #[arg(long)]
+        tree: Option<String>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = RunFormat::Text)]
+        format: RunFormat,
+        /// Print the knowledge base after the last tick.
+        #[arg(long)]
+        show_kb: bool,
+    },
+}
+
+/// How `umbra tree run` prints ticks.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum RunFormat {
+    /// One line per tick: the root status and every node ticked.
+    Text,
+    /// One JSON object per tick (JSON lines).
+    Json,
+}
+
+/// Runs a `tree` subcommand.
+pub fn run(command: TreeCommand) -> Result<ExitCode> {
+    let mut out = std::io::stdout().lock();
+    match command {
+        TreeCommand::Convert { input, output } => {
+            if input == output {
+                bail!("input and output are the same file ({}); refusing to overwrite it", input.display());
+            }
+            let loaded = load_tree(&input)?;
+            report_warnings(&loaded.warnings);
+            save_tree(&loaded.document, &output)?;
+            writeln!(out, "wrote {} ({} trees, {} nodes)", output.display(), loaded.document.trees.len(), loaded.document.node_count())?;
+        }
+        TreeCommand::Show { file } => {
+            let loaded = load_tree(&file)?;
+            report_warnings(&loaded.warnings);
+            out.write_all(render_document(&loaded.document).as_bytes())?;
+        }
+        TreeCommand::Run { file, kb, script, ticks, tree, format, show_kb } => {
+            let loaded = load_tree(&file)?;
+            report_warnings(&loaded.warnings);
+            let mut kb = match kb {
+                Some(path) => load_kb(&path)?,
+                None => KnowledgeBase::new(),
+            };
+            let script = match script {
+                Some(path) => Script::from_json(&read_text(&path)?).with_context(|| format!("{}", path.display()))?,
+                None => Script::default(),
+            };
+            let document = &loaded.document;
+            let name = tree
+                .or_else(|| document.main_tree_name().map(str::to_owned))
+                .context("the document names no main tree; pass --tree NAME")?;
+            let mut registry = BehaviorRegistry::new();
+            script.install(&mut registry);
+            let mut executor = Executor::for_tree(document, &name, &[], &registry, &mut kb)?;
+            for tick in 1..=ticks {
+                script.apply_events(tick, &mut kb).with_context(|| format!("script event at tick {tick}"))?;
+                let status = executor.tick_kb(&mut kb);
+                let line = match format {
+                    RunFormat::Text => tick_line_text(document, &executor, tick, status),
+                    RunFormat::Json => tick_line_json(&executor, tick, status),
+                };
+                writeln!(out, "{line}")?;
+            }
+            if show_kb {
+                writeln!(out, "--- knowledge base after tick {ticks} ---")?;
+                out.write_all(kb.describe().as_bytes())?;
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn report_warnings(warnings: &[umbra_engine::format::btcpp::ImportWarning]) {
+    for warning in warnings {
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("{warning}");
+        }
+    }
+}
+
+/// The indented rendering of every tree (main tree first).
+pub fn render_document(document: &TreeDocument) -> String {
+    let mut text = String::new();
+    if let Some(domain) = &document.domain {
+        let _ = writeln!(text, "domain: {domain}");
+    }
+    if let Some(problem) = &document.problem {
+        let _ = writeln!(text, "problem: {problem}");
+    }
+    let main = document.main_tree_name();
+    let mut names: Vec<&String> = document.trees.keys().collect();
+    names.sort_by_key(|name| Some(name.as_str()) != main);
+    for name in names {
+        let tree = &document.trees[name];
+        let mut heading = name.clone();
+        if Some(name.as_str()) == main {
+            heading.push_str(" (main)");
+        }
+        if let Some(origin) = &tree.origin {
+            let _ = write!(heading, " (from {origin})");
+        }
+        let _ = writeln!(text, "{heading}");
+        if let Some(root) = tree.root() {
+            render_node(tree, root, "", true, &mut text);
+        } else {
+            let _ = writeln!(text, "  (empty)");
+        }
+    }
+    text
+}
+
+fn render_node(tree: &Tree, id: NodeId, prefix: &str, last: bool, text: &mut String) {
+    let Some(node) = tree.get(id) else { return };
+    let branch = if last { "└─ " } else { "├─ " };
+    let mut line = node.kind.summary();
+    if let Some(label) = node.label.as_ref().filter(|label| **label != line) {
+        line = format!("{label}: {line}");
+    }
+    let _ = writeln!(text, "{prefix}{branch}{line}  {id}");
+    let child_prefix = format!("{prefix}{}", if last { "   " } else { "│  " });
+    let children = node.children();
+    for (index, &child) in children.iter().enumerate() {
+        render_node(tree, child, &child_prefix, index + 1 == children.len(), text);
+    }
+}
+
+fn tick_line_text(document: &TreeDocument, executor: &Executor<()>, tick: u64, status: umbra_engine::Status) -> String {
+    let mut line = format!("tick {tick:>4}  {:<8}", status.to_string());
+    for instance in executor.instances().filter(|instance| instance.ticked_at == tick) {
+        let name =
+            document.tree(instance.tree).and_then(|tree| tree.get(instance.node)).map(umbra_engine::Node::display_name).unwrap_or_default();
+        let letter = instance.status.map_or('-', umbra_engine::Status::letter);
+        let _ = write!(line, "  {name}{}:{letter}", instance.node);
+    }
+    line
+}
+
+fn tick_line_json(executor: &Executor<()>, tick: u64, status: umbra_engine::Status) -> String {
+    let nodes: Vec<serde_json::Value> = executor
+        .instances()
+        .filter(|instance| instance.ticked_at == tick)
+        .map(|instance| serde_json::json!({ "tree": instance.tree, "id": instance.node, "status": instance.status }))
+        .collect();
+    serde_json::json!({ "tick": tick, "status": status, "nodes": nodes }).to_string()
+}

@@ -1,0 +1,118 @@
+//! End-to-end tests of the `umbra` binary.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn umbra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_umbra")).args(args).current_dir(workspace()).output().unwrap()
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("umbra-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn tree_run_prints_per_tick_statuses() {
+    let output = umbra(&[
+        "tree",
+        "run",
+        "assets/trees/pick_and_place_reactive.json",
+        "--kb",
+        "assets/kb/conveyor_missing_green.json",
+        "--script",
+        "assets/scripts/conveyor.json",
+        "--ticks",
+        "5",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 5);
+    assert!(lines[0].starts_with("tick    1  RUNNING "), "{text}");
+    assert!(lines[0].contains("has(red)#3:S") && lines[0].contains("pick(red)#5:R"), "{text}");
+    assert!(lines[2].contains("has(green)#9:F") && lines[2].contains("handle green#7:S"), "{text}");
+    assert!(lines[4].starts_with("tick    5  SUCCESS "), "{text}");
+}
+
+#[test]
+fn tree_run_json_lines_and_final_kb() {
+    let output = umbra(&[
+        "tree",
+        "run",
+        "assets/trees/pick_and_place_simple.xml",
+        "--kb",
+        "assets/kb/conveyor_all_cubes.json",
+        "--script",
+        "assets/scripts/conveyor.json",
+        "--ticks",
+        "7",
+        "--format",
+        "json",
+        "--show-kb",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    let last_tick: serde_json::Value = serde_json::from_str(text.lines().nth(6).unwrap()).unwrap();
+    assert_eq!(last_tick["tick"], 7);
+    assert_eq!(last_tick["status"], "success");
+    assert!(text.contains("(placed blue)\n(placed green)\n(placed red)\n"), "{text}");
+}
+
+#[test]
+fn tree_convert_round_trips_and_show_renders() {
+    let xml = scratch("reactive.xml");
+    let json = scratch("reactive.json");
+    let output = umbra(&["tree", "convert", "assets/trees/pick_and_place_reactive.json", xml.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let output = umbra(&["tree", "convert", xml.to_str().unwrap(), json.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let original = std::fs::read_to_string(workspace().join("assets/trees/pick_and_place_reactive.json")).unwrap();
+    assert_eq!(std::fs::read_to_string(&json).unwrap(), original, "JSON → XML → JSON is byte-identical");
+
+    let output = umbra(&["tree", "show", json.to_str().unwrap()]);
+    let text = stdout(&output);
+    assert!(text.starts_with("PickAndPlace (main)\n└─ pick and place: Sequence  #0\n   ├─ handle red: Fallback  #1\n"), "{text}");
+    assert!(text.contains("│  │  └─ has(red): ? (has red)  #3\n"), "{text}");
+}
+
+#[test]
+fn bad_input_gives_a_clear_error_and_exit_code_2() {
+    let broken = scratch("broken.xml");
+    std::fs::write(&broken, "<root BTCPP_format=\"4\">\n  <BehaviorTree ID=\"T\">\n    <Sequence>\n  </BehaviorTree>\n</root>\n").unwrap();
+    let output = umbra(&["tree", "show", broken.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(2));
+    let message = stderr(&output);
+    assert!(message.starts_with("error: "), "{message}");
+    assert!(message.contains("broken.xml:4:"), "file and line of the mismatched end tag: {message}");
+
+    let output = umbra(&["tree", "show", "assets/trees/missing.json"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("cannot read assets/trees/missing.json"), "{}", stderr(&output));
+
+    let output = umbra(&["tree", "convert", "assets/trees/pick_and_place_simple.json", "out.yaml"]);
+    assert!(stderr(&output).contains("unknown tree format; expected a `.json` (Umbra) or `.xml` (BehaviorTree.CPP) file"));
+
+    let bad_kb = scratch("bad_kb.json");
+    std::fs::write(&bad_kb, "{\"facts\": [\"(free\"]}").unwrap();
+    let output = umbra(&["tree", "run", "assets/trees/pick_and_place_simple.json", "--kb", bad_kb.to_str().unwrap()]);
+    assert!(stderr(&output).contains("facts[0]:1:1: expected `)` to close this `(`"), "{}", stderr(&output));
+
+    let output = umbra(&["tree", "convert", "assets/trees/pick_and_place_simple.json", "assets/trees/pick_and_place_simple.json"]);
+    assert!(stderr(&output).contains("refusing to overwrite"), "{}", stderr(&output));
+}

@@ -1,0 +1,92 @@
+//! Steady-state ticking does not allocate: a counting global allocator watches 100 ticks of the
+//! reference tree (named and FOL leaves, with a running leaf so state is kept between ticks).
+
+// A global allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
+#![allow(unsafe_code, clippy::unwrap_used)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use umbra_engine::exec::{BehaviorRegistry, Executor};
+use umbra_engine::tree::build::{NodeSpec, action, alternating_full_tree, condition, inverter, named_condition, parallel, sequence};
+use umbra_engine::{KnowledgeBase, Status, TreeDocument};
+
+struct Counting;
+
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call to the system allocator unchanged; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn leaf(index: usize) -> NodeSpec {
+    match index % 4 {
+        0 if index.is_multiple_of(16) => named_condition("CondF", &[]),
+        1 => condition("(exists (?c - cube) (and (on-belt ?c) (not (= ?c blue))))"),
+        2 => condition("(< (distance hand tcp) 0.5)"),
+        _ => named_condition("CondS", &[]),
+    }
+}
+
+#[test]
+fn steady_state_ticking_does_not_allocate() {
+    let mut registry = BehaviorRegistry::new();
+    registry.register_condition_fn("CondS", |_| true);
+    registry.register_condition_fn("CondF", |_| false);
+    let mut ticks = 0_u32;
+    registry.register_action_fn("durative", move |_| {
+        ticks += 1;
+        if ticks.is_multiple_of(5) { Status::Success } else { Status::Running }
+    });
+    let tree = sequence([
+        alternating_full_tree(4, 5, &mut leaf),
+        parallel(1, [action("durative", &[]), inverter(condition("(forall (?c - cube) (on-belt ?c))"))]),
+    ]);
+    let document = TreeDocument::single("Main", tree.build());
+    let mut kb = KnowledgeBase::new();
+    kb.add_type("cube", None).unwrap();
+    for cube in ["red", "green", "blue"] {
+        kb.add_object(cube, Some("cube")).unwrap();
+    }
+    kb.assert_atom("on-belt", &["red"]);
+    kb.set_pose("pose", &["hand"], nalgebra::Isometry3::translation(0.2, 0.0, 0.0));
+    kb.set_pose("pose", &["tcp"], nalgebra::Isometry3::identity());
+    let mut executor = Executor::new(&document, &registry, &mut kb).unwrap();
+    for _ in 0..10 {
+        executor.tick_kb(&mut kb);
+    }
+    COUNTING.store(true, Ordering::SeqCst);
+    let mut statuses = [0_usize; 4];
+    for _ in 0..100 {
+        let status = executor.tick_kb(&mut kb);
+        statuses[status as usize] += 1;
+    }
+    COUNTING.store(false, Ordering::SeqCst);
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "ticking allocated");
+    assert!(executor.visited_last_tick() > 100, "the tree was really ticked");
+    assert!(statuses.iter().filter(|&&count| count > 0).count() >= 1);
+}
