@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Runs every check CI runs: formatting, clippy (native and wasm32), the whole test suite, the
-# wasm32 build of the wasm-compatible crates, and the dependency guard. Installs what it needs
-# (idempotently): the wasm32 target, rustfmt/clippy components, cargo-nextest if missing.
+# wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's web build
+# with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32 target,
+# rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk and
+# wasm-bindgen-cli (cargo install), playwright-core (npm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,8 +16,15 @@ if ! cargo nextest --version >/dev/null 2>&1; then
   cargo install --locked cargo-nextest
 fi
 
+step "system packages: lavapipe (offscreen wgpu for the studio's snapshot tests), Chromium (smoke test)"
+STUDIO_APT_PACKAGES=(mesa-vulkan-drivers libvulkan1 chromium)
+if ! dpkg -s "${STUDIO_APT_PACKAGES[@]}" >/dev/null 2>&1; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${STUDIO_APT_PACKAGES[@]}" >/dev/null
+fi
+
 # Crates that must stay free of GUI, rerun, threads and the file system, and build for wasm32.
-WASM_CRATES=(umbra_engine)
+WASM_CRATES=(umbra_engine umbra_library)
 
 step "cargo fmt --check"
 cargo fmt --all --check
@@ -46,6 +55,16 @@ done
 step "tests (nextest)"
 cargo nextest run --workspace --locked --no-fail-fast
 
+step "cells: a recorded simulation opens in the rerun viewer 0.36.3 (rerun rrd verify)"
+# The viewer tooling comes from PyPI (CPython and pip are on the machine); idempotent.
+if ! python3 -m rerun --version 2>/dev/null | grep -q "rerun-cli 0.36.3"; then
+  python3 -m pip install --quiet --disable-pip-version-check rerun-sdk==0.36.3
+fi
+python3 -m rerun analytics disable >/dev/null
+rrd="$(mktemp -d)/conveyor.rrd"
+cargo run --locked --quiet -p umbra -- sim conveyor --ticks 500 --save "$rrd" >/dev/null
+python3 -m rerun rrd verify "$rrd"
+
 step "doc tests"
 cargo test --workspace --doc --locked
 
@@ -53,5 +72,22 @@ step "wasm32 build of ${WASM_CRATES[*]}"
 for crate in "${WASM_CRATES[@]}"; do
   cargo check -p "$crate" --target wasm32-unknown-unknown --locked
 done
+
+step "studio: web build (Trunk, release) and headless-Chromium smoke test"
+# shellcheck source=../web/install-tools.sh
+source web/install-tools.sh
+install_web_tools
+env "${WEB_BUILD_ENV[@]}" trunk build --release --offline
+wasm=$(ls dist/*.wasm)
+echo "wasm bundle: $(stat -c %s "$wasm") bytes raw, $(gzip -9 -c "$wasm" | wc -c) bytes gzip"
+if [[ ! -d web/node_modules/playwright-core ]]; then
+  npm ci --prefix web --no-audit --no-fund --silent
+fi
+smoke_port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+python3 -m http.server "$smoke_port" --bind 127.0.0.1 --directory dist >/dev/null 2>&1 &
+smoke_server=$!
+trap 'kill "$smoke_server" 2>/dev/null || true' EXIT
+timeout 300 node web/smoke-test.mjs "http://127.0.0.1:$smoke_port/" "${TMPDIR:-/tmp}/umbra-studio-smoke.png"
+kill "$smoke_server" 2>/dev/null || true
 
 step "all checks passed"

@@ -4,6 +4,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result, bail};
+use umbra_engine::analysis::{NodeLocations, NodeRef};
 use umbra_engine::format::btcpp::{ImportOptions, ImportWarning, IncludeLoader, export_xml, import_xml};
 use umbra_engine::format::json::{from_json, to_json};
 use umbra_engine::kb::KnowledgeBaseFile;
@@ -59,6 +60,8 @@ pub struct Loaded {
     pub document: TreeDocument,
     /// Import warnings (BT.CPP leniencies), with file:line:col.
     pub warnings: Vec<ImportWarning>,
+    /// Where each node was written (XML imports; JSON positions are scanned on demand).
+    pub locations: NodeLocations,
 }
 
 /// Reads a tree document; the format follows the extension.
@@ -69,12 +72,13 @@ pub fn load_tree(path: &Path) -> Result<Loaded> {
     match TreeFormat::of(path)? {
         TreeFormat::Json => {
             let document = from_json(&text).with_context(|| format!("{name}: not a valid Umbra tree document"))?;
-            Ok(Loaded { document, warnings: Vec::new() })
+            Ok(Loaded { document, warnings: Vec::new(), locations: NodeLocations::new() })
         }
         TreeFormat::Xml => {
             let mut loader = FileIncludes { max_bytes: options.max_bytes };
             let imported = import_xml(&text, Some(&name), &mut loader, &options)?;
-            Ok(Loaded { document: imported.document, warnings: imported.warnings })
+            let locations = imported.locations.into_iter().map(|((tree, node), location)| (NodeRef { tree, node }, location)).collect();
+            Ok(Loaded { document: imported.document, warnings: imported.warnings, locations })
         }
     }
 }

@@ -1,7 +1,11 @@
 //! `umbra`: the command line of the Umbra behavior-tree studio. Thin subcommands over the
 //! libraries; see `umbra --help`.
 
+mod check_cmd;
 mod files;
+mod learn_cmd;
+mod pddl_cmd;
+mod sim_cmd;
 mod tree_cmd;
 
 use std::process::ExitCode;
@@ -21,12 +25,25 @@ enum Command {
     /// Work with tree documents (Umbra JSON or BehaviorTree.CPP XML).
     #[command(subcommand)]
     Tree(tree_cmd::TreeCommand),
+    /// Static analysis: dead branches, unsatisfiable guards, precondition conflicts; exit 1 on errors.
+    Check(check_cmd::CheckArgs),
+    /// Check PDDL domains, problems and plans (VAL plan format).
+    #[command(subcommand)]
+    Pddl(pddl_cmd::PddlCommand),
+    /// Learn a node library (MSTs with PDDL models) from demonstrations, or generate synthetic ones.
+    Learn(learn_cmd::LearnArgs),
+    /// Run a tree in a simulated work cell; stream it to the rerun viewer (--save/--connect/--spawn).
+    Sim(sim_cmd::SimArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Tree(command) => tree_cmd::run(command),
+        Command::Pddl(command) => pddl_cmd::run(command),
+        Command::Check(args) => check_cmd::run(&args),
+        Command::Learn(args) => learn_cmd::run(&args),
+        Command::Sim(args) => sim_cmd::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -2,17 +2,20 @@
 //!
 //! The core every other Umbra crate stands on: the behavior-tree model ([`tree`]), the tick
 //! executor with the PAUSED status of Human Action Nodes ([`exec`]), the knowledge base
-//! ([`kb`]), first-order-logic conditions ([`logic`]), STRIPS action models ([`model`]) and
-//! the tree file formats ([`format`]: canonical JSON and BehaviorTree.CPP v4 XML).
+//! ([`kb`]), first-order-logic conditions ([`logic`]), STRIPS action models ([`model`]), PDDL
+//! domains, problems, grounding and plan validation ([`pddl`]) and the tree file formats
+//! ([`format`]: canonical JSON and BehaviorTree.CPP v4 XML).
 //!
 //! This crate has no GUI, no threads and no file-system access, and compiles to
 //! `wasm32-unknown-unknown`; readers of included files are supplied by the caller.
 
+pub mod analysis;
 pub mod exec;
 pub mod format;
 pub mod kb;
 pub mod logic;
 pub mod model;
+pub mod pddl;
 pub mod sexpr;
 pub mod span;
 mod status;
@@ -21,6 +24,6 @@ pub mod tree;
 pub use exec::INITIAL_PHASE;
 pub use kb::KnowledgeBase;
 pub use model::ActionModel;
-pub use span::{LineCol, SourceError, Span};
+pub use span::{LineCol, SourceError, SourceLocation, Span};
 pub use status::Status;
 pub use tree::{Node, NodeId, NodeKind, Tree, TreeDocument};

@@ -63,6 +63,24 @@ impl fmt::Display for LineCol {
     }
 }
 
+/// Where something was written: file (if known) and line:col.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SourceLocation {
+    /// The file, when known.
+    pub file: Option<String>,
+    /// Line and column.
+    pub at: LineCol,
+}
+
+impl fmt::Display for SourceLocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.file {
+            Some(file) => write!(f, "{file}:{}", self.at),
+            None => write!(f, "{}", self.at),
+        }
+    }
+}
+
 /// An error in user-written text: where, what was expected, and the offending text.
 ///
 /// Displays as `file:line:col: expected …, found `…``; `file` is set by whoever knows it.

@@ -32,7 +32,7 @@ pub use plan::{CompileError, CompileProblem, MAX_TREE_DEPTH, PhaseRef, PlanIndex
 pub use registry::{
     ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction,
 };
-pub use trace::{TraceEvent, trace_digest};
+pub use trace::{TraceEvent, TraceHasher, trace_digest};
 
 use plan::{LeafRuntime, Plan, PlanOp};
 use tick::{NodeState, Ticker};

@@ -268,3 +268,78 @@ fn build_tree(name: &str, file: TreeFile) -> Result<Tree, JsonError> {
     }
     Ok(tree)
 }
+
+/// Where each node object starts in a JSON document's text, keyed by (tree, node id): a small
+/// scanner over the JSON tokens (no full parse), for diagnostics that point into the file.
+/// Malformed text gives the locations found before the problem.
+pub fn node_locations(text: &str) -> BTreeMap<(String, NodeId), crate::span::LineCol> {
+    let bytes = text.as_bytes();
+    let mut locations = BTreeMap::new();
+    // The key path of the open containers; `None` for array elements.
+    let mut path: Vec<Option<String>> = Vec::new();
+    let mut pending_key: Option<String> = None;
+    let mut line = 1;
+    let mut line_start = 0;
+    let mut index = 0;
+    let mut starts: Vec<(usize, usize, usize)> = Vec::new();
+    while index < bytes.len() {
+        let byte = bytes[index];
+        match byte {
+            b'\n' => {
+                line += 1;
+                line_start = index + 1;
+            }
+            b'{' | b'[' => {
+                path.push(pending_key.take());
+                if byte == b'{' {
+                    starts.push((index, line, index - line_start + 1));
+                }
+            }
+            b'}' | b']' => {
+                path.pop();
+                if byte == b'}' {
+                    starts.pop();
+                }
+            }
+            b'"' => {
+                let start = index + 1;
+                index += 1;
+                while index < bytes.len() && bytes[index] != b'"' {
+                    if bytes[index] == b'\\' {
+                        index += 1;
+                    }
+                    index += 1;
+                }
+                let string = text.get(start..index.min(bytes.len())).unwrap_or("").to_owned();
+                // A string followed by `:` is a key.
+                let mut after = index + 1;
+                while after < bytes.len() && bytes[after].is_ascii_whitespace() {
+                    after += 1;
+                }
+                if bytes.get(after) == Some(&b':') {
+                    pending_key = Some(string);
+                    index = after;
+                }
+            }
+            b'0'..=b'9' if pending_key.as_deref() == Some("id") => {
+                let start = index;
+                while index + 1 < bytes.len() && bytes[index + 1].is_ascii_digit() {
+                    index += 1;
+                }
+                pending_key = None;
+                // path: [None (document), Some("trees"), Some(tree), Some("nodes"), None (node)]
+                let tree = match path.as_slice() {
+                    [_, Some(trees), Some(tree), Some(nodes), None] if trees == "trees" && nodes == "nodes" => Some(tree.clone()),
+                    _ => None,
+                };
+                if let (Some(tree), Ok(id), Some(&(_, node_line, node_col))) = (tree, text[start..=index].parse::<u32>(), starts.last()) {
+                    locations.insert((tree, NodeId(id)), crate::span::LineCol { line: node_line, col: node_col });
+                }
+            }
+            b',' => pending_key = None,
+            _ => {}
+        }
+        index += 1;
+    }
+    locations
+}

@@ -5,6 +5,9 @@ use std::fmt;
 use crate::span::Span;
 
 /// A formula with the span of its source text.
+///
+/// `PartialEq` on the logic AST ([`Formula`], [`Atom`], [`Term`], [`TypedVariable`],
+/// [`Expression`]) is structural and ignores spans.
 #[derive(Clone, Debug)]
 pub struct Formula {
     /// What the formula is.
@@ -13,8 +16,8 @@ pub struct Formula {
     pub span: Span,
 }
 
-/// The formula constructors.
-#[derive(Clone, Debug)]
+/// The formula constructors. Equality ignores spans (see [`Formula`]'s `PartialEq`).
+#[derive(Clone, Debug, PartialEq)]
 pub enum FormulaKind {
     /// Conjunction; `(and)` is true.
     And(Vec<Formula>),
@@ -257,6 +260,47 @@ impl fmt::Display for Formula {
             FormulaKind::Atom(atom) => write!(f, "{atom}"),
             FormulaKind::Equal(a, b) => write!(f, "(= {a} {b})"),
             FormulaKind::Compare(op, a, b) => write!(f, "({} {a} {b})", op.symbol()),
+        }
+    }
+}
+
+// Structural equality: everything but spans (so `parse(print(ast)) == ast` can be tested).
+
+impl PartialEq for Formula {
+    fn eq(&self, other: &Self) -> bool {
+        self.kind == other.kind
+    }
+}
+
+impl PartialEq for Atom {
+    fn eq(&self, other: &Self) -> bool {
+        self.predicate == other.predicate && self.args == other.args
+    }
+}
+
+impl PartialEq for Term {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+    }
+}
+
+impl PartialEq for TypedVariable {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && self.types == other.types
+    }
+}
+
+impl PartialEq for Expression {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            // Numbers as parsed: exact equality is the structural comparison wanted here.
+            #[allow(clippy::float_cmp)]
+            (Self::Number(a, _), Self::Number(b, _)) => a == b,
+            (Self::Fluent { function: f, args: a, .. }, Self::Fluent { function: g, args: b, .. }) => f == g && a == b,
+            (Self::Distance(a1, b1, _), Self::Distance(a2, b2, _)) => a1 == a2 && b1 == b2,
+            (Self::Binary(op1, l1, r1, _), Self::Binary(op2, l2, r2, _)) => op1 == op2 && l1 == l2 && r1 == r2,
+            (Self::Negate(a, _), Self::Negate(b, _)) => a == b,
+            _ => false,
         }
     }
 }

@@ -10,7 +10,7 @@ use super::mapping::{self, Attr, BTCPP, Context, DESCRIPTION, GENERATED, META, M
 use super::reader::{self, RawElem, RawFile, elem_span, slice};
 use super::{ImportOptions, ImportWarning, Imported, IncludeLoader, XmlError};
 use crate::model::ActionModel;
-use crate::span::{LineCol, SourceError, Span};
+use crate::span::{LineCol, SourceError, SourceLocation, Span};
 use crate::tree::{Include, Node, NodeCategory, NodeId, NodeModelDeclaration, PortDeclaration, Position, Tree, TreeDocument};
 
 /// One file read: the top-level text or an included one.
@@ -60,11 +60,19 @@ pub(super) fn import(
     let sources = importer.tree_names()?;
     let trees: FxHashSet<String> = sources.iter().map(|(name, _, _)| name.clone()).collect();
     let context = Context { categories: &categories, trees: &trees };
+    let mut locations = BTreeMap::new();
+    let mut line_tables: FxHashMap<usize, Vec<usize>> = FxHashMap::default();
     for (name, file, elem) in sources {
-        let tree = importer.tree(file, elem, &name, &context)?;
+        let (tree, offsets) = importer.tree(file, elem, &name, &context)?;
+        let source = &importer.files[file];
+        let lines = line_tables.entry(file).or_insert_with(|| line_starts(&source.text));
+        for (id, offset) in offsets {
+            let at = line_col(&source.text, lines, offset);
+            locations.insert((name.clone(), id), SourceLocation { file: source.name.clone(), at });
+        }
         document.trees.insert(name, tree);
     }
-    Ok(Imported { document, warnings: importer.finish_warnings() })
+    Ok(Imported { document, warnings: importer.finish_warnings(), locations })
 }
 
 fn source_error(text: &str, span: Span, expected: impl Into<String>, file: Option<&String>) -> XmlError {
@@ -404,8 +412,9 @@ impl<'a> Importer<'a> {
     }
 
     /// Builds the tree of one `<BehaviorTree>` element, iteratively in depth-first order.
-    fn tree(&mut self, file: usize, elem: usize, name: &str, context: &Context<'_>) -> Result<Tree, XmlError> {
+    fn tree(&mut self, file: usize, elem: usize, name: &str, context: &Context<'_>) -> Result<(Tree, Vec<(NodeId, usize)>), XmlError> {
         let mut tree = Tree::new();
+        let mut offsets = Vec::new();
         tree.origin = self.files.get(file).and_then(|f| f.origin.clone());
         for (key, value, span) in self.attrs_of(file, elem)? {
             let key = slice(self.text_of(file), key).to_owned();
@@ -418,7 +427,7 @@ impl<'a> Importer<'a> {
                 }
             }
         }
-        let Some(raw) = self.elem(file, elem) else { return Ok(tree) };
+        let Some(raw) = self.elem(file, elem) else { return Ok((tree, offsets)) };
         let (start, children, has_text) = (raw.start, raw.children.clone(), raw.text.is_some());
         if has_text {
             self.warn(file, start, format!("text inside `<BehaviorTree ID=\"{name}\">` ignored"));
@@ -426,7 +435,7 @@ impl<'a> Importer<'a> {
         let root = match children.as_slice() {
             [] => {
                 self.warn(file, start, format!("tree `{name}` is empty (BT.CPP requires exactly one child of `<BehaviorTree>`)"));
-                return Ok(tree);
+                return Ok((tree, offsets));
             }
             [root] => *root,
             [_, second, ..] => {
@@ -436,6 +445,7 @@ impl<'a> Importer<'a> {
         };
         let node = self.node(file, root, context)?;
         let root_id = tree.set_root(node).map_err(|error| self.error(file, Span::default(), error.to_string()))?;
+        offsets.push((root_id, self.elem(file, root).map_or(0, |raw| raw.start)));
         let mut stack: Vec<(usize, NodeId)> = Vec::new();
         self.push_children(file, root, root_id, &mut stack);
         while let Some((elem, parent)) = stack.pop() {
@@ -444,9 +454,10 @@ impl<'a> Importer<'a> {
                 let span = self.elem(file, elem).map_or_else(Span::default, elem_span);
                 self.error(file, span, format!("a node that fits under its parent ({error})"))
             })?;
+            offsets.push((id, self.elem(file, elem).map_or(0, |raw| raw.start)));
             self.push_children(file, elem, id, &mut stack);
         }
-        Ok(tree)
+        Ok((tree, offsets))
     }
 
     fn push_children(&self, file: usize, elem: usize, id: NodeId, stack: &mut Vec<(usize, NodeId)>) {

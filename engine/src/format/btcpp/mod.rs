@@ -75,10 +75,12 @@ use std::fmt;
 
 use thiserror::Error;
 
-use crate::span::{LineCol, SourceError};
+use crate::span::{LineCol, SourceError, SourceLocation};
+use crate::tree::NodeId;
 #[cfg(doc)]
 use crate::tree::NodeKind;
 use crate::tree::TreeDocument;
+use std::collections::BTreeMap;
 
 /// Limits applied by [`import_xml`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,6 +146,8 @@ pub struct Imported {
     pub document: TreeDocument,
     /// Warnings in file order (included files after the top-level one).
     pub warnings: Vec<ImportWarning>,
+    /// Where each node's element starts (for diagnostics pointing into the file).
+    pub locations: BTreeMap<(String, NodeId), SourceLocation>,
 }
 
 /// Why [`import_xml`] failed.

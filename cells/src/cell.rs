@@ -1,0 +1,176 @@
+//! The [`Cell`] trait every simulated work cell implements, and what cells report.
+
+use std::fmt::Debug;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use thiserror::Error;
+use umbra_engine::exec::BehaviorRegistry;
+use umbra_engine::format::json;
+use umbra_engine::kb::KnowledgeBase;
+use umbra_engine::tree::LeafCall;
+use umbra_engine::{ActionModel, TreeDocument};
+
+use crate::scene::Scene;
+
+/// Why a simulation could not be set up or run.
+#[derive(Debug, Error)]
+pub enum CellError {
+    /// No cell of that name.
+    #[error("no cell named `{name}`; the cells are: {}", known.join(", "))]
+    UnknownCell {
+        /// The requested name.
+        name: String,
+        /// The available names.
+        known: Vec<String>,
+    },
+    /// The cell configuration is not valid JSON of the cell's schema (message has line:col).
+    #[error("cell `{cell}` configuration: {message}")]
+    Config {
+        /// The cell.
+        cell: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A shipped reference tree could not be read (a packaging bug, reported rather than panicking).
+    #[error("reference tree of cell `{cell}`: {source}")]
+    ReferenceTree {
+        /// The cell.
+        cell: String,
+        /// The parse error.
+        #[source]
+        source: json::JsonError,
+    },
+    /// The tree does not compile against the cell's behaviours.
+    #[error(transparent)]
+    Compile(#[from] umbra_engine::exec::CompileError),
+    /// A knowledge-base set-up step failed.
+    #[error(transparent)]
+    Kb(#[from] umbra_engine::kb::KbError),
+    /// A shipped PDDL file could not be read.
+    #[error("cell `{cell}` PDDL: {message}")]
+    Pddl {
+        /// The cell.
+        cell: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An observer (a rerun sink, a progress display) failed.
+    #[error("observer: {0}")]
+    Observer(String),
+}
+
+/// Static facts about a cell.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct CellInfo {
+    /// The name used on the command line (`umbra sim NAME`).
+    pub name: &'static str,
+    /// A one-line title.
+    pub title: &'static str,
+    /// Where the cell comes from in the thesis.
+    pub thesis: &'static str,
+    /// The default tick limit of a run.
+    pub default_max_ticks: u64,
+}
+
+/// One number a cell reports: `cubes_placed = 12`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Metric {
+    /// snake_case name with its unit (`throughput_per_min`).
+    pub name: &'static str,
+    /// The value.
+    pub value: f64,
+}
+
+impl Metric {
+    /// A metric.
+    pub fn new(name: &'static str, value: f64) -> Self {
+        Self { name, value }
+    }
+}
+
+/// How important a cell event is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventLevel {
+    /// Normal progress (a cube arrived, a part was placed).
+    Info,
+    /// Something the tree should react to (a fault was injected, a cube was missed).
+    Warning,
+}
+
+/// Something that happened in the simulated world.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CellEvent {
+    /// Simulated time in seconds.
+    pub sim_time_secs: f64,
+    /// Importance.
+    pub level: EventLevel,
+    /// What happened.
+    pub message: String,
+}
+
+/// A simulated work cell: the world (ground truth: geometry, simulated time, seeded RNG), its
+/// behaviours, its reference tree and what it reports.
+///
+/// The [`KnowledgeBase`] is the robot's belief: behaviours and the cell's perception write to it.
+/// The world (`Self`) is the truth that behaviours act on and perception observes, so a tree
+/// can believe something that is not so (a nut that slipped out of the gripper).
+pub trait Cell: Sized + 'static {
+    /// The cell's configuration (JSON with defaults; unknown fields are errors).
+    type Config: Default + Clone + Debug + Serialize + DeserializeOwned;
+
+    /// Name, title, thesis reference and default tick limit.
+    fn info() -> CellInfo;
+
+    /// Builds the world and the robot's initial knowledge from a configuration and a seed.
+    fn new(config: &Self::Config, seed: u64) -> Result<(Self, KnowledgeBase), CellError>;
+
+    /// The behaviours (actions, conditions, barrier functions, SCAN functions) of the cell.
+    fn registry() -> BehaviorRegistry<Self>;
+
+    /// The cell's reference tree (shipped in `assets/trees/cells/`).
+    fn reference_tree() -> Result<TreeDocument, CellError>;
+
+    /// The fixed simulation step: the time between two ticks.
+    fn tick_period_secs(&self) -> f64;
+
+    /// Simulated time since the start.
+    fn sim_time_secs(&self) -> f64;
+
+    /// Advances the world by one tick period before the tree is ticked: belts, humans,
+    /// disturbances and faults, sensor streams, and perception updating `kb`.
+    fn step(&mut self, kb: &mut KnowledgeBase);
+
+    /// `true` when the cell's task is over (every cube handled, every bolt believed done, …).
+    fn is_done(&self, kb: &KnowledgeBase) -> bool;
+
+    /// The cell's metrics now.
+    fn metrics(&self) -> Vec<Metric>;
+
+    /// Moves the world's events since the last call into `out`.
+    fn drain_events(&mut self, out: &mut Vec<CellEvent>);
+
+    /// The parts of the scene that never change (belts, tables, fixtures).
+    fn static_scene(&self, scene: &mut Scene);
+
+    /// The parts of the scene that change (robot, objects, humans) and extra signals.
+    fn scene(&self, scene: &mut Scene);
+
+    /// The ground action model of a Human Action Node whose node carries none (from the cell's
+    /// PDDL domain); the runner waits for its effects before resuming a paused tree (eq 6.8).
+    fn human_action_model(&self, call: &LeafCall) -> Option<ActionModel> {
+        let _ = call;
+        None
+    }
+}
+
+/// Parses a cell configuration from JSON (errors carry line and column).
+pub fn parse_config<C: Cell>(text: &str) -> Result<C::Config, CellError> {
+    serde_json::from_str(text).map_err(|error| CellError::Config { cell: C::info().name.to_owned(), message: error.to_string() })
+}
+
+/// Parses a shipped reference tree.
+pub(crate) fn load_reference_tree(cell: &str, text: &str) -> Result<TreeDocument, CellError> {
+    json::from_json(text).map_err(|source| CellError::ReferenceTree { cell: cell.to_owned(), source })
+}

@@ -1,0 +1,8 @@
+//! The cells. Each module holds one world, its configuration and its behaviours.
+
+pub mod conveyor;
+pub mod forging;
+pub mod lamp;
+pub mod nut_bolt;
+pub mod pouring;
+pub mod screwing;

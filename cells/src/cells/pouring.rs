@@ -1,0 +1,561 @@
+//! Pouring teleoperation with a PHAST tree (thesis §6.4.7, Fig 6.13): an operator pours water
+//! from a bottle held by the robot into a cup with a joystick; Shared Control Action Nodes map
+//! the operator's input per phase — translate towards the cup (`project_to`, eq 6.17), rotate
+//! around the bottle's base and then around its neck (`rotate_around`, eq 6.18/6.19) — and δ
+//! decorators allow only the phase transitions of the activity.
+//!
+//! The operator model (a stand-in for a person at a joystick) intends to bring the bottle next
+//! to the cup, then tilt it until the cup holds `target_l`; its 6-D velocity commands carry
+//! white noise and a physiological tremor (8–12 Hz). The world keeps `(pose bottle)` (the
+//! bottle's base), `(pose cup)` (the cup's rim centre), `(tilt bottle)` (degrees from upright)
+//! and `(poured cup)` (litres) in the knowledge base for the δ conditions.
+//!
+//! Corrected equations (../shared/ERRATA.md): eq 6.17 projects on the *unit* direction,
+//! `l'_b = l_b + ((lᵘ_b − l_b)·û) û` with `û = (l_c − l_b)/‖l_c − l_b‖`; eq 6.18/6.19 normalise
+//! the axis `r = L1 × L2` and use Rodrigues' rotation (`nalgebra::Rotation3::from_axis_angle`).
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use umbra_engine::TreeDocument;
+use umbra_engine::exec::{BehaviorRegistry, LeafContext, SharedControlFunction};
+use umbra_engine::kb::KnowledgeBase;
+
+use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::random::SimRng;
+use crate::scene::{Scene, colors};
+
+const BOTTLE_HEIGHT_M: f64 = 0.22;
+const BOTTLE_RADIUS_M: f64 = 0.035;
+const GRASP_HEIGHT_M: f64 = 0.1;
+const CUP_HEIGHT_M: f64 = 0.1;
+const CUP_RADIUS_M: f64 = 0.04;
+
+/// Configuration of the pouring cell.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PouringConfig {
+    /// Simulation step (the joystick rate).
+    pub tick_period_secs: f64,
+    /// Where the cup stands (base centre).
+    pub cup_m: [f64; 3],
+    /// Where the bottle's base starts.
+    pub bottle_start_m: [f64; 3],
+    /// Water in the bottle at the start.
+    pub bottle_content_l: f64,
+    /// How much the operator wants in the cup.
+    pub target_l: f64,
+    /// The operator's top translation speed.
+    pub operator_speed_m_per_s: f64,
+    /// The operator's tilting rate.
+    pub operator_tilt_deg_per_s: f64,
+    /// White noise on the linear command (standard deviation).
+    pub noise_m_per_s: f64,
+    /// White noise on the angular command (standard deviation).
+    pub noise_deg_per_s: f64,
+    /// Tremor amplitude of the linear command.
+    pub tremor_m_per_s: f64,
+    /// Tremor amplitude of the angular command.
+    pub tremor_deg_per_s: f64,
+    /// Tremor frequency range (a frequency is drawn per run).
+    pub tremor_hz: [f64; 2],
+    /// Time to switch the joystick between translation and rotation mode.
+    pub mode_switch_secs: f64,
+    /// The operator starts correcting the neck position when it is this far off the cup centre
+    /// while water is about to flow, and stops when it is within a third of it (or gives up
+    /// after 1.5 s without progress).
+    pub correction_threshold_m: f64,
+}
+
+impl Default for PouringConfig {
+    fn default() -> Self {
+        Self {
+            tick_period_secs: 0.02,
+            cup_m: [0.6, 0.0, 0.0],
+            bottle_start_m: [0.15, -0.32, 0.15],
+            bottle_content_l: 0.5,
+            target_l: 0.2,
+            operator_speed_m_per_s: 0.12,
+            operator_tilt_deg_per_s: 30.0,
+            noise_m_per_s: 0.02,
+            noise_deg_per_s: 6.0,
+            tremor_m_per_s: 0.02,
+            tremor_deg_per_s: 4.0,
+            tremor_hz: [8.0, 12.0],
+            mode_switch_secs: 0.5,
+            correction_threshold_m: 0.025,
+        }
+    }
+}
+
+/// One joystick command: linear (m/s) and angular (rad/s) velocity.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OperatorCommand {
+    /// Linear velocity.
+    pub linear_m_per_s: Vector3<f64>,
+    /// Angular velocity.
+    pub angular_rad_per_s: Vector3<f64>,
+}
+
+/// The joystick mode: a 3-axis joystick moves either the position or the orientation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JoystickMode {
+    /// The three axes translate.
+    Translate,
+    /// The three axes rotate.
+    Rotate,
+}
+
+/// The pouring cell's world.
+#[derive(Clone, Debug)]
+pub struct PouringCell {
+    config: PouringConfig,
+    rng: SimRng,
+    step_index: u64,
+    world_from_bottle: Isometry3<f64>,
+    command: OperatorCommand,
+    mode: JoystickMode,
+    switching_until_secs: f64,
+    correcting: Option<(f64, f64)>,
+    give_up_until_secs: f64,
+    reached_cup: bool,
+    mode_switches: u32,
+    tremor_phase: [f64; 6],
+    tremor_hz: f64,
+    bottle_l: f64,
+    poured_l: f64,
+    spilled_l: f64,
+    path_m: f64,
+    max_tilt_deg: f64,
+    trail: Vec<Point3<f64>>,
+    finished: bool,
+    events: Vec<CellEvent>,
+}
+
+impl PouringCell {
+    fn now(&self) -> f64 {
+        self.step_index as f64 * self.config.tick_period_secs
+    }
+
+    /// The cup's rim centre, l_c.
+    pub fn cup_rim(&self) -> Point3<f64> {
+        Point3::new(self.config.cup_m[0], self.config.cup_m[1], self.config.cup_m[2] + CUP_HEIGHT_M)
+    }
+
+    fn cup_base(&self) -> Point3<f64> {
+        Point3::from(self.config.cup_m)
+    }
+
+    /// The bottle's base, l_b.
+    pub fn bottle_base(&self) -> Point3<f64> {
+        Point3::from(self.world_from_bottle.translation.vector)
+    }
+
+    /// The bottle's neck (mouth).
+    pub fn bottle_neck(&self) -> Point3<f64> {
+        self.world_from_bottle * Point3::new(0.0, 0.0, BOTTLE_HEIGHT_M)
+    }
+
+    fn grasp_point(&self) -> Point3<f64> {
+        self.world_from_bottle * Point3::new(0.0, 0.0, GRASP_HEIGHT_M)
+    }
+
+    /// Degrees between the bottle's axis and the vertical.
+    pub fn tilt_deg(&self) -> f64 {
+        let axis = self.world_from_bottle.rotation * Vector3::z();
+        axis.z.clamp(-1.0, 1.0).acos().to_degrees()
+    }
+
+    /// The rotation axis of eq 6.18 (corrected: normalised), `r = (l_c − p_c) × (l_b − p_c)`
+    /// with the cup's base l_c and pouring point (rim) p_c and the bottle's base l_b.
+    pub fn pour_axis(&self) -> Option<Unit<Vector3<f64>>> {
+        let rim = self.cup_rim();
+        let l1 = self.cup_base() - rim;
+        let l2 = self.bottle_base() - rim;
+        Unit::try_new(l1.cross(&l2), 1e-9)
+    }
+
+    /// The operator: bring the bottle next to the cup, then tilt until the target is poured,
+    /// correcting the neck position when it drifts off the cup. A 3-axis joystick either
+    /// translates or rotates; switching modes takes `mode_switch_secs`, during which nothing moves
+    /// (the usual limit of assistive teleoperation that shared control addresses).
+    fn operate(&mut self) {
+        let t = self.now();
+        let rim = self.cup_rim();
+        let base = self.bottle_base();
+        let neck = self.bottle_neck();
+        let neck_error = Vector3::new(rim.x - neck.x, rim.y - neck.y, 0.0);
+        let mut linear = Vector3::zeros();
+        let mut tilt_rate = 0.0;
+        let mut wanted = self.mode;
+        if !self.finished {
+            self.reached_cup |= (base - rim).norm() <= 0.2;
+            if self.reached_cup {
+                let threshold = self.config.correction_threshold_m;
+                let error = neck_error.norm();
+                let about_to_pour = self.tilt_deg() >= self.critical_tilt_deg() - 5.0;
+                self.correcting = match self.correcting {
+                    None if about_to_pour && error > threshold && t >= self.give_up_until_secs => Some((t, error)),
+                    Some(_) if error < threshold / 3.0 => None,
+                    Some((since, start_error)) if t - since > 1.5 && error > 0.8 * start_error => {
+                        self.give_up_until_secs = t + 3.0;
+                        None
+                    }
+                    other => other,
+                };
+                if self.correcting.is_some() {
+                    linear = neck_error * 2.0;
+                    wanted = JoystickMode::Translate;
+                } else {
+                    tilt_rate = self.config.operator_tilt_deg_per_s.to_radians() * if self.tilt_deg() > 100.0 { 0.3 } else { 1.0 };
+                    wanted = JoystickMode::Rotate;
+                }
+            } else {
+                let away = Vector3::new(base.x - rim.x, base.y - rim.y, 0.0).try_normalize(1e-9).unwrap_or_else(Vector3::x);
+                let goal = Point3::new(rim.x + 0.18 * away.x, rim.y + 0.18 * away.y, rim.z + 0.05);
+                let error = goal - base;
+                linear = error.try_normalize(1e-9).unwrap_or_default() * (1.5 * error.norm()).min(self.config.operator_speed_m_per_s);
+                wanted = JoystickMode::Translate;
+            }
+        }
+        if wanted != self.mode {
+            self.mode = wanted;
+            self.mode_switches += 1;
+            self.switching_until_secs = t + self.config.mode_switch_secs;
+        }
+        let axis = self.pour_axis().map_or_else(Vector3::y, Unit::into_inner);
+        let mut angular = axis * tilt_rate;
+        for i in 0..3 {
+            let tremor = (std::f64::consts::TAU * self.tremor_hz * t + self.tremor_phase[i]).sin();
+            linear[i] += self.rng.normal(0.0, self.config.noise_m_per_s) + self.config.tremor_m_per_s * tremor;
+            let tremor = (std::f64::consts::TAU * self.tremor_hz * t + self.tremor_phase[i + 3]).sin();
+            angular[i] += (self.rng.normal(0.0, self.config.noise_deg_per_s) + self.config.tremor_deg_per_s * tremor).to_radians();
+        }
+        self.command = if t < self.switching_until_secs || self.finished {
+            OperatorCommand::default()
+        } else if self.mode == JoystickMode::Translate {
+            OperatorCommand { linear_m_per_s: linear, angular_rad_per_s: Vector3::zeros() }
+        } else {
+            OperatorCommand { linear_m_per_s: Vector3::zeros(), angular_rad_per_s: angular }
+        };
+    }
+
+    fn set_bottle(&mut self, pose: Isometry3<f64>) {
+        let before = self.bottle_base();
+        self.world_from_bottle = pose;
+        self.path_m += (self.bottle_base() - before).norm();
+    }
+
+    /// Rotates the bottle by `angle` around `axis` through `pivot` (eq 6.19, Rodrigues).
+    fn rotate_bottle(&mut self, pivot: Point3<f64>, axis: &Unit<Vector3<f64>>, angle: f64) {
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_axis_angle(axis, angle));
+        let about_pivot = Translation3::from(pivot.coords) * rotation * Translation3::from(-pivot.coords);
+        let mut pose = about_pivot * self.world_from_bottle;
+        // Never beyond 150° (the bottle would point at the ceiling of the cup).
+        let axis_now = pose.rotation * Vector3::z();
+        if axis_now.z.clamp(-1.0, 1.0).acos().to_degrees() > 150.0 || axis_now.z.acos().is_nan() {
+            pose = self.world_from_bottle;
+        }
+        self.set_bottle(pose);
+    }
+
+    /// The tilt at which water reaches the neck: 60° for a full bottle, 110° for an empty one.
+    fn critical_tilt_deg(&self) -> f64 {
+        110.0 - 50.0 * self.bottle_l / self.config.bottle_content_l.max(1e-9)
+    }
+
+    fn pour(&mut self) {
+        let dt = self.config.tick_period_secs;
+        let critical_deg = self.critical_tilt_deg();
+        let flow = (0.004 * (self.tilt_deg() - critical_deg)).clamp(0.0, 0.08) * dt;
+        let flow = flow.min(self.bottle_l);
+        if flow <= 0.0 {
+            return;
+        }
+        self.bottle_l -= flow;
+        let neck = self.bottle_neck();
+        let rim = self.cup_rim();
+        let over_cup = (neck.xy() - rim.xy()).norm() < CUP_RADIUS_M - 0.005 && neck.z > rim.z;
+        if over_cup {
+            self.poured_l += flow;
+        } else {
+            self.spilled_l += flow;
+        }
+    }
+
+    fn perceive(&self, kb: &mut KnowledgeBase) {
+        kb.set_pose("pose", &["bottle"], crate::geometry::translation_pose(self.bottle_base()));
+        let _ = kb.set_fluent("tilt", &["bottle"], self.tilt_deg());
+        let _ = kb.set_fluent("poured", &["cup"], self.poured_l);
+    }
+}
+
+impl Cell for PouringCell {
+    type Config = PouringConfig;
+
+    fn info() -> CellInfo {
+        CellInfo {
+            name: "pouring",
+            title: "Pouring teleoperation with a PHAST shared-control tree",
+            thesis: "§6.4.7, Fig 6.13",
+            default_max_ticks: 3_000,
+        }
+    }
+
+    fn new(config: &PouringConfig, seed: u64) -> Result<(Self, KnowledgeBase), CellError> {
+        if !(config.tick_period_secs > 0.0 && config.bottle_content_l > 0.0 && config.target_l > 0.0) {
+            return Err(CellError::Config { cell: "pouring".into(), message: "tick period, content and target must be positive".into() });
+        }
+        let mut rng = SimRng::new(seed, "pouring/operator");
+        let tremor_phase = std::array::from_fn(|_| rng.uniform(0.0, std::f64::consts::TAU));
+        let tremor_hz = rng.in_range(config.tremor_hz);
+        let mut kb = KnowledgeBase::new();
+        kb.add_object("bottle", None)?;
+        kb.add_object("cup", None)?;
+        let world = Self {
+            config: config.clone(),
+            rng,
+            step_index: 0,
+            world_from_bottle: crate::geometry::translation_pose(Point3::from(config.bottle_start_m)),
+            command: OperatorCommand::default(),
+            mode: JoystickMode::Translate,
+            switching_until_secs: 0.0,
+            correcting: None,
+            give_up_until_secs: 0.0,
+            reached_cup: false,
+            mode_switches: 0,
+            tremor_phase,
+            tremor_hz,
+            bottle_l: config.bottle_content_l,
+            poured_l: 0.0,
+            spilled_l: 0.0,
+            path_m: 0.0,
+            max_tilt_deg: 0.0,
+            trail: Vec::new(),
+            finished: false,
+            events: Vec::new(),
+        };
+        kb.set_pose("pose", &["cup"], crate::geometry::translation_pose(world.cup_rim()));
+        world.perceive(&mut kb);
+        Ok((world, kb))
+    }
+
+    fn registry() -> BehaviorRegistry<Self> {
+        let mut registry = BehaviorRegistry::new();
+        registry.register_shared_control("direct", |_| Ok(Box::new(Direct) as Box<dyn SharedControlFunction<Self>>));
+        registry.register_shared_control("project_to", |call| match call.args.as_slice() {
+            [target] if target == "cup" => Ok(Box::new(ProjectTo) as Box<dyn SharedControlFunction<Self>>),
+            _ => Err("project_to takes the target object: `cup`".to_owned()),
+        });
+        registry.register_shared_control("rotate_around", |call| match call.args.as_slice() {
+            [point] if point == "base" => Ok(Box::new(RotateAround { neck: false }) as Box<dyn SharedControlFunction<Self>>),
+            [point] if point == "neck" => Ok(Box::new(RotateAround { neck: true }) as Box<dyn SharedControlFunction<Self>>),
+            _ => Err("rotate_around takes the pivot on the bottle: `base` or `neck`".to_owned()),
+        });
+        registry
+    }
+
+    fn reference_tree() -> Result<TreeDocument, CellError> {
+        load_reference_tree("pouring", include_str!("../../../assets/trees/cells/pouring_phast.json"))
+    }
+
+    fn tick_period_secs(&self) -> f64 {
+        self.config.tick_period_secs
+    }
+
+    fn sim_time_secs(&self) -> f64 {
+        self.now()
+    }
+
+    fn step(&mut self, kb: &mut KnowledgeBase) {
+        self.step_index += 1;
+        self.pour();
+        self.max_tilt_deg = self.max_tilt_deg.max(self.tilt_deg());
+        if !self.finished && (self.poured_l >= self.config.target_l || self.bottle_l <= 1e-9) {
+            self.finished = true;
+            self.events.push(CellEvent {
+                sim_time_secs: self.now(),
+                level: EventLevel::Info,
+                message: format!("poured {:.3} l", self.poured_l),
+            });
+        }
+        if self.step_index.is_multiple_of(5) {
+            self.trail.push(self.bottle_neck());
+        }
+        self.operate();
+        self.perceive(kb);
+    }
+
+    fn is_done(&self, _kb: &KnowledgeBase) -> bool {
+        self.finished
+    }
+
+    fn metrics(&self) -> Vec<Metric> {
+        vec![
+            Metric::new("poured_l", self.poured_l),
+            Metric::new("spilled_l", self.spilled_l),
+            Metric::new("bottle_path_m", self.path_m),
+            Metric::new("max_tilt_deg", self.max_tilt_deg),
+            Metric::new("mode_switches", f64::from(self.mode_switches)),
+            Metric::new("time_s", self.now()),
+        ]
+    }
+
+    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
+        out.append(&mut self.events);
+    }
+
+    fn static_scene(&self, scene: &mut Scene) {
+        scene.add_box("static/table", Point3::new(0.4, -0.1, -0.01), Vector3::new(0.45, 0.4, 0.01), colors::WOOD);
+        let base = self.cup_base();
+        scene.add_box(
+            "static/cup",
+            Point3::new(base.x, base.y, base.z + CUP_HEIGHT_M / 2.0),
+            Vector3::new(CUP_RADIUS_M, CUP_RADIUS_M, CUP_HEIGHT_M / 2.0),
+            colors::BELT_WHITE,
+        );
+    }
+
+    fn scene(&self, scene: &mut Scene) {
+        let world_from_tcp = Isometry3::from_parts(Translation3::from(self.grasp_point().coords), self.world_from_bottle.rotation);
+        scene.world_from_tcp = Some(world_from_tcp);
+        let center = self.world_from_bottle * Point3::new(0.0, 0.0, BOTTLE_HEIGHT_M / 2.0);
+        let pose = Isometry3::from_parts(Translation3::from(center.coords), self.world_from_bottle.rotation);
+        scene.add_oriented_box(
+            "objects/bottle",
+            &pose,
+            Vector3::new(BOTTLE_RADIUS_M, BOTTLE_RADIUS_M, BOTTLE_HEIGHT_M / 2.0),
+            colors::GREEN,
+            Some("bottle".into()),
+        );
+        let fill_height = CUP_HEIGHT_M * (self.poured_l / 0.3).min(1.0);
+        if fill_height > 0.0 {
+            let base = self.cup_base();
+            scene.add_box(
+                "objects/water",
+                Point3::new(base.x, base.y, base.z + fill_height / 2.0),
+                Vector3::new(CUP_RADIUS_M * 0.95, CUP_RADIUS_M * 0.95, fill_height / 2.0),
+                colors::WATER,
+            );
+        }
+        scene.add_point("objects/neck", self.bottle_neck(), 0.01, colors::RED, Some("neck".into()));
+        if self.trail.len() > 1 {
+            scene.add_line("objects/neck_trail", self.trail.clone(), 0.002, colors::RED);
+        }
+        scene.add_line(
+            "human/joystick_command",
+            vec![self.grasp_point(), self.grasp_point() + self.command.linear_m_per_s],
+            0.004,
+            colors::HUMAN,
+        );
+        scene.add_signal("tilt_deg", self.tilt_deg());
+        scene.add_signal("distance_to_cup_m", (self.bottle_base() - self.cup_rim()).norm());
+        scene.add_signal("poured_l", self.poured_l);
+        scene.add_signal("spilled_l", self.spilled_l);
+    }
+}
+
+/// Eq 6.17 (corrected): the new bottle location is the old one plus the projection of the
+/// commanded displacement on the unit direction towards the cup.
+pub fn project_on_line(bottle: Point3<f64>, commanded: Point3<f64>, cup: Point3<f64>) -> Point3<f64> {
+    let Some(direction) = (cup - bottle).try_normalize(1e-12) else { return bottle };
+    bottle + direction * (commanded - bottle).dot(&direction)
+}
+
+/// SCAN `direct`: the identity input mapping 𝓘 (Alg 11, p₀): translate by the linear command,
+/// rotate by the angular command around the grasp point.
+struct Direct;
+
+impl SharedControlFunction<PouringCell> for Direct {
+    fn apply(&mut self, ctx: &mut LeafContext<'_, PouringCell>) {
+        let world = &mut *ctx.world;
+        let dt = world.config.tick_period_secs;
+        let command = world.command;
+        let grasp = world.grasp_point();
+        if let Some(axis) = Unit::try_new(command.angular_rad_per_s, 1e-12) {
+            world.rotate_bottle(grasp, &axis, command.angular_rad_per_s.norm() * dt);
+        }
+        let pose = Translation3::from(command.linear_m_per_s * dt) * world.world_from_bottle;
+        world.set_bottle(pose);
+    }
+}
+
+/// SCAN `project_to(cup)`: eq 6.17 (corrected).
+struct ProjectTo;
+
+impl SharedControlFunction<PouringCell> for ProjectTo {
+    fn apply(&mut self, ctx: &mut LeafContext<'_, PouringCell>) {
+        let world = &mut *ctx.world;
+        let dt = world.config.tick_period_secs;
+        let base = world.bottle_base();
+        let commanded = base + world.command.linear_m_per_s * dt;
+        let next = project_on_line(base, commanded, world.cup_rim());
+        let pose = Translation3::from(next - base) * world.world_from_bottle;
+        world.set_bottle(pose);
+    }
+}
+
+/// SCAN `rotate_around(base|neck)`: eq 6.18/6.19 (corrected); the angle is the operator's
+/// angular command along the axis r, so pushing the other way tilts back.
+struct RotateAround {
+    neck: bool,
+}
+
+impl SharedControlFunction<PouringCell> for RotateAround {
+    fn apply(&mut self, ctx: &mut LeafContext<'_, PouringCell>) {
+        let world = &mut *ctx.world;
+        let dt = world.config.tick_period_secs;
+        let Some(axis) = world.pour_axis() else { return };
+        let angle = world.command.angular_rad_per_s.dot(&axis) * dt;
+        let pivot = if self.neck { world.bottle_neck() } else { world.bottle_base() };
+        world.rotate_bottle(pivot, &axis, angle);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn eq_6_17_projects_on_the_unit_direction() {
+        let bottle = Point3::new(0.0, 0.0, 0.0);
+        let cup = Point3::new(0.5, 0.0, 0.0);
+        let commanded = Point3::new(0.01, 0.02, 0.0);
+        let projected = project_on_line(bottle, commanded, cup);
+        assert!((projected - Point3::new(0.01, 0.0, 0.0)).norm() < 1e-12, "{projected}");
+        // The printed form l_b + (lᵘ_b · ‖L‖)·‖L‖ scales by the squared length of L: with
+        // ‖L‖ = 0.5 it would move by 0.25 of the along-line command — not the operator's input.
+        let printed_step = (commanded - bottle).dot(&(cup - bottle)) * (cup - bottle).norm();
+        assert!((printed_step - projected.x).abs() > 1e-3);
+    }
+
+    #[test]
+    #[allow(clippy::many_single_char_names)]
+    fn eq_6_19_is_rodrigues_with_a_normalised_axis() {
+        let raw = Vector3::new(1.0, 2.0, 3.0);
+        let axis = Unit::new_normalize(raw);
+        let theta: f64 = 0.7;
+        let rotation = Rotation3::from_axis_angle(&axis, theta);
+        let (x, y, z) = (axis.x, axis.y, axis.z);
+        let (c, s) = (theta.cos(), theta.sin());
+        // Entry (2,3), 1-based: yz(1−c) − xs (the printed yz(1−c) − zs is not a rotation).
+        assert!((rotation[(1, 2)] - (y * z * (1.0 - c) - x * s)).abs() < 1e-12);
+        assert!((rotation[(1, 2)] - (y * z * (1.0 - c) - z * s)).abs() > 1e-3);
+        // The unnormalised axis in the printed matrix is not orthogonal.
+        let (x, y, z) = (raw.x, raw.y, raw.z);
+        let printed_00 = c + x * x * (1.0 - c);
+        let printed_10 = x * y * (1.0 - c) + z * s;
+        let printed_20 = x * z * (1.0 - c) - y * s;
+        assert!((printed_00 * printed_00 + printed_10 * printed_10 + printed_20 * printed_20 - 1.0).abs() > 1e-2);
+    }
+
+    #[test]
+    fn rotating_around_the_neck_keeps_the_mouth_in_place() {
+        let (mut world, _) = PouringCell::new(&PouringConfig::default(), 1).unwrap();
+        let neck = world.bottle_neck();
+        let axis = Unit::new_normalize(Vector3::y());
+        world.rotate_bottle(neck, &axis, 0.5);
+        assert!((world.bottle_neck() - neck).norm() < 1e-12);
+        assert!((world.tilt_deg() - 0.5_f64.to_degrees()).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,38 @@
+//! # Umbra cells
+//!
+//! Deterministic simulations of the thesis's robot work cells, for running behavior trees
+//! against something that moves before trusting them on a robot:
+//!
+//! | cell | thesis | what it simulates |
+//! |---|---|---|
+//! | `conveyor` | §2.3.1, Fig 2.3–2.5 | cubes on a belt, a delta robot placing them in a 9×9 grid |
+//! | `nut_bolt` | §4.3.2, Fig 4.9–4.12 | nut-and-bolt assembly with CBF safety nodes and injected faults |
+//! | `lamp` | §6.2.5, Fig 6.2, Table 6.1 | desk-lamp parts P1–P4 picked from l1–l4 (movable at run time) |
+//! | `screwing` | §6.3.5, Fig 6.8, Table 6.2 | a human placing screws, the robot fastening them (HAN, PAUSED) |
+//! | `pouring` | §6.4.7, Fig 6.13 | PHAST shared-control teleoperation of pouring from a bottle |
+//! | `forging` | §5.2.1, Fig 5.2, Table 5.1 | open-die forging teleoperation; writes demonstration CSVs |
+//!
+//! A cell ([`Cell`]) is a world (ground truth: geometry with nalgebra, simulated time in fixed
+//! steps, seeded random streams) plus its behaviours; the engine's [`KnowledgeBase`] is the
+//! robot's belief, updated by the cell's perception. [`Simulation`] ticks a tree against it and
+//! produces a [`SimulationReport`] with a digest of the tick trace: the same seed gives the same
+//! digest. Safety nodes come from the [`safety::BarrierLibrary`]. With the `rerun` feature,
+//! [`rerun_stream`] streams a run to the rerun viewer.
+//!
+//! [`KnowledgeBase`]: umbra_engine::KnowledgeBase
+
+mod cell;
+pub mod cells;
+pub mod geometry;
+pub mod random;
+mod registry;
+mod runner;
+pub mod safety;
+pub mod scene;
+
+#[cfg(feature = "rerun")]
+pub mod rerun_stream;
+
+pub use cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, parse_config};
+pub use registry::{AnySimulation, CellEntry, cell_entries, find_cell};
+pub use runner::{NoObserver, NodeView, Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};

@@ -1,0 +1,110 @@
+//! The list of cells, for callers that pick one by name (the `umbra sim` command).
+
+use umbra_engine::TreeDocument;
+
+use crate::cell::{Cell, CellError, CellInfo, parse_config};
+use crate::cells::{
+    conveyor::ConveyorCell, forging::ForgingCell, lamp::LampCell, nut_bolt::NutBoltCell, pouring::PouringCell, screwing::ScrewingCell,
+};
+use crate::runner::{Observer, RunOptions, Simulation, SimulationReport, SimulationView};
+
+/// A simulation of any cell, behind a trait object.
+pub trait AnySimulation {
+    /// Runs to the end, calling `observer` after every tick.
+    fn run(&mut self, observer: &mut dyn Observer) -> Result<SimulationReport, CellError>;
+    /// Read access for observers.
+    fn view(&self) -> &dyn SimulationView;
+}
+
+impl<C: Cell> AnySimulation for Simulation<C> {
+    fn run(&mut self, observer: &mut dyn Observer) -> Result<SimulationReport, CellError> {
+        Simulation::run(self, observer)
+    }
+
+    fn view(&self) -> &dyn SimulationView {
+        self
+    }
+}
+
+type BuildFn = fn(Option<&str>, Option<TreeDocument>, RunOptions) -> Result<Box<dyn AnySimulation>, CellError>;
+
+/// One cell of the list: its facts and how to build it.
+#[derive(Clone, Copy)]
+pub struct CellEntry {
+    info: fn() -> CellInfo,
+    build: BuildFn,
+    reference_tree: fn() -> Result<TreeDocument, CellError>,
+    default_config: fn() -> String,
+}
+
+impl std::fmt::Debug for CellEntry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CellEntry").field("name", &self.info().name).finish()
+    }
+}
+
+impl CellEntry {
+    const fn of<C: Cell>() -> Self {
+        Self { info: C::info, build: build::<C>, reference_tree: C::reference_tree, default_config: default_config::<C> }
+    }
+
+    /// Name, title, thesis reference and default tick limit.
+    pub fn info(&self) -> CellInfo {
+        (self.info)()
+    }
+
+    /// Sets up a simulation. `config_json` is the cell's configuration as JSON (`None`: the
+    /// defaults); `tree` the document to run (`None`: the reference tree).
+    pub fn build(
+        &self,
+        config_json: Option<&str>,
+        tree: Option<TreeDocument>,
+        options: RunOptions,
+    ) -> Result<Box<dyn AnySimulation>, CellError> {
+        (self.build)(config_json, tree, options)
+    }
+
+    /// The cell's reference tree.
+    pub fn reference_tree(&self) -> Result<TreeDocument, CellError> {
+        (self.reference_tree)()
+    }
+
+    /// The default configuration, as pretty JSON.
+    pub fn default_config_json(&self) -> String {
+        (self.default_config)()
+    }
+}
+
+fn build<C: Cell>(config_json: Option<&str>, tree: Option<TreeDocument>, options: RunOptions) -> Result<Box<dyn AnySimulation>, CellError> {
+    let config = match config_json {
+        Some(text) => parse_config::<C>(text)?,
+        None => C::Config::default(),
+    };
+    Ok(Box::new(Simulation::<C>::new(&config, tree, options)?))
+}
+
+fn default_config<C: Cell>() -> String {
+    serde_json::to_string_pretty(&C::Config::default()).unwrap_or_default()
+}
+
+const ENTRIES: [CellEntry; 6] = [
+    CellEntry::of::<ConveyorCell>(),
+    CellEntry::of::<NutBoltCell>(),
+    CellEntry::of::<LampCell>(),
+    CellEntry::of::<ScrewingCell>(),
+    CellEntry::of::<PouringCell>(),
+    CellEntry::of::<ForgingCell>(),
+];
+
+/// All cells, in the order of the crate documentation.
+pub fn cell_entries() -> &'static [CellEntry] {
+    &ENTRIES
+}
+
+/// The cell named `name`.
+pub fn find_cell(name: &str) -> Result<&'static CellEntry, CellError> {
+    ENTRIES.iter().find(|entry| entry.info().name == name).ok_or_else(|| CellError::UnknownCell {
+        name: name.to_owned(),
+        known: ENTRIES.iter().map(|entry| entry.info().name.to_owned()).collect(),
+    })
+}

@@ -1,0 +1,444 @@
+//! Running a tree in a cell: the fixed-rate loop, the Human-Action-Node dispatcher, the
+//! incremental trace digest and the [`SimulationReport`].
+//!
+//! Each tick: the world advances one period ([`Cell::step`]: belts, humans, faults,
+//! perception → KB); Human Action Nodes paused at the previous tick whose expected effects now
+//! hold re-activate the tree ([`Executor::resume`], the dispatcher's `activate(t)` of thesis
+//! eq 6.8); then the root is ticked once against the KB and the world. A tree that finishes is ticked again from its
+//! root while the cell's task is not done ("as long as the tree is ticked, the robot will keep
+//! performing these tasks", §2.3.1), unless [`RunOptions::restart_on_finish`] is off.
+
+use serde::Serialize;
+use umbra_engine::exec::{Executor, PlanIndex, TraceHasher};
+use umbra_engine::kb::KnowledgeBase;
+use umbra_engine::logic::{CompiledFormula, parse_formula};
+use umbra_engine::{ActionModel, NodeKind, Status, TreeDocument};
+
+use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric};
+use crate::scene::Scene;
+
+/// How a run is set up.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Seed of every random stream of the cell.
+    pub seed: u64,
+    /// Stop after this many ticks (default: the cell's [`CellInfo::default_max_ticks`]).
+    pub max_ticks: Option<u64>,
+    /// Tick a finished tree again while the task is not done (default `true`).
+    pub restart_on_finish: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self { seed: 1, max_ticks: None, restart_on_finish: true }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The cell's task is done.
+    TaskComplete,
+    /// The tree finished and restarting was off.
+    TreeFinished,
+    /// The tick limit was reached first.
+    TickLimit,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SimulationReport {
+    /// The cell.
+    pub cell: String,
+    /// The executed tree.
+    pub tree: String,
+    /// The seed.
+    pub seed: u64,
+    /// Ticks executed.
+    pub ticks: u64,
+    /// Simulated seconds.
+    pub sim_time_secs: f64,
+    /// Why the run stopped.
+    pub outcome: Outcome,
+    /// The root's status at the last tick.
+    pub final_status: Option<Status>,
+    /// How often the root finished (SUCCESS or FAILURE) and was restarted or stopped.
+    pub tree_runs: u64,
+    /// How often a paused tree was re-activated because a human's effects appeared.
+    pub resumes: u64,
+    /// FNV-1a digest of the whole tick trace (equal to `umbra_engine::exec::trace_digest`).
+    pub trace_digest: u64,
+    /// Number of trace events.
+    pub trace_events: u64,
+    /// The cell's metrics at the end.
+    pub metrics: Vec<Metric>,
+    /// Warnings of the world (injected faults, missed cubes), in order.
+    pub warnings: Vec<CellEvent>,
+}
+
+impl SimulationReport {
+    /// The value of metric `name`.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics.iter().find(|metric| metric.name == name).map(|metric| metric.value)
+    }
+}
+
+/// A node instance of the running tree, for viewers.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NodeView {
+    /// The executor's instance index (tick order).
+    pub index: PlanIndex,
+    /// The parent instance.
+    pub parent: Option<PlanIndex>,
+    /// Depth below the root.
+    pub depth: usize,
+    /// Display name (label, or the kind's summary).
+    pub name: String,
+    /// The JSON type name of the node kind (`sequence`, `cbf`, …).
+    pub kind: &'static str,
+}
+
+/// Read access to a running simulation, for observers (the rerun streamer, progress bars).
+pub trait SimulationView {
+    /// The cell.
+    fn info(&self) -> CellInfo;
+    /// The executed document.
+    fn document(&self) -> &TreeDocument;
+    /// The name of the executed tree.
+    fn tree_name(&self) -> &str;
+    /// Ticks so far.
+    fn tick(&self) -> u64;
+    /// The tick limit of this run.
+    fn max_ticks(&self) -> u64;
+    /// Simulated seconds so far.
+    fn sim_time_secs(&self) -> f64;
+    /// The robot's knowledge base.
+    fn kb(&self) -> &KnowledgeBase;
+    /// The node instances, in tick order.
+    fn nodes(&self) -> &[NodeView];
+    /// Last status of instance `index` and the tick at which it was last ticked (0 = never).
+    fn node_status(&self, index: PlanIndex) -> (Option<Status>, u64);
+    /// The last h(x) of a CBF instance (`None` for other nodes, NaN before its first tick).
+    fn barrier_value(&self, index: PlanIndex) -> Option<f64>;
+    /// The cell's metrics now.
+    fn metrics(&self) -> Vec<Metric>;
+    /// The world's events of the last tick.
+    fn events(&self) -> &[CellEvent];
+    /// The unchanging part of the scene.
+    fn static_scene(&self, scene: &mut Scene);
+    /// The changing part of the scene.
+    fn scene(&self, scene: &mut Scene);
+}
+
+/// Watches a running simulation.
+pub trait Observer {
+    /// Called once before the first tick.
+    fn start(&mut self, view: &dyn SimulationView) -> Result<(), CellError> {
+        let _ = view;
+        Ok(())
+    }
+
+    /// Called after every tick.
+    fn tick(&mut self, view: &dyn SimulationView) -> Result<(), CellError>;
+
+    /// Called once after the last tick.
+    fn finish(&mut self, view: &dyn SimulationView, report: &SimulationReport) -> Result<(), CellError> {
+        let _ = (view, report);
+        Ok(())
+    }
+}
+
+/// An observer that does nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn tick(&mut self, _view: &dyn SimulationView) -> Result<(), CellError> {
+        Ok(())
+    }
+}
+
+/// A running simulation of cell `C`.
+pub struct Simulation<C: Cell> {
+    world: C,
+    kb: KnowledgeBase,
+    executor: Executor<C>,
+    document: TreeDocument,
+    tree_name: String,
+    nodes: Vec<NodeView>,
+    human_actions: Vec<(PlanIndex, CompiledFormula)>,
+    options: RunOptions,
+    max_ticks: u64,
+    events: Vec<CellEvent>,
+    warnings: Vec<CellEvent>,
+    hasher: TraceHasher,
+    trace_events: u64,
+    last_status: Option<Status>,
+    tree_runs: u64,
+    resumes: u64,
+    outcome: Option<Outcome>,
+}
+
+impl<C: Cell> Simulation<C> {
+    /// Sets up cell `C` with `config` and runs `tree` (default: the cell's reference tree).
+    pub fn new(config: &C::Config, tree: Option<TreeDocument>, options: RunOptions) -> Result<Self, CellError> {
+        let (world, mut kb) = C::new(config, options.seed)?;
+        let document = match tree {
+            Some(document) => document,
+            None => C::reference_tree()?,
+        };
+        let registry = C::registry();
+        let mut executor = Executor::new(&document, &registry, &mut kb)?;
+        executor.record_trace();
+        let tree_name = document.main_tree_name().unwrap_or_default().to_owned();
+        let nodes = node_views(&executor, &document);
+        let human_actions = human_action_watches(&world, &executor, &document, &mut kb)?;
+        let max_ticks = options.max_ticks.unwrap_or(C::info().default_max_ticks);
+        Ok(Self {
+            world,
+            kb,
+            executor,
+            document,
+            tree_name,
+            nodes,
+            human_actions,
+            options,
+            max_ticks,
+            events: Vec::new(),
+            warnings: Vec::new(),
+            hasher: TraceHasher::new(),
+            trace_events: 0,
+            last_status: None,
+            tree_runs: 0,
+            resumes: 0,
+            outcome: None,
+        })
+    }
+
+    /// The world (ground truth).
+    pub fn world(&self) -> &C {
+        &self.world
+    }
+
+    /// Mutable access to the world between ticks (e.g. to move a part at run time).
+    pub fn world_mut(&mut self) -> &mut C {
+        &mut self.world
+    }
+
+    /// The robot's knowledge base.
+    pub fn knowledge_base(&self) -> &KnowledgeBase {
+        &self.kb
+    }
+
+    /// The executor.
+    pub fn executor(&self) -> &Executor<C> {
+        &self.executor
+    }
+
+    /// Why the run stopped, once it has.
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+
+    /// Advances one tick; returns the outcome once the run is over (then does nothing).
+    pub fn step(&mut self) -> Option<Outcome> {
+        if self.outcome.is_some() {
+            return self.outcome;
+        }
+        self.world.step(&mut self.kb);
+        self.events.clear();
+        self.world.drain_events(&mut self.events);
+        self.warnings.extend(self.events.iter().filter(|event| event.level == EventLevel::Warning).cloned());
+        self.dispatch_human_actions();
+        let status = self.executor.tick(&mut self.kb, &mut self.world);
+        for event in self.executor.take_trace() {
+            self.hasher.push(&event);
+            self.trace_events += 1;
+        }
+        self.last_status = Some(status);
+        if status.is_finished() {
+            self.tree_runs += 1;
+        }
+        self.outcome = if self.world.is_done(&self.kb) {
+            Some(Outcome::TaskComplete)
+        } else if status.is_finished() && !self.options.restart_on_finish {
+            Some(Outcome::TreeFinished)
+        } else if self.executor.tick_count() >= self.max_ticks {
+            Some(Outcome::TickLimit)
+        } else {
+            None
+        };
+        self.outcome
+    }
+
+    /// Runs to the end, calling `observer` after every tick.
+    pub fn run(&mut self, observer: &mut dyn Observer) -> Result<SimulationReport, CellError> {
+        observer.start(self)?;
+        while self.outcome.is_none() {
+            self.step();
+            observer.tick(self)?;
+        }
+        let report = self.report();
+        observer.finish(self, &report)?;
+        Ok(report)
+    }
+
+    /// The report of the run so far.
+    pub fn report(&self) -> SimulationReport {
+        SimulationReport {
+            cell: C::info().name.to_owned(),
+            tree: self.tree_name.clone(),
+            seed: self.options.seed,
+            ticks: self.executor.tick_count(),
+            sim_time_secs: self.world.sim_time_secs(),
+            outcome: self.outcome.unwrap_or(Outcome::TickLimit),
+            final_status: self.last_status,
+            tree_runs: self.tree_runs,
+            resumes: self.resumes,
+            trace_digest: self.hasher.digest(),
+            trace_events: self.trace_events,
+            metrics: self.world.metrics(),
+            warnings: self.warnings.clone(),
+        }
+    }
+
+    /// Eq 6.8: when a Human Action Node that was PAUSED at the last tick sees its expected
+    /// effects hold (all add effects true, no delete effect true), the tree is re-activated.
+    fn dispatch_human_actions(&mut self) {
+        let mut activate = false;
+        for (index, expectation) in &mut self.human_actions {
+            let paused = self.executor.instance(*index).is_some_and(|instance| instance.status == Some(Status::Paused));
+            if paused && expectation.evaluate(&self.kb) {
+                activate = true;
+            }
+        }
+        if activate {
+            self.executor.resume();
+            self.resumes += 1;
+        }
+    }
+}
+
+impl<C: Cell> SimulationView for Simulation<C> {
+    fn info(&self) -> CellInfo {
+        C::info()
+    }
+
+    fn document(&self) -> &TreeDocument {
+        &self.document
+    }
+
+    fn tree_name(&self) -> &str {
+        &self.tree_name
+    }
+
+    fn tick(&self) -> u64 {
+        self.executor.tick_count()
+    }
+
+    fn max_ticks(&self) -> u64 {
+        self.max_ticks
+    }
+
+    fn sim_time_secs(&self) -> f64 {
+        self.world.sim_time_secs()
+    }
+
+    fn kb(&self) -> &KnowledgeBase {
+        &self.kb
+    }
+
+    fn nodes(&self) -> &[NodeView] {
+        &self.nodes
+    }
+
+    fn node_status(&self, index: PlanIndex) -> (Option<Status>, u64) {
+        self.executor.instance(index).map_or((None, 0), |instance| (instance.status, instance.ticked_at))
+    }
+
+    fn barrier_value(&self, index: PlanIndex) -> Option<f64> {
+        self.executor.barrier_value(index)
+    }
+
+    fn metrics(&self) -> Vec<Metric> {
+        self.world.metrics()
+    }
+
+    fn events(&self) -> &[CellEvent] {
+        &self.events
+    }
+
+    fn static_scene(&self, scene: &mut Scene) {
+        self.world.static_scene(scene);
+    }
+
+    fn scene(&self, scene: &mut Scene) {
+        self.world.scene(scene);
+    }
+}
+
+fn node_views<C: Cell>(executor: &Executor<C>, document: &TreeDocument) -> Vec<NodeView> {
+    let mut views: Vec<NodeView> = Vec::with_capacity(executor.instance_count());
+    for instance in executor.instances() {
+        let node = document.tree(instance.tree).and_then(|tree| tree.get(instance.node));
+        let depth = instance.parent.and_then(|parent| views.get(parent as usize)).map_or(0, |parent| parent.depth + 1);
+        views.push(NodeView {
+            index: instance.index,
+            parent: instance.parent,
+            depth,
+            name: node.map_or_else(|| format!("{}", instance.node), umbra_engine::Node::display_name),
+            kind: node.map_or("unknown", |node| node.kind.type_name()),
+        });
+    }
+    views
+}
+
+/// The expected effects of every Human Action Node instance, compiled against the KB.
+fn human_action_watches<C: Cell>(
+    world: &C,
+    executor: &Executor<C>,
+    document: &TreeDocument,
+    kb: &mut KnowledgeBase,
+) -> Result<Vec<(PlanIndex, CompiledFormula)>, CellError> {
+    let mut watches = Vec::new();
+    for instance in executor.instances() {
+        let Some(node) = document.tree(instance.tree).and_then(|tree| tree.get(instance.node)) else { continue };
+        let NodeKind::HumanAction(call) = &node.kind else { continue };
+        let Some(model) = node.model.clone().or_else(|| world.human_action_model(call)) else { continue };
+        let Some(text) = expectation_formula(&model) else { continue };
+        let compiled = parse_formula(&text).and_then(|formula| CompiledFormula::compile(&formula, &text, kb)).map_err(|error| {
+            CellError::Compile(umbra_engine::exec::CompileError {
+                problems: vec![umbra_engine::exec::CompileProblem {
+                    tree: instance.tree.to_owned(),
+                    node: Some(instance.node),
+                    message: format!("human action `{}`: its effects cannot be checked: {error}", call.name),
+                }],
+            })
+        })?;
+        watches.push((instance.index, compiled));
+    }
+    Ok(watches)
+}
+
+/// `(and add… (not del…))` of a model, `None` if it has no effects.
+pub(crate) fn expectation_formula(model: &ActionModel) -> Option<String> {
+    if model.add.is_empty() && model.del.is_empty() {
+        return None;
+    }
+    let mut parts: Vec<String> = model.add.iter().map(ToString::to_string).collect();
+    parts.extend(model.del.iter().map(|atom| format!("(not {atom})")));
+    Some(format!("(and {})", parts.join(" ")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expectations_require_adds_and_forbid_deletes() {
+        let model = ActionModel::parse(&[], &["(in-place s1)"], &["(free)"]).unwrap_or_default();
+        assert_eq!(expectation_formula(&model).as_deref(), Some("(and (in-place s1) (not (free)))"));
+        assert_eq!(expectation_formula(&ActionModel::default()), None);
+    }
+}

@@ -1,0 +1,80 @@
+//! Every cell runs its reference tree to completion, and runs are deterministic: the same
+//! seed gives the same tick-trace digest and metrics, another seed a different run.
+#![allow(clippy::unwrap_used)]
+// Metrics that are counts are integral f64 values: exact comparison is meant.
+#![allow(clippy::float_cmp)]
+
+use umbra_cells::{NoObserver, Outcome, RunOptions, SimulationReport, cell_entries, find_cell};
+
+fn run(name: &str, seed: u64) -> SimulationReport {
+    let entry = find_cell(name).unwrap();
+    let mut simulation = entry.build(None, None, RunOptions { seed, ..RunOptions::default() }).unwrap();
+    simulation.run(&mut NoObserver).unwrap()
+}
+
+#[test]
+fn the_cell_list_has_the_six_cells() {
+    let names: Vec<&str> = cell_entries().iter().map(|entry| entry.info().name).collect();
+    assert_eq!(names, ["conveyor", "nut_bolt", "lamp", "screwing", "pouring", "forging"]);
+    assert!(find_cell("welding").unwrap_err().to_string().contains("the cells are: conveyor, nut_bolt"));
+}
+
+#[test]
+fn every_reference_tree_runs_to_completion() {
+    for entry in cell_entries() {
+        let name = entry.info().name;
+        let report = run(name, 1);
+        assert_eq!(report.outcome, Outcome::TaskComplete, "{name}: {report:#?}");
+        assert!(report.ticks > 10, "{name}");
+        assert!(report.trace_events >= report.ticks, "{name}");
+    }
+}
+
+#[test]
+fn same_seed_same_trace_other_seed_other_trace() {
+    for entry in cell_entries() {
+        let name = entry.info().name;
+        let (a, b, c) = (run(name, 7), run(name, 7), run(name, 8));
+        assert_eq!(a.trace_digest, b.trace_digest, "{name}");
+        assert_eq!(a.metrics, b.metrics, "{name}");
+        assert_eq!(a.ticks, b.ticks, "{name}");
+        assert_ne!(a.trace_digest, c.trace_digest, "{name}: seeds 7 and 8 gave the same trace");
+    }
+}
+
+#[test]
+fn default_configurations_round_trip_and_typos_are_errors() {
+    for entry in cell_entries() {
+        let text = entry.default_config_json();
+        assert!(
+            entry.build(Some(&text), None, RunOptions { max_ticks: Some(5), ..RunOptions::default() }).is_ok(),
+            "{}",
+            entry.info().name
+        );
+    }
+    let error = find_cell("conveyor").unwrap().build(Some("{\"cube_cont\": 3}"), None, RunOptions::default()).err().unwrap();
+    let message = error.to_string();
+    assert!(message.contains("cube_cont") && message.contains("line 1"), "{message}");
+}
+
+#[test]
+fn a_tree_with_unknown_behaviours_is_reported_not_run() {
+    let tree = umbra_engine::tree::build::sequence([umbra_engine::tree::build::action("weld", &["seam"])]).build();
+    let document = umbra_engine::TreeDocument::single("T", tree);
+    let error = find_cell("conveyor").unwrap().build(None, Some(document), RunOptions::default()).err().unwrap();
+    assert!(error.to_string().contains("no behaviour is registered for action `weld`"), "{error}");
+}
+
+#[test]
+fn shipped_example_configurations_run_to_completion() {
+    for (cell, text) in [
+        ("nut_bolt", include_str!("../../assets/cells/nut_bolt_random_slips.json")),
+        ("conveyor", include_str!("../../assets/cells/conveyor_rush_hour.json")),
+        ("screwing", include_str!("../../assets/cells/screwing_slow_human.json")),
+    ] {
+        let mut simulation = find_cell(cell).unwrap().build(Some(text), None, RunOptions::default()).unwrap();
+        let report = simulation.run(&mut NoObserver).unwrap();
+        assert_eq!(report.outcome, Outcome::TaskComplete, "{cell}: {report:#?}");
+        assert!(!report.warnings.is_empty() || cell == "screwing", "{cell}: the faults/misses show up as warnings");
+    }
+}

@@ -1,0 +1,255 @@
+//! `umbra sim …`: run a tree in a simulated work cell and stream it to the rerun viewer.
+//!
+//! ```text
+//! umbra sim --list
+//! umbra sim conveyor --ticks 500 --save conveyor.rrd
+//! umbra sim nut_bolt --tree assets/trees/cells/nut_bolt_naive.json --spawn
+//! umbra sim pouring --connect                     # a viewer started with `rerun`
+//! umbra sim forging --demos 5 --out demos/forging # demonstration CSVs for `umbra learn`
+//! ```
+//! Without `--tree` a cell runs its reference tree (`assets/trees/cells/`). The report (ticks,
+//! outcome, metrics, trace digest) goes to stdout; a progress bar to stderr when it is a terminal.
+
+use std::fmt::Write as _;
+use std::io::{IsTerminal as _, Write as _};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result, bail};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use umbra_cells::cells::forging::{ForgingCell, generate_demonstrations};
+use umbra_cells::rerun_stream::{RerunStreamer, Sink, open};
+use umbra_cells::{CellError, Observer, RunOptions, SimulationReport, SimulationView, cell_entries, find_cell, parse_config};
+
+use crate::files::{load_tree, read_text, write_atomically};
+
+/// Arguments of `umbra sim`.
+// Command-line flags are independent switches, not a state machine.
+#[allow(clippy::struct_excessive_bools)]
+#[derive(Args)]
+pub struct SimArgs {
+    /// The cell to simulate (see `--list`).
+    #[arg(required_unless_present = "list")]
+    pub cell: Option<String>,
+    /// Print the cell names, one per line, and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// The tree to run (Umbra JSON or BehaviorTree.CPP XML); default: the cell's reference tree.
+    #[arg(long)]
+    pub tree: Option<PathBuf>,
+    /// The cell's configuration as JSON (missing fields keep their defaults; see `--print-config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print the cell's default configuration as JSON and exit.
+    #[arg(long)]
+    pub print_config: bool,
+    /// Seed of every random stream of the cell (same seed, same run).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stop after N ticks (default: the cell's limit).
+    #[arg(long, value_name = "N")]
+    pub ticks: Option<u64>,
+    /// Stop when the tree finishes instead of ticking it again.
+    #[arg(long)]
+    pub no_restart: bool,
+    /// Write the recording to this .rrd file.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub save: Option<PathBuf>,
+    /// Stream to a running viewer (default rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
+    pub connect: Option<String>,
+    /// Spawn the `rerun` viewer (must be on PATH) and stream to it.
+    #[arg(long)]
+    pub spawn: bool,
+    /// forging only: write N demonstration CSVs (seeds SEED, SEED+1, …) instead of one run.
+    #[arg(long, value_name = "N", requires = "out")]
+    pub demos: Option<usize>,
+    /// Where `--demos` writes `forging_SEED_III.csv`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Report format.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
+    pub format: ReportFormat,
+}
+
+/// How the report is printed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReportFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object.
+    Json,
+}
+
+/// Runs `umbra sim`.
+pub fn run(args: &SimArgs) -> Result<ExitCode> {
+    let mut out = std::io::stdout().lock();
+    if args.list {
+        for entry in cell_entries() {
+            writeln!(out, "{}", entry.info().name)?;
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let Some(name) = args.cell.as_deref() else { bail!("name a cell (see `umbra sim --list`)") };
+    let entry = find_cell(name)?;
+    if args.print_config {
+        writeln!(out, "{}", entry.default_config_json())?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let config_text = args.config.as_deref().map(read_text).transpose()?;
+    if let Some(count) = args.demos {
+        if name != "forging" {
+            bail!("--demos is only for the forging cell");
+        }
+        let dir = args.out.as_deref().context("--demos needs --out DIR")?;
+        let config = match &config_text {
+            Some(text) => parse_config::<ForgingCell>(text)?,
+            None => umbra_cells::cells::forging::ForgingConfig::default(),
+        };
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        for demo in generate_demonstrations(count, args.seed, &config)? {
+            let path = dir.join(format!("{}.csv", demo.name));
+            write_atomically(&path, &demo.to_csv())?;
+            writeln!(out, "{} ({} samples)", path.display(), demo.samples.len())?;
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let tree = match &args.tree {
+        Some(path) => Some(load_tree(path)?.document),
+        None => None,
+    };
+    let options = RunOptions { seed: args.seed, max_ticks: args.ticks, restart_on_finish: !args.no_restart };
+    let mut simulation = entry.build(config_text.as_deref(), tree, options)?;
+    let sinks = sinks(args)?;
+    let mut observers = Observers { streamers: Vec::new(), progress: progress_bar(simulation.view()) };
+    for sink in &sinks {
+        observers.streamers.push(RerunStreamer::new(open(sink, name, args.seed)?));
+    }
+    let started = Instant::now();
+    let report = simulation.run(&mut observers)?;
+    let wall_secs = started.elapsed().as_secs_f64();
+    if let Some(progress) = &observers.progress {
+        progress.finish_and_clear();
+    }
+    match args.format {
+        ReportFormat::Json => writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?,
+        ReportFormat::Text => write!(out, "{}", render_report(&report, wall_secs))?,
+    }
+    if let Some(path) = &args.save {
+        writeln!(out, "recording: {}", path.display())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sinks(args: &SimArgs) -> Result<Vec<Sink>> {
+    let mut sinks = Vec::new();
+    if let Some(path) = &args.save {
+        if path.extension().and_then(|e| e.to_str()) != Some("rrd") {
+            bail!("{}: a rerun recording must end in .rrd", path.display());
+        }
+        sinks.push(Sink::Save(path.clone()));
+    }
+    if let Some(url) = &args.connect {
+        sinks.push(Sink::Connect(if url.is_empty() { None } else { Some(url.clone()) }));
+    }
+    if args.spawn {
+        sinks.push(Sink::Spawn);
+    }
+    if sinks.len() > 1 {
+        bail!("choose one of --save, --connect and --spawn");
+    }
+    Ok(sinks)
+}
+
+fn progress_bar(view: &dyn SimulationView) -> Option<ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = ProgressBar::new(view.max_ticks());
+    let style = ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} ticks ({per_sec})").ok()?;
+    bar.set_style(style.progress_chars("=> "));
+    bar.set_message(view.info().name);
+    Some(bar)
+}
+
+/// The rerun streamers and the progress bar, as one observer.
+struct Observers {
+    streamers: Vec<RerunStreamer>,
+    progress: Option<ProgressBar>,
+}
+
+impl Observer for Observers {
+    fn start(&mut self, view: &dyn SimulationView) -> Result<(), CellError> {
+        self.streamers.iter_mut().try_for_each(|streamer| streamer.start(view))
+    }
+
+    fn tick(&mut self, view: &dyn SimulationView) -> Result<(), CellError> {
+        if let Some(progress) = &self.progress
+            && view.tick().is_multiple_of(64)
+        {
+            progress.set_position(view.tick());
+        }
+        self.streamers.iter_mut().try_for_each(|streamer| streamer.tick(view))
+    }
+
+    fn finish(&mut self, view: &dyn SimulationView, report: &SimulationReport) -> Result<(), CellError> {
+        self.streamers.iter_mut().try_for_each(|streamer| streamer.finish(view, report))
+    }
+}
+
+fn render_report(report: &SimulationReport, wall_secs: f64) -> String {
+    let mut text = String::new();
+    let _ = writeln!(text, "cell {} · tree {} · seed {}", report.cell, report.tree, report.seed);
+    let status = report.final_status.map_or_else(|| "—".to_owned(), |s| s.to_string());
+    let _ = writeln!(
+        text,
+        "{:?} after {} ticks ({:.1} s simulated, {:.2} s wall, {:.0} ticks/s); last root status {status}; tree ran {} time(s), resumed {} time(s)",
+        report.outcome,
+        report.ticks,
+        report.sim_time_secs,
+        wall_secs,
+        report.ticks as f64 / wall_secs.max(1e-9),
+        report.tree_runs,
+        report.resumes
+    );
+    let _ = writeln!(text, "trace digest {:016x} ({} events)", report.trace_digest, report.trace_events);
+    for metric in &report.metrics {
+        let _ = writeln!(text, "  {:<28} {}", metric.name, format_value(metric.value));
+    }
+    for warning in &report.warnings {
+        let _ = writeln!(text, "  ! {:>8.2} s  {}", warning.sim_time_secs, warning.message);
+    }
+    text
+}
+
+fn format_value(value: f64) -> String {
+    if value.fract() == 0.0 && value.abs() < 1e12 { format!("{value:.0}") } else { format!("{value:.3}") }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use umbra_cells::cells::forging::{ForgingConfig, generate_demonstrations};
+
+    /// The forging cell writes demonstrations the node library reads (same format).
+    #[test]
+    fn forging_demonstrations_parse_with_the_node_library() {
+        let config = ForgingConfig { strokes: [20, 20], passes: [2, 2], ..ForgingConfig::default() };
+        let demos = generate_demonstrations(1, 5, &config).unwrap();
+        let csv = demos[0].to_csv();
+        let parsed = umbra_library::demo::parse_demonstration_csv(&demos[0].name, &csv).unwrap();
+        assert_eq!(parsed.len(), demos[0].samples.len());
+        assert_eq!(parsed.joint_names, ["rotate_rad"]);
+        assert_eq!(parsed.feature_names, ["billet_temp_c"]);
+        assert!(parsed.commands_mps.is_some());
+        let labels = parsed.labels.unwrap();
+        assert!(labels.iter().any(|l| l[0] != 0) && labels.iter().any(|l| l[2] != 0));
+        assert_eq!(parsed.metadata["passes"], "2");
+        assert_eq!(
+            umbra_library::synthetic::forging::ground_truth_moves(&umbra_library::demo::parse_demonstration_csv("d", &csv).unwrap()),
+            demos[0].ground_truth_moves()
+        );
+    }
+}

@@ -1,0 +1,152 @@
+//! Static analysis of behavior trees: before the tree runs, tell the designer that a branch can
+//! never be reached, that a guard is a tautology, or that a sibling undoes another's
+//! precondition.
+//!
+//! - **Structure** ([`Code::Structure`] …): arity, parallel thresholds, SubTree resolution and
+//!   recursion, DSN nesting (§6.2.3), PHAST shape (§6.4.2) for trees with metadata
+//!   `umbra:phast = "true"`.
+//! - **Binding** to a PDDL domain through an [`ActionCatalog`]: unknown actions, wrong arity or
+//!   object types, unknown predicates.
+//! - **Model inference** (§6.2.3, Alg 3–6 corrected, [`models`]): sequences compose their
+//!   children's STRIPS models; fallbacks take one child's model by the strategy in node
+//!   metadata `umbra:fallback_model` (`least_resistance` (default), `maximum_utility`,
+//!   `real_time`); a node's given model overrides inference; parallel nodes and DSNs need given
+//!   models.
+//! - **Symbolic execution** over the models: the constraints that must hold when each node is
+//!   ticked — successes of earlier sequence siblings, failures of earlier fallback siblings,
+//!   inverters, effects of earlier actions — plus invariants inferred from the domain by h²
+//!   ([`invariants`]) and declared ones. Conditions are grounded over the KB's finite objects
+//!   (closed world, thesis ch. 2.3), Tseitin-encoded and decided by a SAT solver
+//!   ([`sat`]); unsatisfiable guards, tautologies and dead branches are reported with the unsat
+//!   core mapped back to literals and nodes.
+//! - **Conflicts**: (a) a precondition an earlier sibling undid, (b) a precondition nothing
+//!   establishes, (c) interfering parallel children, (d) an action undoing an effect the
+//!   parent's model promises.
+//!
+//! Assumption: the world changes only by the tree's modelled actions between the moment a
+//! guard is checked and the moment the nodes after it run (what a designer assumes when writing
+//! `Cond(holding ?x) → Cond(free)`); anything else an action may change is forgotten.
+
+pub mod domain;
+mod facts;
+pub mod invariants;
+pub mod models;
+pub mod prop;
+mod report;
+pub mod sat;
+mod structure;
+mod symbolic;
+mod walk;
+
+pub use models::{ActionCatalog, FallbackStrategy, NoCatalog, NodeModel};
+pub use report::{
+    Code, Diagnostic, Explanation, ExplanationSource, NodeLocations, NodeRef, Report, Severity, describe_node, describe_path,
+};
+
+use crate::kb::KnowledgeBase;
+use crate::logic::Formula;
+use crate::tree::TreeDocument;
+use invariants::InferredInvariants;
+
+/// What an analysis looks at.
+pub struct AnalysisInput<'a> {
+    /// The document (all its trees are checked; the main tree, or every tree no other tree
+    /// references, is executed symbolically).
+    pub document: &'a TreeDocument,
+    /// Libraries SubTree references may resolve to.
+    pub libraries: Vec<&'a TreeDocument>,
+    /// The bound action models (a PDDL domain), or [`NoCatalog`].
+    pub catalog: &'a dyn ActionCatalog,
+    /// The initial state: objects and types quantifiers range over (unless `universe` is
+    /// given), and the facts that establish preconditions (conflict (b)) and select real-time
+    /// fallback children.
+    pub initial_state: Option<&'a KnowledgeBase>,
+    /// The objects quantifiers range over; by default those of `initial_state`.
+    pub universe: Option<prop::Universe>,
+    /// Invariants inferred from the domain and initial state ([`invariants::infer_invariants`]).
+    pub inferred_invariants: Option<&'a InferredInvariants>,
+    /// Invariants the designer declares, with their text.
+    pub declared_invariants: Vec<(Formula, String)>,
+    /// The goal the root promises (conflict (d)), e.g. a PDDL problem's goal.
+    pub goal: Option<&'a Formula>,
+}
+
+impl<'a> AnalysisInput<'a> {
+    /// An input with only the document: structure and guard checks without a domain.
+    pub fn new(document: &'a TreeDocument) -> Self {
+        Self {
+            document,
+            libraries: Vec::new(),
+            catalog: &NoCatalog,
+            initial_state: None,
+            universe: None,
+            inferred_invariants: None,
+            declared_invariants: Vec::new(),
+            goal: None,
+        }
+    }
+}
+
+/// Document metadata keys starting with this declare invariants: `"invariant:one-part-held":
+/// "(not (and (holding p1) (holding p2)))"` (FOL over the KB, holding in every state).
+pub const INVARIANT_METADATA_PREFIX: &str = "invariant:";
+
+/// The invariants declared in the document's metadata, and diagnostics for those that do not
+/// parse.
+pub fn declared_invariants(document: &TreeDocument) -> (Vec<(Formula, String)>, Vec<Diagnostic>) {
+    let mut invariants = Vec::new();
+    let mut problems = Vec::new();
+    for (key, text) in &document.metadata {
+        let Some(name) = key.strip_prefix(INVARIANT_METADATA_PREFIX) else { continue };
+        match crate::logic::parse_formula(text) {
+            Ok(formula) => invariants.push((formula, format!("{text} (declared invariant `{name}`)"))),
+            Err(error) => {
+                let tree = document.main_tree_name().unwrap_or_default().to_owned();
+                let node = NodeRef { tree, node: crate::NodeId(0) };
+                problems.push(Diagnostic {
+                    severity: Severity::Error,
+                    code: Code::ConditionSyntax,
+                    message: format!("declared invariant `{name}` {text:?}: {error}"),
+                    node: node.clone(),
+                    related: Vec::new(),
+                    dead: Vec::new(),
+                    path: vec![node],
+                    literal: None,
+                    explanation: Vec::new(),
+                });
+            }
+        }
+    }
+    (invariants, problems)
+}
+
+/// Runs every check and returns the diagnostics, errors first. Invariants declared in the
+/// document's metadata are added to `input.declared_invariants`.
+pub fn analyze(input: &AnalysisInput<'_>) -> Report {
+    let (declared, mut diagnostics) = declared_invariants(input.document);
+    let owned;
+    let input = if declared.is_empty() {
+        input
+    } else {
+        let mut all = input.declared_invariants.clone();
+        all.extend(declared);
+        owned = AnalysisInput {
+            document: input.document,
+            libraries: input.libraries.clone(),
+            catalog: input.catalog,
+            initial_state: input.initial_state,
+            universe: input.universe.clone(),
+            inferred_invariants: input.inferred_invariants,
+            declared_invariants: all,
+            goal: input.goal,
+        };
+        &owned
+    };
+    diagnostics.extend(structure::check(input));
+    diagnostics.extend(walk::run(input));
+    // A subtree instance walked from two places may report the same finding twice.
+    let mut seen = std::collections::BTreeSet::new();
+    diagnostics.retain(|d: &Diagnostic| seen.insert((d.code, d.node.clone(), d.message.clone())));
+    diagnostics.sort_by(|a, b| (a.severity, &a.node.tree, &a.path, a.code).cmp(&(b.severity, &b.node.tree, &b.path, b.code)));
+    Report { diagnostics }
+}

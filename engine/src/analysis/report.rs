@@ -1,0 +1,354 @@
+//! Diagnostics of the static analysis and their renderings: readable text, JSON, and SARIF 2.1.0
+//! (so CI systems can display them).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::span::SourceLocation;
+use crate::tree::{NodeId, TreeDocument};
+
+/// How bad a diagnostic is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Severity {
+    /// The tree is wrong: it cannot run as designed.
+    Error,
+    /// Probably a mistake: dead branches, interfering parallel children, …
+    Warning,
+    /// For information.
+    Info,
+}
+
+impl Severity {
+    /// `error`, `warning` or `info`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Error => "error",
+            Self::Warning => "warning",
+            Self::Info => "info",
+        }
+    }
+}
+
+/// What kind of problem a diagnostic reports (its stable rule id).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Code {
+    /// A decorator without exactly one child, an empty control node, a bad parallel threshold.
+    Structure,
+    /// A SubTree names no tree.
+    UnresolvedSubtree,
+    /// SubTrees reference each other in a cycle.
+    RecursiveSubtree,
+    /// A DSN or parallel node under a DSN without a designer-given model (§6.2.3).
+    DsnNesting,
+    /// A tree marked PHAST does not have the PHAST structure (§6.4.2).
+    PhastStructure,
+    /// A condition's formula does not parse.
+    ConditionSyntax,
+    /// An action leaf names no action of the bound domain.
+    UnknownAction,
+    /// An action leaf's arguments do not fit its PDDL action (arity or types).
+    ActionBinding,
+    /// A condition uses a predicate the domain does not declare.
+    UnknownPredicate,
+    /// A condition uses a predicate with the wrong number of arguments.
+    PredicateArity,
+    /// A node type of another tool that Umbra keeps but cannot analyse or execute.
+    OpaqueNode,
+    /// A condition can never succeed where it is ticked.
+    UnsatisfiableGuard,
+    /// A condition always succeeds where it is ticked.
+    TautologicalGuard,
+    /// Nodes that can never be ticked.
+    DeadBranch,
+    /// A subtree that can never succeed.
+    NeverSucceeds,
+    /// (a) An action needs a literal an earlier sibling undid.
+    PreconditionUndone,
+    /// (b) A precondition nothing establishes.
+    PreconditionUnestablished,
+    /// An action whose precondition can never hold where it is ticked.
+    PreconditionImpossible,
+    /// (c) Parallel children that interfere.
+    ParallelInterference,
+    /// (d) An action undoes an effect the parent's model promises.
+    UndoesPromisedEffect,
+    /// A parallel node or DSN needs a designer-given model for inference.
+    MissingModel,
+    /// Alg 6: no child of a real-time fallback is applicable in the initial state.
+    NoApplicableChild,
+}
+
+impl Code {
+    /// The rule id (kebab-case), as in JSON and SARIF.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Structure => "structure",
+            Self::UnresolvedSubtree => "unresolved-subtree",
+            Self::RecursiveSubtree => "recursive-subtree",
+            Self::DsnNesting => "dsn-nesting",
+            Self::PhastStructure => "phast-structure",
+            Self::ConditionSyntax => "condition-syntax",
+            Self::UnknownAction => "unknown-action",
+            Self::ActionBinding => "action-binding",
+            Self::UnknownPredicate => "unknown-predicate",
+            Self::PredicateArity => "predicate-arity",
+            Self::OpaqueNode => "opaque-node",
+            Self::UnsatisfiableGuard => "unsatisfiable-guard",
+            Self::TautologicalGuard => "tautological-guard",
+            Self::DeadBranch => "dead-branch",
+            Self::NeverSucceeds => "never-succeeds",
+            Self::PreconditionUndone => "precondition-undone",
+            Self::PreconditionUnestablished => "precondition-unestablished",
+            Self::PreconditionImpossible => "precondition-impossible",
+            Self::ParallelInterference => "parallel-interference",
+            Self::UndoesPromisedEffect => "undoes-promised-effect",
+            Self::MissingModel => "missing-model",
+            Self::NoApplicableChild => "no-applicable-child",
+        }
+    }
+
+    /// One sentence describing the rule (SARIF `shortDescription`).
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::Structure => "A node has the wrong number of children or a bad parameter.",
+            Self::UnresolvedSubtree => "A SubTree names no tree of the document or its libraries.",
+            Self::RecursiveSubtree => "SubTrees reference each other in a cycle.",
+            Self::DsnNesting => "A DSN or parallel node under a DSN needs a designer-given model.",
+            Self::PhastStructure => "A PHAST tree must be a fallback of sequences, each a fallback of δ nodes followed by SCANs.",
+            Self::ConditionSyntax => "A condition's formula does not parse.",
+            Self::UnknownAction => "An action names no action of the bound PDDL domain.",
+            Self::ActionBinding => "An action's arguments do not fit its PDDL action.",
+            Self::UnknownPredicate => "A condition uses a predicate the domain does not declare.",
+            Self::PredicateArity => "A condition applies a predicate to the wrong number of arguments.",
+            Self::OpaqueNode => "A node type of another tool that Umbra cannot analyse.",
+            Self::UnsatisfiableGuard => "A condition can never succeed where it is ticked.",
+            Self::TautologicalGuard => "A condition always succeeds where it is ticked.",
+            Self::DeadBranch => "Nodes that can never be ticked.",
+            Self::NeverSucceeds => "A subtree that can never succeed.",
+            Self::PreconditionUndone => "An action needs a literal that an earlier sibling undid.",
+            Self::PreconditionUnestablished => "A precondition established by neither the initial state, earlier siblings nor a guard.",
+            Self::PreconditionImpossible => "An action's precondition can never hold where it is ticked.",
+            Self::ParallelInterference => "Parallel children interfere: one undoes what another needs or adds.",
+            Self::UndoesPromisedEffect => "An action undoes an effect that the parent's model promises.",
+            Self::MissingModel => "A parallel node or DSN has no designer-given model but inference needs one.",
+            Self::NoApplicableChild => "No child of a real-time fallback is applicable in the initial state.",
+        }
+    }
+}
+
+/// A node of a document: tree name and id.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub struct NodeRef {
+    /// The tree.
+    pub tree: String,
+    /// The node.
+    pub node: NodeId,
+}
+
+/// Where one piece of an explanation comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExplanationSource {
+    /// A condition that succeeded earlier on the path.
+    GuardSucceeded,
+    /// A condition that failed earlier on the path.
+    GuardFailed,
+    /// The precondition of an earlier action.
+    Precondition,
+    /// The effect of an earlier action.
+    Effect,
+    /// The node under test.
+    Query,
+    /// An invariant inferred from the domain (h² mutex, unreachable or always-true atom).
+    InferredInvariant,
+    /// An invariant declared by the designer.
+    DeclaredInvariant,
+}
+
+/// One reason in an explanation (an element of the unsat core, mapped back).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Explanation {
+    /// The literal or formula.
+    pub text: String,
+    /// The node it comes from (none for invariants).
+    pub node: Option<NodeRef>,
+    /// What kind of fact it is.
+    pub source: ExplanationSource,
+}
+
+/// One finding.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Diagnostic {
+    /// How bad.
+    pub severity: Severity,
+    /// The rule.
+    pub code: Code,
+    /// What is wrong, in a sentence.
+    pub message: String,
+    /// The node it is about.
+    pub node: NodeRef,
+    /// Other nodes involved (the sibling that deleted a literal, the parent, …).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub related: Vec<NodeRef>,
+    /// Nodes that can never be ticked because of this finding (dead branches).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub dead: Vec<NodeRef>,
+    /// The path from the root of the analysed tree to the node (SubTrees expanded).
+    pub path: Vec<NodeRef>,
+    /// The literal concerned, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub literal: Option<String>,
+    /// Why (for unsatisfiable queries: the unsat core mapped back to literals and nodes).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub explanation: Vec<Explanation>,
+}
+
+/// Source positions of nodes, when the document came from a file.
+pub type NodeLocations = BTreeMap<NodeRef, SourceLocation>;
+
+/// The result of an analysis.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Report {
+    /// Every diagnostic, errors first, then by tree and node.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Report {
+    /// Number of diagnostics of a severity.
+    pub fn count(&self, severity: Severity) -> usize {
+        self.diagnostics.iter().filter(|d| d.severity == severity).count()
+    }
+
+    /// `true` if any diagnostic is an error.
+    pub fn has_errors(&self) -> bool {
+        self.count(Severity::Error) > 0
+    }
+
+    /// The readable form: one block per diagnostic with the node path and explanation.
+    pub fn to_text(&self, document: &TreeDocument, file: Option<&str>, locations: &NodeLocations) -> String {
+        let mut out = String::new();
+        for diagnostic in &self.diagnostics {
+            let location = match locations.get(&diagnostic.node) {
+                Some(SourceLocation { file: Some(node_file), at }) => format!("{node_file}:{at}: "),
+                Some(SourceLocation { file: None, at }) => format!("{}:{at}: ", file.unwrap_or("<document>")),
+                None => file.map(|file| format!("{file}: ")).unwrap_or_default(),
+            };
+            let _ = writeln!(out, "{location}{}[{}]: {}", diagnostic.severity.as_str(), diagnostic.code.as_str(), diagnostic.message);
+            let _ = writeln!(out, "  at {}", describe_path(document, &diagnostic.path));
+            for reason in &diagnostic.explanation {
+                let at = reason
+                    .node
+                    .as_ref()
+                    .filter(|node| **node != diagnostic.node)
+                    .map(|node| format!(" ({})", describe_node(document, node)))
+                    .unwrap_or_default();
+                let _ = writeln!(out, "  because {}{at}", reason.text);
+            }
+            if !diagnostic.dead.is_empty() {
+                let dead: Vec<String> = diagnostic.dead.iter().map(|node| describe_node(document, node)).collect();
+                let _ = writeln!(out, "  dead: {}", dead.join(", "));
+            }
+            if !diagnostic.related.is_empty() {
+                let related: Vec<String> = diagnostic.related.iter().map(|node| describe_node(document, node)).collect();
+                let _ = writeln!(out, "  see {}", related.join(", "));
+            }
+        }
+        let _ = writeln!(
+            out,
+            "{} error(s), {} warning(s), {} info",
+            self.count(Severity::Error),
+            self.count(Severity::Warning),
+            self.count(Severity::Info)
+        );
+        out
+    }
+
+    /// The JSON form (pretty-printed).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// SARIF 2.1.0: one run of the `umbra` tool, a rule per code, a result per diagnostic with
+    /// a physical location (when known) and a logical location `tree/#id`.
+    pub fn to_sarif(&self, document: &TreeDocument, file: Option<&str>, locations: &NodeLocations, tool_version: &str) -> String {
+        let mut codes: Vec<Code> = self.diagnostics.iter().map(|d| d.code).collect();
+        codes.sort();
+        codes.dedup();
+        let rules: Vec<serde_json::Value> = codes
+            .iter()
+            .map(|code| {
+                serde_json::json!({
+                    "id": code.as_str(),
+                    "shortDescription": { "text": code.description() },
+                })
+            })
+            .collect();
+        let results: Vec<serde_json::Value> = self
+            .diagnostics
+            .iter()
+            .map(|diagnostic| {
+                let mut location = serde_json::json!({
+                    "logicalLocations": [{
+                        "fullyQualifiedName": format!("{}/{}", diagnostic.node.tree, diagnostic.node.node),
+                        "name": describe_node(document, &diagnostic.node),
+                        "kind": "object",
+                    }],
+                });
+                let known = locations.get(&diagnostic.node);
+                let uri = known.and_then(|l| l.file.as_deref()).or(file);
+                if let Some(uri) = uri {
+                    let mut physical = serde_json::json!({ "artifactLocation": { "uri": uri } });
+                    if let Some(SourceLocation { at, .. }) = known {
+                        physical["region"] = serde_json::json!({ "startLine": at.line, "startColumn": at.col });
+                    }
+                    location["physicalLocation"] = physical;
+                }
+                let level = match diagnostic.severity {
+                    Severity::Error => "error",
+                    Severity::Warning => "warning",
+                    Severity::Info => "note",
+                };
+                serde_json::json!({
+                    "ruleId": diagnostic.code.as_str(),
+                    "level": level,
+                    "message": { "text": diagnostic.message },
+                    "locations": [location],
+                })
+            })
+            .collect();
+        let sarif = serde_json::json!({
+            "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
+            "version": "2.1.0",
+            "runs": [{
+                "tool": { "driver": {
+                    "name": "umbra",
+                    "version": tool_version,
+                    "informationUri": "https://github.com/umbra-bt/umbra",
+                    "rules": rules,
+                }},
+                "results": results,
+            }],
+        });
+        serde_json::to_string_pretty(&sarif).unwrap_or_default()
+    }
+}
+
+/// `label (#id)` or the kind summary of a node.
+pub fn describe_node(document: &TreeDocument, node: &NodeRef) -> String {
+    let name = document.tree(&node.tree).and_then(|tree| tree.get(node.node)).map(crate::Node::display_name);
+    match name {
+        Some(name) => format!("{name} {}", node.node),
+        None => format!("{}/{}", node.tree, node.node),
+    }
+}
+
+/// `Tree: Sequence #0 › Fallback #1 › …`.
+pub fn describe_path(document: &TreeDocument, path: &[NodeRef]) -> String {
+    let Some(first) = path.first() else { return String::new() };
+    let steps: Vec<String> = path.iter().map(|node| describe_node(document, node)).collect();
+    format!("{}: {}", first.tree, steps.join(" › "))
+}

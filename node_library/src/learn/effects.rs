@@ -1,0 +1,264 @@
+//! Effect models (thesis §5.3.2, eq 5.10–5.12): for an action a, a state attribute i and each
+//! time step t = 1..t_max after the action, a linear regression y_{i,t} = X W_{i,t} of the
+//! change of attribute i over t steps on X = [1, v] (v: the state vector when the action
+//! started). Fitted as ridge regression on standardised features (the penalty keeps rare
+//! actions, with fewer samples than features, solvable); weights are reported on raw features.
+//! Features that are (nearly) constant in the training samples get no weight.
+//!
+//! The lingering effect (§5.3.3) is the *idle* pattern: the same regressions over windows in
+//! which no action was taken.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::r_squared;
+
+/// Effect-model parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EffectParams {
+    /// t_max: the largest expected delay, in steps (the thesis averages over 20).
+    pub t_max: usize,
+    /// Ridge penalty λ per sample on standardised features.
+    pub ridge: f64,
+    /// Fewest samples needed to fit a step at all.
+    pub min_samples: usize,
+    /// Samples per weight (features + intercept) needed for a state-dependent regression;
+    /// with fewer, the step's model is the mean change (intercept only), since a regression
+    /// on more features than the data support over-fits and extrapolates wildly.
+    pub samples_per_weight: f64,
+}
+
+impl Default for EffectParams {
+    fn default() -> Self {
+        Self { t_max: 20, ridge: 0.05, min_samples: 3, samples_per_weight: 10.0 }
+    }
+}
+
+/// One training or test sample: the state when the action started and the states after
+/// 1, 2, … steps (shorter than t_max at the end of a demonstration).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EffectSample {
+    /// v: the start state.
+    pub state: Vec<f64>,
+    /// `future[t − 1]`: the state t steps later.
+    pub future: Vec<Vec<f64>>,
+}
+
+/// The regression of one attribute at one step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepRegression {
+    /// t (1-based).
+    pub step: usize,
+    /// W: intercept, then one weight per state feature (raw units); only the intercept for a
+    /// step that is not state-dependent.
+    pub weights: Vec<f64>,
+    /// Mean observed change over the training samples.
+    pub mean_change: f64,
+    /// Training samples.
+    pub samples: usize,
+    /// `false` if there were too few samples for weights on the state (mean change only).
+    pub state_dependent: bool,
+}
+
+impl StepRegression {
+    /// The predicted change of the attribute after `step` steps from `state`.
+    pub fn predict(&self, state: &[f64]) -> f64 {
+        self.weights.first().copied().unwrap_or(0.0) + self.weights.iter().skip(1).zip(state).map(|(w, x)| w * x).sum::<f64>()
+    }
+}
+
+/// The effect model of one attribute over t = 1..t_max.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EffectModel {
+    /// Attribute name.
+    pub attribute: String,
+    /// Attribute index in the state vector.
+    pub index: usize,
+    /// One regression per step (steps without enough samples are missing).
+    pub steps: Vec<StepRegression>,
+}
+
+impl EffectModel {
+    /// R² of each step on `samples` (eq 5.16): `(t, R²)`. Steps where the observed change's
+    /// standard deviation is below `min_std` are skipped: R² compares against the variance of
+    /// the observations and is meaningless (and explodes) when they hardly vary.
+    pub fn r_squared_per_step(&self, samples: &[EffectSample], min_std: f64) -> Vec<(usize, f64)> {
+        self.steps
+            .iter()
+            .filter_map(|regression| {
+                let (observed, predicted): (Vec<f64>, Vec<f64>) = samples
+                    .iter()
+                    .filter_map(|s| {
+                        s.future
+                            .get(regression.step - 1)
+                            .map(|later| (later[self.index] - s.state[self.index], regression.predict(&s.state)))
+                    })
+                    .unzip();
+                let n = observed.len().max(1) as f64;
+                let mean = observed.iter().sum::<f64>() / n;
+                let std = (observed.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / n).sqrt();
+                if std < min_std {
+                    return None;
+                }
+                r_squared(&observed, &predicted).map(|r2| (regression.step, r2))
+            })
+            .collect()
+    }
+}
+
+/// Fits the effect models of `attributes` (indices) from `samples`; `names` names the
+/// features.
+pub fn fit_effects(samples: &[EffectSample], attributes: &[usize], names: &[String], params: &EffectParams) -> Vec<EffectModel> {
+    let mut models: Vec<EffectModel> = attributes
+        .iter()
+        .map(|&index| EffectModel { attribute: names.get(index).cloned().unwrap_or_default(), index, steps: Vec::new() })
+        .collect();
+    for step in 1..=params.t_max {
+        let used: Vec<&EffectSample> = samples.iter().filter(|s| s.future.len() >= step).collect();
+        if used.len() < params.min_samples.max(1) {
+            continue;
+        }
+        let rows: Vec<&[f64]> = used.iter().map(|s| s.state.as_slice()).collect();
+        let targets: Vec<Vec<f64>> =
+            used.iter().map(|s| attributes.iter().map(|&i| s.future[step - 1][i] - s.state[i]).collect()).collect();
+        let width = rows.first().map_or(0, |r| r.len());
+        let state_dependent = used.len() as f64 >= params.samples_per_weight * (width + 1) as f64;
+        let solution = ridge(&rows, &targets, params.ridge, state_dependent);
+        for (k, model) in models.iter_mut().enumerate() {
+            let mean_change = targets.iter().map(|t| t[k]).sum::<f64>() / targets.len() as f64;
+            // A mean-only step keeps just its intercept (predict treats missing weights as 0).
+            let weights = if state_dependent { solution[k].clone() } else { solution[k][..1].to_vec() };
+            model.steps.push(StepRegression { step, weights, mean_change, samples: used.len(), state_dependent });
+        }
+    }
+    models
+}
+
+/// Multi-output ridge regression; returns per target [intercept, weights…] on raw features.
+/// Without `use_features` every weight is 0 and the intercept is the mean.
+fn ridge(rows: &[&[f64]], targets: &[Vec<f64>], lambda: f64, use_features: bool) -> Vec<Vec<f64>> {
+    let n = rows.len();
+    let d = rows.first().map_or(0, |r| r.len());
+    let m = targets.first().map_or(0, Vec::len);
+    let mut mean = vec![0.0; d];
+    for row in rows {
+        for f in 0..d {
+            mean[f] += row[f];
+        }
+    }
+    for value in &mut mean {
+        *value /= n as f64;
+    }
+    let mut scale = vec![0.0; d];
+    for row in rows {
+        for f in 0..d {
+            scale[f] += (row[f] - mean[f]).powi(2);
+        }
+    }
+    // Constant features get scale 0 and weight 0, and so do nearly constant ones (fewer than
+    // max(5, 2 % of n) samples off the most common value): their standardised values would be
+    // huge on test states where they differ, and one rare sample must not set a slope.
+    let rare = (n / 50).max(5);
+    for (f, value) in scale.iter_mut().enumerate() {
+        *value = (*value / n as f64).sqrt();
+        let mut column: Vec<f64> = rows.iter().map(|row| row[f]).collect();
+        column.sort_by(f64::total_cmp);
+        let mut mode_count = 0;
+        let mut run = 0;
+        for k in 0..column.len() {
+            run = if k > 0 && column[k].total_cmp(&column[k - 1]).is_eq() { run + 1 } else { 1 };
+            mode_count = mode_count.max(run);
+        }
+        if n - mode_count < rare || !use_features {
+            *value = 0.0;
+        }
+    }
+    let target_mean: Vec<f64> = (0..m).map(|k| targets.iter().map(|t| t[k]).sum::<f64>() / n as f64).collect();
+    let mut gram = DMatrix::<f64>::zeros(d, d);
+    let mut right = DMatrix::<f64>::zeros(d, m);
+    let mut z = vec![0.0; d];
+    for (row, target) in rows.iter().zip(targets) {
+        for f in 0..d {
+            z[f] = if scale[f] > 1e-12 { (row[f] - mean[f]) / scale[f] } else { 0.0 };
+        }
+        for a in 0..d {
+            if z[a] == 0.0 {
+                continue;
+            }
+            for b in a..d {
+                gram[(a, b)] += z[a] * z[b];
+            }
+            for k in 0..m {
+                right[(a, k)] += z[a] * (target[k] - target_mean[k]);
+            }
+        }
+    }
+    for a in 0..d {
+        for b in 0..a {
+            gram[(a, b)] = gram[(b, a)];
+        }
+        gram[(a, a)] += lambda * n as f64 + 1e-9;
+    }
+    let solved = gram.cholesky().map_or_else(|| DMatrix::zeros(d, m), |c| c.solve(&right));
+    (0..m)
+        .map(|k| {
+            let coefficients: Vec<f64> = (0..d).map(|f| if scale[f] > 1e-12 { solved[(f, k)] / scale[f] } else { 0.0 }).collect();
+            let intercept = target_mean[k] - coefficients.iter().zip(&mean).map(|(w, mu)| w * mu).sum::<f64>();
+            std::iter::once(intercept).chain(coefficients).collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn recovers_a_linear_delayed_effect() {
+        // Attribute 0 drops by 150 at once; attribute 1 grows by 1 from step 3 on; attribute 0
+        // also gains 0.5 × attribute 2 per step (income proportional to workers).
+        let samples: Vec<EffectSample> = (0..40)
+            .map(|k| {
+                let workers = f64::from(k % 10 + 5);
+                let state = vec![200.0 + f64::from(k), 0.0, workers];
+                let future = (1..=5)
+                    .map(|t| vec![state[0] - 150.0 + 0.5 * workers * f64::from(t), if t >= 3 { 1.0 } else { 0.0 }, workers])
+                    .collect();
+                EffectSample { state, future }
+            })
+            .collect();
+        let names: Vec<String> = ["minerals", "stargate", "probe"].iter().map(|s| (*s).to_owned()).collect();
+        let params = EffectParams { t_max: 5, ridge: 1e-9, min_samples: 3, samples_per_weight: 2.0 };
+        let models = fit_effects(&samples, &[0, 1], &names, &params);
+        assert_eq!(models[0].attribute, "minerals");
+        // Step 2: Δ = −150 + 1.0 × workers → intercept −150, weight 1.0 on workers.
+        let step2 = &models[0].steps[1];
+        assert!((step2.weights[0] + 150.0).abs() < 1e-4 && (step2.weights[3] - 1.0).abs() < 1e-6, "{:?}", step2.weights);
+        assert!((step2.predict(&[0.0, 0.0, 10.0]) + 140.0).abs() < 1e-4);
+        let stargate: Vec<f64> = models[1].steps.iter().map(|s| s.mean_change).collect();
+        assert_eq!(stargate, [0.0, 0.0, 1.0, 1.0, 1.0]);
+        let r2 = models[0].r_squared_per_step(&samples, 0.0);
+        assert!(r2.iter().all(|&(_, r)| r > 0.999999));
+        // The stargate change is constant per step: R² undefined, skipped.
+        assert!(models[1].r_squared_per_step(&samples, 0.0).is_empty());
+        // Minerals vary by ±4.5 per step 1 sample: a floor above that skips them.
+        assert!(models[0].r_squared_per_step(&samples, 100.0).is_empty());
+    }
+
+    #[test]
+    fn short_samples_only_feed_the_steps_they_reach() {
+        let samples = vec![
+            EffectSample { state: vec![0.0], future: vec![vec![1.0]] },
+            EffectSample { state: vec![1.0], future: vec![vec![2.0], vec![3.0]] },
+        ];
+        let models =
+            fit_effects(&samples, &[0], &["x".to_owned()], &EffectParams { t_max: 2, ridge: 0.0, min_samples: 1, samples_per_weight: 2.0 });
+        assert_eq!(models[0].steps.iter().map(|s| s.samples).collect::<Vec<_>>(), [2, 1]);
+        // Two samples cannot support two weights at two samples per weight: mean change only.
+        assert!(!models[0].steps[0].state_dependent);
+        assert_eq!(models[0].steps[0].weights, [1.0]);
+        assert_eq!(models[0].steps[0].predict(&[7.0]), 1.0);
+    }
+}

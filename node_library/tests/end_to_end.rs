@@ -1,0 +1,173 @@
+//! Generate demonstrations → learn → library JSON → reload → the MSTs are valid engine trees
+//! whose models pass the engine's checks (issue 6, "Done when").
+
+#![allow(clippy::unwrap_used)]
+
+use umbra_engine::NodeKind;
+use umbra_engine::logic::parse_formula;
+use umbra_library::demo::{AnyDemonstration, parse_any, write_demonstration_csv, write_state_action_csv};
+use umbra_library::library::check::check_library;
+use umbra_library::library::{EntryKind, LibraryError, LibraryFile};
+use umbra_library::pipeline::{LearnOutcome, LearnParams, learn_library};
+use umbra_library::report::markdown::render;
+use umbra_library::synthetic::forging::{ForgingParams, generate_forging_demonstrations};
+use umbra_library::synthetic::macro_domain::{MacroParams, generate_macro_games};
+
+fn forging_demonstrations(count: usize) -> Vec<AnyDemonstration> {
+    let forging = ForgingParams { strokes: [30, 45], passes: [3, 4], ..ForgingParams::default() };
+    generate_forging_demonstrations(count, 11, &forging)
+        .into_iter()
+        .map(|mut demo| {
+            demo.metadata.insert("domain".to_owned(), "forging".to_owned());
+            // Through the file format, as the CLI does.
+            parse_any(&demo.name.clone(), &write_demonstration_csv(&demo)).unwrap()
+        })
+        .collect()
+}
+
+fn macro_games(count: usize, steps: usize) -> Vec<AnyDemonstration> {
+    generate_macro_games(count, 2, &MacroParams { steps, ..MacroParams::default() })
+        .into_iter()
+        .map(|mut game| {
+            game.metadata.insert("domain".to_owned(), "macro".to_owned());
+            parse_any(&game.name.clone(), &write_state_action_csv(&game)).unwrap()
+        })
+        .collect()
+}
+
+fn fast_params() -> LearnParams {
+    let mut params = LearnParams::default();
+    params.logistic.max_rows = 400;
+    params.logistic.max_iterations = 10;
+    params
+}
+
+/// Saves and reloads the library, then runs the engine's checks on it.
+fn reload_and_check(outcome: &LearnOutcome, demos: usize) -> LibraryFile {
+    let library = LibraryFile::from_json(&outcome.library.to_json()).unwrap();
+    assert_eq!(library, outcome.library, "the library survives a JSON round trip");
+    assert_eq!(library.provenance.tool_version, env!("CARGO_PKG_VERSION"));
+    assert_eq!(library.provenance.sources.len(), demos);
+    // Compile with a registry of the leaf names, structure, static analysis, preconditions
+    // parse and compile over the domain's fluents.
+    let problems = check_library(&library);
+    assert!(problems.is_empty(), "{problems:#?}");
+    for entry in &library.entries {
+        assert!(entry.tree.main().unwrap().structure_problems().is_empty());
+        parse_formula(&entry.model.precondition).unwrap();
+        assert!(!entry.sources.is_empty(), "{}", entry.name);
+    }
+    // Every FOL precondition agrees with its decision tree on the test states.
+    for domain in &outcome.report.domains {
+        for model in domain.action_models.iter().chain(&domain.pattern_models) {
+            assert_eq!(model.fol_disagreements, 0, "{}", model.name);
+        }
+    }
+    library
+}
+
+fn node_kinds(library: &LibraryFile) -> Vec<NodeKind> {
+    library.entries.iter().flat_map(|e| e.tree.trees.values()).flat_map(|t| t.iter().map(|(_, n)| n.kind.clone())).collect()
+}
+
+#[test]
+fn forging_demonstrations_to_a_checked_library_with_table_5_2() {
+    let demos = forging_demonstrations(3);
+    let mut stages = Vec::new();
+    let outcome = learn_library(&demos, &fast_params(), &mut |p| stages.push(p.stage)).unwrap();
+    assert!(stages.iter().any(|s| s.contains("aligning")), "progress was reported: {stages:?}");
+    let library = reload_and_check(&outcome, demos.len());
+    // Fig 5.10: the strokes of a pass become a repeat decorator.
+    assert!(node_kinds(&library).iter().any(|k| matches!(k, NodeKind::Repeat { times: Some(n) } if *n >= 2)));
+    let idle = library.entry("forging_idle").unwrap();
+    assert_eq!(idle.kind, EntryKind::Lingering);
+    assert_eq!(idle.model.numeric_effects.iter().map(|e| e.attribute.as_str()).collect::<Vec<_>>(), ["billet_temp_c"]);
+    // Table 5.2: hysteresis against the baselines, plus the sensitivity rows.
+    let table = outcome.report.domains[0].discretization.as_ref().unwrap();
+    let hysteresis = &table.rows[0].metrics;
+    let gmm = &table.rows.iter().find(|r| r.method.starts_with("GMM")).unwrap().metrics;
+    assert!(hysteresis.any_match > 0.9 && hysteresis.exact_match > gmm.exact_match, "{hysteresis:?} vs {gmm:?}");
+    assert!(table.sensitivity.iter().any(|r| r.parameter == "k") && table.sensitivity.iter().any(|r| r.parameter == "l"));
+    let markdown = render(&outcome.report, &outcome.library, &[]);
+    for needle in ["Table 5.2", "TSLSTM (thesis)", "Sensitivity", "Patterns and MSTs"] {
+        assert!(markdown.contains(needle), "report lacks {needle}");
+    }
+}
+
+#[test]
+fn macro_games_to_a_checked_library_with_recovery_and_the_cybernetics_core_caveat() {
+    let demos = macro_games(12, 400);
+    let outcome = learn_library(&demos, &fast_params(), &mut |_| {}).unwrap();
+    let library = reload_and_check(&outcome, demos.len());
+    // Fig 5.9: patterns inside patterns are SubTree references; every reference resolves
+    // within the entry's own document.
+    assert!(node_kinds(&library).iter().any(|k| matches!(k, NodeKind::SubTree { .. })));
+    for entry in &library.entries {
+        for tree in entry.tree.trees.values() {
+            for (_, name) in tree.subtree_references() {
+                assert!(entry.tree.trees.contains_key(name), "{} references {name}", entry.name);
+            }
+        }
+    }
+    let idle = library.entry("macro_idle").unwrap();
+    assert_eq!(idle.model.numeric_effects.iter().map(|e| e.attribute.as_str()).collect::<Vec<_>>(), ["minerals", "gas"]);
+    assert!(library.actions.iter().any(|a| !a.model.strips.add.is_empty()), "upgrades and buildings add atoms");
+    let pattern = library.entries.iter().find(|e| e.kind == EntryKind::Pattern).unwrap();
+    assert!(pattern.reliability.occurrences >= 3 && pattern.reliability.precondition_samples[0] > 0);
+    let recovery = outcome.report.domains[0].recovery.as_ref().unwrap();
+    assert!(recovery.summary.actions_scored > 0);
+    let probe = recovery.actions.iter().find(|a| a.name == "train_probe").unwrap();
+    assert_eq!(probe.cost[0].0, -50.0);
+    assert!((probe.cost[0].1.unwrap() + 50.0).abs() < 5.0, "the probe's cost is learned: {:?}", probe.cost);
+    assert_eq!(probe.delay, (3, Some(3)));
+    // Without late-core games the learned precondition of build_stargate lacks the core;
+    // with them it has it.
+    let caveat = recovery.caveat.as_ref().unwrap();
+    assert_eq!(caveat.default_negatives, 0);
+    assert!(!caveat.default_precondition.contains("cybernetics_core"), "{}", caveat.default_precondition);
+    assert!(caveat.fixed_negatives > 0);
+    assert!(caveat.fixed_precondition.contains("(>= (cybernetics_core) 1)"), "{}", caveat.fixed_precondition);
+    let markdown = render(&outcome.report, &outcome.library, &[]);
+    for needle in ["Cybernetics Core caveat", "Recovery of the true models", "PDDL models"] {
+        assert!(markdown.contains(needle), "report lacks {needle}");
+    }
+}
+
+fn tiny_params() -> LearnParams {
+    let mut params = fast_params();
+    params.evaluate = false;
+    params
+}
+
+#[test]
+fn same_seed_same_library() {
+    let a = learn_library(&macro_games(6, 200), &tiny_params(), &mut |_| {}).unwrap();
+    let b = learn_library(&macro_games(6, 200), &tiny_params(), &mut |_| {}).unwrap();
+    assert_eq!(a.library.to_json(), b.library.to_json());
+}
+
+#[test]
+fn loader_errors_are_clear() {
+    let error = LibraryFile::from_json(r#"{"format": "umbra-tree", "format_version": 1}"#).unwrap_err();
+    assert!(matches!(error, LibraryError::NotALibrary(ref f) if f == "umbra-tree"), "{error}");
+    let error = LibraryFile::from_json(r#"{"format": "umbra-library", "format_version": 99}"#).unwrap_err();
+    assert!(error.to_string().contains("format_version 99 is newer"), "{error}");
+    let error = LibraryFile::from_json("{\n  \"format\": \"umbra-library\",\n  \"format_version\": 1,\n  \"bogus\": 1\n}").unwrap_err();
+    assert!(error.to_string().contains("line"), "{error}");
+    let error = LibraryFile::from_json("not json").unwrap_err();
+    assert!(error.to_string().contains("line 1"), "{error}");
+}
+
+#[test]
+fn a_broken_entry_is_reported_by_name() {
+    let outcome = learn_library(&macro_games(6, 200), &tiny_params(), &mut |_| {}).unwrap();
+    let mut value: serde_json::Value = serde_json::from_str(&outcome.library.to_json()).unwrap();
+    value["entries"][0]["model"]["precondition"] = serde_json::Value::String("(>= (minerals)".to_owned());
+    let error = LibraryFile::from_json(&value.to_string()).unwrap_err();
+    let name = outcome.library.entries[0].name.clone();
+    assert!(matches!(&error, LibraryError::Entry { entry, .. } if *entry == name), "{error}");
+    let mut value: serde_json::Value = serde_json::from_str(&outcome.library.to_json()).unwrap();
+    value["entries"][0]["tree"]["main_tree"] = serde_json::Value::String("nope".to_owned());
+    let error = LibraryFile::from_json(&value.to_string()).unwrap_err();
+    assert!(error.to_string().contains("entry tree"), "{error}");
+}

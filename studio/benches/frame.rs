@@ -1,0 +1,125 @@
+//! CPU time per studio frame for generated trees of 1k and 10k nodes, headless (no GPU):
+//! - `layout/scratch` and `layout/incremental`: the tidy layout alone, from nothing and after
+//!   one node changed (the cache reuses every untouched subtree);
+//! - `frame/fit`, `frame/zoom1`: a whole studio frame (all panels, the canvas culled to the
+//!   view) plus tessellation, with the tree fitted into the window or at 1:1 around the root;
+//! - `frame/edit`: a frame right after an edit (collapse toggled), so it re-lays out the tree;
+//! - `frame/overview`: the frame of a large tree as it opens (collapsed below level 3);
+//! - `diagnostics`: the checks run after an edit (static analysis up to
+//!   `ANALYSIS_MAX_NODES`, then only the linear checks).
+//!
+//! Every tree is fully expanded except in `overview`. Baseline in the same run: `frame/empty`,
+//! the same studio with an empty tree.
+
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use egui::{Pos2, RawInput, Rect, Vec2, vec2};
+use umbra_studio::StudioApp;
+use umbra_studio::actions::Action;
+use umbra_studio::diagnostics::{CheckContext, check_document};
+use umbra_studio::examples::generated_document;
+use umbra_studio::layout::{LayoutCache, LayoutParams, tidy_layout};
+
+const SIZES: [usize; 2] = [1_000, 10_000];
+
+fn input() -> RawInput {
+    RawInput { screen_rect: Some(Rect::from_min_size(Pos2::ZERO, vec2(1600.0, 1000.0))), ..RawInput::default() }
+}
+
+fn frame(ctx: &egui::Context, app: &mut StudioApp) -> usize {
+    let output = ctx.run_ui(input(), |ui| app.show(ui));
+    let primitives = ctx.tessellate(output.shapes, output.pixels_per_point);
+    primitives.len()
+}
+
+fn setup(nodes: usize, zoom_to_fit: bool) -> (egui::Context, StudioApp) {
+    setup_view(nodes, zoom_to_fit, true)
+}
+
+fn setup_view(nodes: usize, zoom_to_fit: bool, expand: bool) -> (egui::Context, StudioApp) {
+    let ctx = egui::Context::default();
+    let mut app = if nodes == 0 { StudioApp::empty() } else { StudioApp::with_document(generated_document(nodes)) };
+    if expand {
+        app.perform(Action::ExpandAll, &ctx);
+        app.perform(Action::FitView, &ctx);
+    }
+    for _ in 0..3 {
+        frame(&ctx, &mut app);
+    }
+    if !zoom_to_fit {
+        app.canvas.zoom_by(1.0 / app.canvas.zoom(), None);
+        frame(&ctx, &mut app);
+    }
+    (ctx, app)
+}
+
+fn bench_layout(c: &mut Criterion) {
+    let mut group = c.benchmark_group("layout");
+    for nodes in SIZES {
+        let document = generated_document(nodes);
+        let tree = document.main().unwrap().clone();
+        let size = |_| Vec2::new(140.0, 50.0);
+        group.bench_with_input(BenchmarkId::new("scratch", nodes), &tree, |b, tree| {
+            b.iter(|| black_box(tidy_layout(tree, &size, &|_| false, LayoutParams::default())));
+        });
+        let mut cache = LayoutCache::default();
+        let leaf = tree.depth_first_from_root().last().copied().unwrap();
+        let mut wide = false;
+        group.bench_with_input(BenchmarkId::new("incremental", nodes), &tree, |b, tree| {
+            b.iter(|| {
+                wide = !wide;
+                let size = |id| if id == leaf && wide { Vec2::new(200.0, 50.0) } else { Vec2::new(140.0, 50.0) };
+                black_box(cache.layout(tree, &size, &|_| false, LayoutParams::default()))
+            });
+        });
+    }
+    group.finish();
+}
+
+fn bench_frames(c: &mut Criterion) {
+    let mut group = c.benchmark_group("frame");
+    group.sample_size(20);
+    let (ctx, mut app) = setup(0, true);
+    group.bench_function("empty", |b| b.iter(|| black_box(frame(&ctx, &mut app))));
+    for nodes in SIZES {
+        let (ctx, mut app) = setup(nodes, true);
+        group.bench_function(BenchmarkId::new("fit", nodes), |b| b.iter(|| black_box(frame(&ctx, &mut app))));
+        let (ctx, mut app) = setup(nodes, false);
+        group.bench_function(BenchmarkId::new("zoom1", nodes), |b| b.iter(|| black_box(frame(&ctx, &mut app))));
+        let (ctx, mut app) = setup_view(nodes, true, false);
+        group.bench_function(BenchmarkId::new("overview", nodes), |b| b.iter(|| black_box(frame(&ctx, &mut app))));
+        let (ctx, mut app) = setup(nodes, true);
+        let node = app.editor.current_tree().depth_first_from_root()[1];
+        group.bench_function(BenchmarkId::new("edit", nodes), |b| {
+            b.iter(|| {
+                let collapsed = app.editor.is_collapsed(node);
+                app.editor.set_collapsed(node, !collapsed);
+                black_box(frame(&ctx, &mut app))
+            });
+        });
+    }
+    group.finish();
+}
+
+fn bench_diagnostics(c: &mut Criterion) {
+    let mut group = c.benchmark_group("diagnostics");
+    group.sample_size(10);
+    for nodes in SIZES {
+        let app = StudioApp::with_document(generated_document(nodes));
+        let document = app.editor.document().clone();
+        let leaves = app.run.leaves().clone();
+        group.bench_function(BenchmarkId::new("check", nodes), |b| {
+            b.iter(|| {
+                let context = CheckContext { leaves: &leaves, kb: app.run.initial_kb(), import_warnings: &[], domain: None };
+                black_box(check_document(&document, &context).len())
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_layout, bench_frames, bench_diagnostics);
+criterion_main!(benches);

@@ -1,0 +1,471 @@
+//! Opening and saving: Umbra JSON and BehaviorTree.CPP XML, by file name natively (an in-app
+//! file dialog) and by file picker and download on the web; dropped files; the "discard
+//! unsaved changes?" question; the shortcut help window.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use egui::{Context, RichText};
+#[cfg(target_arch = "wasm32")]
+use umbra_engine::format::btcpp::NoIncludes;
+use umbra_engine::format::btcpp::{ImportOptions, IncludeLoader, export_xml, import_xml};
+use umbra_engine::format::json::{from_json, to_json};
+
+use super::{BottomTab, StudioApp, default_file_name};
+use crate::actions::{Action, SHORTCUTS};
+use crate::editor::FileFormat;
+
+/// Files read by the browser's file picker, waiting to be opened.
+type Inbox = Rc<RefCell<Vec<(String, String)>>>;
+
+/// Open dialogs and pending questions.
+#[derive(Default)]
+pub(super) struct Dialogs {
+    confirm_discard: Option<Action>,
+    discard_confirmed: bool,
+    file_dialog: Option<FileDialog>,
+    inbox: Inbox,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))] // the browser opens files with its own picker
+enum DialogMode {
+    Open,
+    Save(FileFormat),
+}
+
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))] // the directory listing is native only
+struct FileDialog {
+    mode: DialogMode,
+    directory: String,
+    file_name: String,
+    entries: Vec<(String, bool)>,
+    listed: Option<String>,
+}
+
+impl FileDialog {
+    fn new(mode: DialogMode, file_name: String) -> Self {
+        let directory = std::env::current_dir().map_or_else(|_| ".".to_owned(), |dir| dir.display().to_string());
+        Self { mode, directory, file_name, entries: Vec::new(), listed: None }
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    fn refresh(&mut self) {
+        if self.listed.as_ref() == Some(&self.directory) {
+            return;
+        }
+        self.listed = Some(self.directory.clone());
+        self.entries.clear();
+        if let Ok(read) = std::fs::read_dir(&self.directory) {
+            for entry in read.flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                let is_dir = entry.file_type().is_ok_and(|kind| kind.is_dir());
+                let extension = std::path::Path::new(&name).extension().map(std::ffi::OsStr::to_ascii_lowercase);
+                let tree_file = extension.is_some_and(|ext| ext == "json" || ext == "xml");
+                if !name.starts_with('.') && (is_dir || tree_file) {
+                    self.entries.push((name, is_dir));
+                }
+            }
+        }
+        self.entries.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    #[allow(clippy::unused_self)] // the browser has no directory listing
+    fn refresh(&mut self) {}
+
+    fn path(&self) -> String {
+        if std::path::Path::new(&self.file_name).is_absolute() {
+            return self.file_name.clone();
+        }
+        std::path::Path::new(&self.directory).join(&self.file_name).display().to_string()
+    }
+}
+
+/// Reads `<include path>` files relative to the including file (native only).
+#[cfg(not(target_arch = "wasm32"))]
+struct FileIncludes {
+    base: std::path::PathBuf,
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl IncludeLoader for FileIncludes {
+    fn load(&mut self, path: &str, from: Option<&str>) -> Result<(String, String), String> {
+        let directory = from
+            .and_then(|from| std::path::Path::new(from).parent().map(std::path::Path::to_path_buf))
+            .unwrap_or_else(|| self.base.clone());
+        let resolved = directory.join(path);
+        let text = std::fs::read_to_string(&resolved).map_err(|error| format!("{}: {error}", resolved.display()))?;
+        Ok((resolved.display().to_string(), text))
+    }
+}
+
+/// `true` for the text of a PDDL domain: `(define (domain …` after comments.
+fn is_pddl_domain(text: &str) -> bool {
+    let code: String = text.lines().map(|line| line.split(';').next().unwrap_or("")).collect::<Vec<_>>().join(" ");
+    let words: Vec<&str> =
+        code.split(|c: char| c.is_whitespace() || c == '(' || c == ')').filter(|word| !word.is_empty()).take(2).collect();
+    words.first().is_some_and(|word| word.eq_ignore_ascii_case("define"))
+        && words.get(1).is_some_and(|word| word.eq_ignore_ascii_case("domain"))
+}
+
+fn is_file_path(name: &str) -> bool {
+    !cfg!(target_arch = "wasm32") && std::path::Path::new(name).is_absolute()
+}
+
+impl StudioApp {
+    /// Runs `proceed` unless the document has unsaved changes, in which case the user is asked
+    /// first and `action` is performed again if they agree.
+    pub(super) fn guard_unsaved(&mut self, action: Action, proceed: impl FnOnce(&mut Self)) {
+        if self.editor.is_dirty() && !std::mem::take(&mut self.dialogs.discard_confirmed) {
+            self.dialogs.confirm_discard = Some(action);
+            return;
+        }
+        proceed(self);
+    }
+
+    pub(super) fn open_file_dialog(&mut self, ctx: &Context) {
+        #[cfg(target_arch = "wasm32")]
+        if let Err(error) = web::pick_file(&self.dialogs.inbox, ctx) {
+            self.error(format!("Cannot open the file picker: {error}"));
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let _ = ctx;
+            self.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Open, String::new()));
+        }
+    }
+
+    /// Opens a document from its text (`name` decides nothing: XML is recognised by content).
+    pub fn open_text(&mut self, name: &str, text: &str) {
+        if is_pddl_domain(text) {
+            self.load_domain(name, text);
+            return;
+        }
+        if !text.trim_start().starts_with('<') && text.contains(umbra_library::library::FORMAT_NAME) {
+            let is_library = serde_json::from_str::<serde_json::Value>(text)
+                .is_ok_and(|value| value.get("format").and_then(serde_json::Value::as_str) == Some(umbra_library::library::FORMAT_NAME));
+            if is_library {
+                self.load_library(name, text);
+                return;
+            }
+        }
+        let is_xml = text.trim_start().starts_with('<');
+        let result = if is_xml {
+            #[cfg(not(target_arch = "wasm32"))]
+            let mut files =
+                FileIncludes { base: std::path::Path::new(name).parent().map(std::path::Path::to_path_buf).unwrap_or_default() };
+            #[cfg(not(target_arch = "wasm32"))]
+            let loader: &mut dyn IncludeLoader = &mut files;
+            #[cfg(target_arch = "wasm32")]
+            let loader: &mut dyn IncludeLoader = &mut NoIncludes;
+            import_xml(text, Some(name), loader, &ImportOptions::default())
+                .map(|imported| (imported.document, imported.warnings))
+                .map_err(|error| error.to_string())
+        } else {
+            from_json(text).map(|document| (document, Vec::new())).map_err(|error| format!("{name}: {error}"))
+        };
+        match result {
+            Ok((document, warnings)) => {
+                let format = if is_xml { FileFormat::BtCppXml } else { FileFormat::Json };
+                let summary = format!("Opened {name} ({} trees, {} nodes).", document.trees.len(), document.node_count());
+                let domain = document.domain.clone();
+                self.editor.replace_document(document, Some(name.to_owned()), format, false);
+                if let Some(domain) = domain {
+                    self.load_referenced_domain(name, &domain);
+                }
+                let warned = !warnings.is_empty();
+                self.import_warnings = warnings;
+                self.after_document_replaced();
+                self.info(summary);
+                if warned {
+                    self.bottom_tab = BottomTab::Diagnostics;
+                }
+            }
+            Err(error) => {
+                self.error(format!("Could not open {name}: {error}"));
+                self.bottom_tab = BottomTab::Log;
+            }
+        }
+    }
+
+    /// Loads the domain a document names, relative to the document (native; on the web the
+    /// user opens the domain file too).
+    #[cfg_attr(target_arch = "wasm32", allow(clippy::unused_self))]
+    fn load_referenced_domain(&mut self, document: &str, domain: &str) {
+        #[cfg(target_arch = "wasm32")]
+        let _ = document;
+        #[cfg(not(target_arch = "wasm32"))]
+        if is_file_path(document) {
+            let path = std::path::Path::new(document).parent().unwrap_or_else(|| std::path::Path::new(".")).join(domain);
+            match std::fs::read_to_string(&path) {
+                Ok(text) => self.load_domain(&path.display().to_string(), &text),
+                Err(error) => {
+                    self.error(format!("The document names the domain {domain}, which could not be read ({}: {error}).", path.display()));
+                }
+            }
+            return;
+        }
+        if self.domain_name().is_none_or(|loaded| !loaded.ends_with(domain.rsplit('/').next().unwrap_or(domain))) {
+            self.info(format!("The document names the PDDL domain {domain}: open that file too (File › Open) to bind its actions."));
+        }
+    }
+
+    pub(super) fn open_dropped_file(&mut self, file: &egui::DroppedFileHandle) {
+        let name = file.path().display().to_string();
+        #[cfg(not(target_arch = "wasm32"))]
+        match file.bytes() {
+            Ok(bytes) => self.open_text(&name, &String::from_utf8_lossy(&bytes)),
+            Err(error) => self.error(format!("Could not read {name}: {error}")),
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            let file = std::sync::Arc::clone(file);
+            let inbox = Rc::clone(&self.dialogs.inbox);
+            wasm_bindgen_futures::spawn_local(async move {
+                if let Ok(bytes) = file.bytes_async().await {
+                    inbox.borrow_mut().push((name, String::from_utf8_lossy(&bytes).into_owned()));
+                }
+            });
+        }
+    }
+
+    fn document_text(&self, format: FileFormat) -> String {
+        match format {
+            FileFormat::Json => to_json(self.editor.document()),
+            FileFormat::BtCppXml => export_xml(self.editor.document()),
+        }
+    }
+
+    pub(super) fn save(&mut self, save_as: bool) {
+        let format = self.editor.file_format;
+        if cfg!(target_arch = "wasm32") {
+            let name = default_file_name(&self.editor, format);
+            self.write_file(&name, format);
+            return;
+        }
+        match self.editor.file_name.clone().filter(|name| !save_as && is_file_path(name)) {
+            Some(path) => self.write_file(&path, format),
+            None => self.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Save(format), default_file_name(&self.editor, format))),
+        }
+    }
+
+    pub(super) fn export_xml(&mut self) {
+        let format = FileFormat::BtCppXml;
+        if cfg!(target_arch = "wasm32") {
+            let name = default_file_name(&self.editor, format);
+            self.write_file(&name, format);
+        } else {
+            self.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Save(format), default_file_name(&self.editor, format)));
+        }
+    }
+
+    /// Writes the document to `path` (native) or downloads it as `path` (web).
+    fn write_file(&mut self, path: &str, format: FileFormat) {
+        let text = self.document_text(format);
+        #[cfg(not(target_arch = "wasm32"))]
+        let result = std::fs::write(path, text).map_err(|error| error.to_string());
+        #[cfg(target_arch = "wasm32")]
+        let result = web::download(path, &text);
+        match result {
+            Ok(()) => {
+                // An export to XML saves the document only if XML is its format.
+                if format == self.editor.file_format
+                    || self.editor.file_name.is_none()
+                    || !is_file_path(self.editor.file_name.as_deref().unwrap_or(""))
+                {
+                    self.editor.mark_saved(Some(path.to_owned()), format);
+                }
+                self.info(format!("Saved {path}."));
+            }
+            Err(error) => {
+                self.error(format!("Could not save {path}: {error}"));
+                self.bottom_tab = BottomTab::Log;
+            }
+        }
+    }
+
+    pub(super) fn dialogs_ui(&mut self, ctx: &Context, actions: &mut Vec<Action>) {
+        let arrived: Vec<(String, String)> = self.dialogs.inbox.borrow_mut().drain(..).collect();
+        for (name, text) in arrived {
+            self.open_text(&name, &text);
+        }
+        if let Some(action) = self.dialogs.confirm_discard.clone() {
+            let mut close = false;
+            egui::Modal::new(egui::Id::unique("confirm_discard")).show(ctx, |ui| {
+                ui.heading("Discard unsaved changes?");
+                ui.label(format!("{} has changes that are not saved.", self.editor.file_name.as_deref().unwrap_or("The document")));
+                ui.add_space(8.0);
+                ui.horizontal(|ui| {
+                    if ui.button("Discard changes").clicked() {
+                        self.dialogs.discard_confirmed = true;
+                        actions.push(action.clone());
+                        close = true;
+                    }
+                    if ui.button("Cancel").clicked() {
+                        close = true;
+                    }
+                });
+            });
+            if close {
+                self.dialogs.confirm_discard = None;
+            }
+        }
+        self.file_dialog_ui(ctx);
+        if self.show_shortcuts {
+            let mut open = true;
+            egui::Window::new("Keyboard shortcuts").open(&mut open).collapsible(false).resizable(false).show(ctx, |ui| {
+                egui::Grid::new("shortcut_grid").striped(true).show(ui, |ui| {
+                    for shortcut in SHORTCUTS {
+                        ui.label(RichText::new(ctx.format_shortcut(&shortcut.keys)).monospace());
+                        ui.label(shortcut.description);
+                        ui.end_row();
+                    }
+                    ui.label(RichText::new("Ctrl+C / X / V").monospace());
+                    ui.label("Copy, cut, paste nodes (as Umbra JSON text; BT.CPP XML pastes too)");
+                    ui.end_row();
+                    ui.label(RichText::new("Middle/right drag, scroll").monospace());
+                    ui.label("Pan the canvas; Ctrl+scroll or pinch zooms");
+                    ui.end_row();
+                });
+            });
+            self.show_shortcuts = open;
+        }
+    }
+
+    fn file_dialog_ui(&mut self, ctx: &Context) {
+        let Some(dialog) = self.dialogs.file_dialog.as_mut() else { return };
+        dialog.refresh();
+        let title = match dialog.mode {
+            DialogMode::Open => "Open a tree file",
+            DialogMode::Save(FileFormat::Json) => "Save as Umbra JSON",
+            DialogMode::Save(FileFormat::BtCppXml) => "Export BehaviorTree.CPP XML",
+        };
+        let mut open = true;
+        let mut chosen = None;
+        egui::Window::new(title).open(&mut open).collapsible(false).default_width(460.0).show(ctx, |ui| {
+            ui.horizontal(|ui| {
+                let label = ui.label("Folder");
+                ui.add(egui::TextEdit::singleline(&mut dialog.directory).desired_width(f32::INFINITY)).labelled_by(label.id);
+            });
+            egui::ScrollArea::vertical().max_height(260.0).show(ui, |ui| {
+                if ui.selectable_label(false, "📁 ..").clicked()
+                    && let Some(parent) = std::path::Path::new(&dialog.directory).parent()
+                {
+                    dialog.directory = parent.display().to_string();
+                }
+                let entries = dialog.entries.clone();
+                for (name, is_dir) in entries {
+                    let icon = if is_dir { "📁" } else { "📄" };
+                    let response = ui.selectable_label(dialog.file_name == name, format!("{icon} {name}"));
+                    if response.clicked() {
+                        if is_dir {
+                            dialog.directory = std::path::Path::new(&dialog.directory).join(&name).display().to_string();
+                        } else {
+                            dialog.file_name.clone_from(&name);
+                        }
+                    }
+                    if response.double_clicked() && !is_dir {
+                        chosen = Some(dialog.path());
+                    }
+                }
+            });
+            ui.horizontal(|ui| {
+                let label = ui.label("File name");
+                let response = ui.add(egui::TextEdit::singleline(&mut dialog.file_name).desired_width(280.0)).labelled_by(label.id);
+                let confirm = if matches!(dialog.mode, DialogMode::Open) { "Open" } else { "Save" };
+                if (ui.button(confirm).clicked() || (response.lost_focus() && ui.input(|input| input.key_pressed(egui::Key::Enter))))
+                    && !dialog.file_name.is_empty()
+                {
+                    chosen = Some(dialog.path());
+                }
+            });
+        });
+        let mode = dialog.mode;
+        if let Some(path) = chosen {
+            self.dialogs.file_dialog = None;
+            match mode {
+                DialogMode::Open => self.open_path(&path),
+                DialogMode::Save(format) => {
+                    self.write_file(&path, format);
+                }
+            }
+        } else if !open {
+            self.dialogs.file_dialog = None;
+        }
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    fn open_path(&mut self, path: &str) {
+        let absolute = std::fs::canonicalize(path).map_or_else(|_| path.to_owned(), |path| path.display().to_string());
+        match std::fs::read_to_string(&absolute) {
+            Ok(text) => self.open_text(&absolute, &text),
+            Err(error) => self.error(format!("Could not read {absolute}: {error}")),
+        }
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn open_path(&mut self, path: &str) {
+        self.error(format!("Cannot read {path} in the browser; use the file picker."));
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+mod web {
+    //! The browser's file picker and downloads.
+    use wasm_bindgen::{JsCast as _, JsValue};
+
+    use super::Inbox;
+
+    #[allow(clippy::needless_pass_by_value)] // `map_err(js_error)` hands the value over
+    fn js_error(value: JsValue) -> String {
+        value.as_string().unwrap_or_else(|| format!("{value:?}"))
+    }
+
+    fn document() -> Result<web_sys::Document, String> {
+        web_sys::window().and_then(|window| window.document()).ok_or_else(|| "no browser document".to_owned())
+    }
+
+    /// Opens the browser's file picker; the chosen file's text arrives in `inbox`.
+    pub fn pick_file(inbox: &Inbox, ctx: &egui::Context) -> Result<(), String> {
+        let (inbox, ctx) = (std::rc::Rc::clone(inbox), ctx.clone());
+        let input: web_sys::HtmlInputElement =
+            document()?.create_element("input").map_err(js_error)?.dyn_into().map_err(|_| "not an input element".to_owned())?;
+        input.set_type("file");
+        input.set_accept(".json,.xml");
+        let picked = input.clone();
+        let on_change = wasm_bindgen::closure::Closure::once_into_js(move || {
+            let Some(file) = picked.files().and_then(|files| files.get(0)) else { return };
+            let name = file.name();
+            let promise = file.text();
+            wasm_bindgen_futures::spawn_local(async move {
+                if let Ok(text) = wasm_bindgen_futures::JsFuture::from(promise).await
+                    && let Some(text) = text.as_string()
+                {
+                    inbox.borrow_mut().push((name, text));
+                    ctx.request_repaint();
+                }
+            });
+        });
+        input.set_onchange(Some(on_change.unchecked_ref()));
+        input.click();
+        Ok(())
+    }
+
+    /// Downloads `text` as a file called `name`.
+    pub fn download(name: &str, text: &str) -> Result<(), String> {
+        let parts = js_sys::Array::new();
+        parts.push(&JsValue::from_str(text));
+        let options = web_sys::BlobPropertyBag::new();
+        let xml = std::path::Path::new(name).extension().is_some_and(|extension| extension.eq_ignore_ascii_case("xml"));
+        options.set_type(if xml { "application/xml" } else { "application/json" });
+        let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &options).map_err(js_error)?;
+        let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(js_error)?;
+        let anchor: web_sys::HtmlAnchorElement =
+            document()?.create_element("a").map_err(js_error)?.dyn_into().map_err(|_| "not an anchor".to_owned())?;
+        anchor.set_href(&url);
+        anchor.set_download(name);
+        anchor.click();
+        web_sys::Url::revoke_object_url(&url).map_err(js_error)
+    }
+}

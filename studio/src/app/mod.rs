@@ -1,0 +1,459 @@
+//! [`StudioApp`]: the whole studio — toolbar (top), palette (left), canvas (centre), inspector
+//! (right), diagnostics / run / log (bottom) — and [`StudioApp::perform`], which carries out
+//! every [`Action`].
+
+mod files;
+pub mod menus;
+mod panels;
+mod perform;
+
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use egui::Ui;
+use umbra_engine::format::btcpp::ImportWarning;
+use umbra_engine::{NodeId, TreeDocument};
+
+use crate::actions::{Action, SHORTCUTS};
+use crate::canvas::{Canvas, Overlay};
+use crate::diagnostics::{CheckContext, Diagnostic, Severity, check_document};
+use crate::editor::{Editor, FileFormat};
+use crate::inspector::Inspector;
+use crate::palette::{Palette, PaletteEntry, builtin_entries, document_entries};
+use crate::persist::{AUTOSAVE_KEY, Autosave};
+use crate::run::RunSession;
+use crate::{examples, visuals};
+
+/// How long after the last edit diagnostics are recomputed.
+pub const DIAGNOSTICS_DEBOUNCE_SECS: f64 = 0.3;
+
+/// Trees with more nodes open collapsed below their third level.
+pub const LARGE_TREE_NODES: usize = 1_500;
+
+/// One line of the log panel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LogLine {
+    /// Error, warning or info.
+    pub severity: Severity,
+    /// The text.
+    pub text: String,
+}
+
+/// The bottom panel's tabs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BottomTab {
+    /// The diagnostics list.
+    Diagnostics,
+    /// Run timeline and KB view.
+    Run,
+    /// Messages.
+    Log,
+}
+
+/// The studio application: usable as an `eframe::App` and, for tests and benches, through
+/// [`StudioApp::show`] inside any `egui::Ui`.
+#[allow(clippy::struct_excessive_bools)] // independent view toggles, not a state machine
+pub struct StudioApp {
+    /// The document being edited.
+    pub editor: Editor,
+    /// The canvas state.
+    pub canvas: Canvas,
+    palette: Palette,
+    inspector: Inspector,
+    /// The run of the main tree.
+    pub run: RunSession,
+    /// Current diagnostics.
+    pub diagnostics: Vec<Diagnostic>,
+    diagnostics_revision: Option<u64>,
+    edited_at: f64,
+    import_warnings: Vec<ImportWarning>,
+    /// Messages shown in the log panel, oldest first.
+    pub log: Vec<LogLine>,
+    /// Dark theme?
+    pub dark_mode: bool,
+    /// The bottom panel's tab.
+    pub bottom_tab: BottomTab,
+    tree_history: Vec<String>,
+    dialogs: files::Dialogs,
+    show_shortcuts: bool,
+    focus_search: bool,
+    theme_applied: Option<bool>,
+    fonts_installed: bool,
+    palette_cache: Option<(u64, Rc<Vec<PaletteEntry>>)>,
+    /// The loaded node library's name and palette entries.
+    library: Option<(String, Vec<PaletteEntry>)>,
+    /// The loaded PDDL domain: file name, text and parse.
+    domain: Option<(String, String, umbra_engine::pddl::Domain)>,
+}
+
+impl Default for StudioApp {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl StudioApp {
+    /// The studio with its embedded defaults: the Fig 2.5 pick-and-place tree and the conveyor
+    /// scenario.
+    pub fn new() -> Self {
+        let mut editor = Editor::new(examples::default_document());
+        editor.file_name = Some(examples::TREES[0].file_name.to_owned());
+        Self::with_editor(editor)
+    }
+
+    /// The studio with an empty document.
+    pub fn empty() -> Self {
+        Self::with_editor(Editor::default())
+    }
+
+    /// The studio editing `document`.
+    pub fn with_document(document: TreeDocument) -> Self {
+        let mut app = Self::with_editor(Editor::new(document));
+        app.after_document_replaced();
+        app
+    }
+
+    fn with_editor(editor: Editor) -> Self {
+        Self {
+            editor,
+            canvas: Canvas::default(),
+            palette: Palette::default(),
+            inspector: Inspector::default(),
+            run: RunSession::new(examples::default_scenario()),
+            diagnostics: Vec::new(),
+            diagnostics_revision: None,
+            edited_at: f64::NEG_INFINITY,
+            import_warnings: Vec::new(),
+            log: Vec::new(),
+            dark_mode: true,
+            bottom_tab: BottomTab::Diagnostics,
+            tree_history: Vec::new(),
+            dialogs: files::Dialogs::default(),
+            show_shortcuts: false,
+            focus_search: false,
+            theme_applied: None,
+            fonts_installed: false,
+            palette_cache: None,
+            library: None,
+            domain: None,
+        }
+    }
+
+    /// The studio for eframe: restores the autosave (recovering unsaved work) if there is one.
+    pub fn from_creation_context(cc: &eframe::CreationContext<'_>) -> Self {
+        let text = cc.storage.and_then(|storage| storage.get_string(AUTOSAVE_KEY));
+        let mut app = Self::new();
+        if let Some(text) = text {
+            app.restore_autosave(&text);
+        }
+        app
+    }
+
+    /// The autosave text of the current state.
+    pub fn autosave_text(&self) -> String {
+        let mut autosave = Autosave::new(
+            self.editor.document(),
+            self.editor.file_name.clone(),
+            self.editor.file_format,
+            self.editor.is_dirty(),
+            self.editor.current_tree_name().to_owned(),
+            self.dark_mode,
+        );
+        autosave.domain = self.domain.as_ref().map(|(name, text, _)| (name.clone(), text.clone()));
+        autosave.to_text()
+    }
+
+    /// Restores an autosave; returns `false` (and logs why) if it is unreadable.
+    pub fn restore_autosave(&mut self, text: &str) -> bool {
+        match Autosave::from_text(text) {
+            Ok((autosave, document)) => {
+                self.editor.replace_document(document, autosave.file_name.clone(), autosave.file_format, autosave.dirty);
+                self.editor.set_current_tree(&autosave.current_tree);
+                self.dark_mode = autosave.dark_mode;
+                if let Some((name, text)) = &autosave.domain {
+                    self.load_domain(name, text);
+                }
+                let name = autosave.file_name.unwrap_or_else(|| "the untitled document".to_owned());
+                if autosave.dirty {
+                    self.info(format!("Recovered unsaved changes to {name} from the autosave."));
+                } else {
+                    self.info(format!("Reopened {name}."));
+                }
+                self.after_document_replaced();
+                true
+            }
+            Err(error) => {
+                self.error(format!("Could not restore the last session: {error}"));
+                false
+            }
+        }
+    }
+
+    /// Loads a learned node-library file (`umbra-library` JSON) into the palette.
+    pub fn load_library(&mut self, name: &str, text: &str) {
+        match umbra_library::library::LibraryFile::from_json(text) {
+            Ok(library) => {
+                let entries = crate::palette::library_entries(&library);
+                self.info(format!(
+                    "Loaded the node library {name}: {} behaviours and {} actions in the palette.",
+                    library.entries.len(),
+                    library.actions.len()
+                ));
+                self.library = Some((name.to_owned(), entries));
+                self.palette_cache = None;
+            }
+            Err(error) => self.error(format!("Could not load the node library {name}: {error}")),
+        }
+    }
+
+    /// Loads a PDDL domain: the palette offers its actions and predicates, and the static
+    /// analysis binds action leaves to it (unknown actions, arity, types, predicates).
+    pub fn load_domain(&mut self, name: &str, text: &str) {
+        match umbra_engine::pddl::parse_domain(text) {
+            Ok(domain) => {
+                self.info(format!(
+                    "Loaded the PDDL domain `{}` from {name}: {} actions, {} predicates.",
+                    domain.name,
+                    domain.actions.len() + domain.durative_actions.len(),
+                    domain.predicates.len()
+                ));
+                self.domain = Some((name.to_owned(), text.to_owned(), domain));
+                self.palette_cache = None;
+                self.diagnostics_revision = None;
+            }
+            Err(error) => {
+                self.error(format!("Could not load the PDDL domain {name}: {}", error.in_file(name)));
+                self.bottom_tab = BottomTab::Log;
+            }
+        }
+    }
+
+    /// The loaded PDDL domain's file name.
+    pub fn domain_name(&self) -> Option<&str> {
+        self.domain.as_ref().map(|(name, _, _)| name.as_str())
+    }
+
+    /// Adds an info line to the log.
+    pub fn info(&mut self, text: impl Into<String>) {
+        self.log.push(LogLine { severity: Severity::Info, text: text.into() });
+    }
+
+    /// Adds an error line to the log (and shows the log tab).
+    pub fn error(&mut self, text: impl Into<String>) {
+        self.log.push(LogLine { severity: Severity::Error, text: text.into() });
+    }
+
+    fn after_document_replaced(&mut self) {
+        // A large tree opens as an overview: its top three levels.
+        if self.editor.current_tree().len() > LARGE_TREE_NODES {
+            self.editor.collapse_at_depth(2);
+            self.info("This tree is large: it opens collapsed below the third level (View › Expand all shows everything).");
+        }
+        self.run.invalidate();
+        self.diagnostics_revision = None;
+        self.tree_history.clear();
+        self.canvas.request_fit();
+        self.palette_cache = None;
+    }
+
+    /// The tree-shaped title: file name and dirty marker, as in the window title.
+    pub fn title(&self) -> String {
+        let name = self.editor.file_name.clone().unwrap_or_else(|| "untitled".to_owned());
+        format!("{}{name} — Umbra Studio", if self.editor.is_dirty() { "● " } else { "" })
+    }
+
+    /// Recomputes diagnostics now if the document changed since they were computed.
+    pub fn refresh_diagnostics(&mut self) {
+        if self.diagnostics_revision == Some(self.editor.revision()) {
+            return;
+        }
+        self.diagnostics_revision = Some(self.editor.revision());
+        let context = CheckContext {
+            leaves: self.run.leaves(),
+            kb: self.run.initial_kb(),
+            import_warnings: &self.import_warnings,
+            domain: self.domain.as_ref().map(|(_, _, domain)| domain),
+        };
+        self.diagnostics = check_document(self.editor.document(), &context);
+    }
+
+    fn marks(&self) -> HashMap<NodeId, Severity> {
+        let mut marks: HashMap<NodeId, Severity> = HashMap::new();
+        let tree = self.editor.current_tree_name();
+        for diagnostic in self.diagnostics.iter().filter(|d| d.tree.as_deref() == Some(tree)) {
+            for &node in &diagnostic.nodes {
+                let entry = marks.entry(node).or_insert(diagnostic.severity);
+                *entry = (*entry).min(diagnostic.severity);
+            }
+        }
+        marks
+    }
+
+    fn palette_entries(&mut self) -> Rc<Vec<PaletteEntry>> {
+        let key = self.editor.revision();
+        if let Some((revision, entries)) = &self.palette_cache
+            && *revision == key
+        {
+            return Rc::clone(entries);
+        }
+        let mut entries = builtin_entries();
+        entries.extend(document_entries(self.editor.document(), &self.run.initial_kb(), self.editor.current_tree_name()));
+        if let Some((_, _, domain)) = &self.domain {
+            let known: std::collections::HashSet<String> = entries.iter().map(|entry| entry.title.clone()).collect();
+            let mut from_domain = crate::palette::domain_entries(domain);
+            from_domain.retain(|entry| !known.contains(&entry.title));
+            entries.extend(from_domain);
+        }
+        if let Some((_, library)) = &self.library {
+            entries.extend(library.iter().cloned());
+        }
+        entries.sort_by_key(|entry| entry.category);
+        let entries = Rc::new(entries);
+        self.palette_cache = Some((key, Rc::clone(&entries)));
+        entries
+    }
+
+    /// Shows the whole studio inside `ui` (the eframe root, or a test harness).
+    pub fn show(&mut self, ui: &mut Ui) {
+        let ctx = ui.ctx().clone();
+        if !self.fonts_installed {
+            visuals::install_fonts(&ctx);
+            self.fonts_installed = true;
+        }
+        if self.theme_applied != Some(self.dark_mode) {
+            ctx.set_visuals(visuals::theme_visuals(self.dark_mode));
+            self.theme_applied = Some(self.dark_mode);
+        }
+        let mut actions = Vec::new();
+        self.collect_input(&ctx, &mut actions);
+        let now = ctx.input(|input| input.time);
+        let revision = self.editor.revision();
+        self.advance_run(&ctx);
+
+        egui::Panel::top("umbra_toolbar").show(ui, |ui| menus::toolbar(ui, self, &mut actions));
+        egui::Panel::bottom("umbra_status_bar").show(ui, |ui| panels::status_bar(ui, self));
+        egui::Panel::bottom("umbra_bottom_panel").resizable(true).default_size(190.0).min_size(90.0).show(ui, |ui| {
+            panels::bottom_panel(ui, self, &mut actions);
+        });
+        let entries = self.palette_entries();
+        egui::Panel::left("umbra_palette").resizable(true).default_size(230.0).min_size(160.0).show(ui, |ui| {
+            if self.focus_search {
+                ui.memory_mut(|memory| memory.request_focus(egui::Id::unique(crate::palette::SEARCH_ID)));
+                self.focus_search = false;
+            }
+            self.palette.show(ui, &entries, &mut actions);
+        });
+        egui::Panel::right("umbra_inspector").resizable(true).default_size(300.0).min_size(220.0).show(ui, |ui| {
+            let mut log = Vec::new();
+            self.inspector.show(ui, &mut self.editor, &self.run, &mut actions, &mut log);
+            for line in log {
+                self.error(line);
+            }
+        });
+        egui::CentralPanel::default_margins().frame(egui::Frame::NONE).show(ui, |ui| {
+            menus::tree_tabs(ui, self, &mut actions);
+            let statuses = self.run.shown_statuses(self.editor.current_tree_name());
+            let marks = self.marks();
+            let overlay = Overlay { statuses: &statuses, marks: &marks, dark: self.dark_mode };
+            actions.extend(self.canvas.show(ui, &self.editor, &overlay));
+        });
+        self.dialogs_ui(&ctx, &mut actions);
+        for action in actions {
+            self.perform(action, &ctx);
+        }
+        if self.editor.revision() != revision
+            && let Some(id) = self.editor.primary()
+        {
+            self.canvas.request_reveal(id);
+        }
+        if self.editor.revision() != revision {
+            self.edited_at = now;
+            self.run.invalidate();
+        }
+        // Diagnostics after each edit, debounced while the user keeps typing.
+        if self.diagnostics_revision != Some(self.editor.revision()) {
+            let wait = self.edited_at + DIAGNOSTICS_DEBOUNCE_SECS - now;
+            if wait <= 0.0 || self.diagnostics_revision.is_none() {
+                self.refresh_diagnostics();
+            } else {
+                ctx.request_repaint_after_secs(wait as f32);
+            }
+        }
+        ctx.send_viewport_cmd(egui::ViewportCommand::Title(self.title()));
+    }
+
+    fn collect_input(&mut self, ctx: &egui::Context, actions: &mut Vec<Action>) {
+        let typing = ctx.text_edit_focused();
+        let events = ctx.input(|input| input.events.clone());
+        for event in events {
+            match event {
+                egui::Event::Copy if !typing => actions.push(Action::Copy),
+                egui::Event::Cut if !typing => actions.push(Action::Cut),
+                egui::Event::Paste(text) if !typing => actions.push(Action::Paste(text)),
+                _ => {}
+            }
+        }
+        let dropped = ctx.input(|input| input.raw.dropped_files.clone());
+        for file in dropped {
+            self.open_dropped_file(&file);
+        }
+        if typing {
+            return;
+        }
+        let selected = self.editor.primary();
+        for shortcut in SHORTCUTS {
+            if ctx.input_mut(|input| input.consume_shortcut(&shortcut.keys))
+                && let Some(action) = (shortcut.action)(selected)
+            {
+                actions.push(action);
+            }
+        }
+    }
+
+    fn advance_run(&mut self, ctx: &egui::Context) {
+        if !self.run.playing {
+            return;
+        }
+        let dt = ctx.input(|input| input.stable_dt).min(0.25);
+        match self.run.advance(self.editor.document(), dt) {
+            Ok(statuses) => {
+                if let Some(status) = statuses.last().filter(|status| status.is_finished()) {
+                    self.info(format!("The tree returned {status} at tick {}.", self.run.history().last().map_or(0, |r| r.tick)));
+                }
+            }
+            Err(error) => {
+                self.run.playing = false;
+                self.error(format!("Cannot run: {error}"));
+                self.bottom_tab = BottomTab::Log;
+            }
+        }
+        if self.run.playing {
+            ctx.request_repaint_after_secs(self.run.seconds_to_next_tick());
+        }
+    }
+}
+
+impl eframe::App for StudioApp {
+    fn ui(&mut self, ui: &mut Ui, _frame: &mut eframe::Frame) {
+        self.show(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        storage.set_string(AUTOSAVE_KEY, self.autosave_text());
+    }
+
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(5)
+    }
+}
+
+/// The default file name for saving the document in `format`.
+pub fn default_file_name(editor: &Editor, format: FileFormat) -> String {
+    let stem = editor
+        .file_name
+        .as_deref()
+        .map(|name| name.rsplit(['/', '\\']).next().unwrap_or(name))
+        .and_then(|name| name.rsplit_once('.').map(|(stem, _)| stem.to_owned()))
+        .unwrap_or_else(|| editor.document().main_tree_name().unwrap_or("tree").to_owned());
+    format!("{stem}.{}", format.extension())
+}

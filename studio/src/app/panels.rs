@@ -1,0 +1,232 @@
+//! The bottom panel (diagnostics, run timeline with the KB at the shown tick, log) and the
+//! status bar.
+
+use std::fmt::Write as _;
+
+use egui::{Color32, RichText, Ui};
+
+use super::{BottomTab, StudioApp};
+use crate::actions::Action;
+use crate::canvas::paint::severity_color;
+use crate::diagnostics::{Severity, counts};
+use crate::visuals;
+
+/// The one-line status bar.
+pub fn status_bar(ui: &mut Ui, app: &StudioApp) {
+    ui.horizontal(|ui| {
+        let name = app.editor.file_name.as_deref().unwrap_or("untitled");
+        if app.editor.is_dirty() {
+            ui.label(RichText::new("●").color(visuals::WARNING_COLOR))
+                .on_hover_text("Unsaved changes (autosaved; recovered after a crash or reload)");
+        }
+        ui.label(name);
+        ui.separator();
+        let tree = app.editor.current_tree();
+        ui.weak(format!("{}: {} nodes", app.editor.current_tree_name(), tree.len()));
+        let selected = app.editor.selection().len();
+        if selected > 0 {
+            ui.weak(format!("· {selected} selected"));
+        }
+        ui.separator();
+        ui.weak(format!("zoom {:.0}%", app.canvas.zoom() * 100.0));
+        if let Some(line) = app.log.last() {
+            ui.separator();
+            let color = if line.severity == Severity::Error { visuals::ERROR_COLOR } else { ui.visuals().weak_text_color() };
+            ui.add(egui::Label::new(RichText::new(&line.text).color(color)).truncate());
+        }
+    });
+}
+
+/// The bottom panel with its tabs.
+pub fn bottom_panel(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+    let (errors, warnings, infos) = counts(&app.diagnostics);
+    ui.horizontal(|ui| {
+        let diagnostics = if errors + warnings + infos == 0 {
+            "✔ Diagnostics".to_owned()
+        } else {
+            format!("⚠ Diagnostics ({})", errors + warnings + infos)
+        };
+        ui.selectable_value(&mut app.bottom_tab, BottomTab::Diagnostics, diagnostics);
+        ui.selectable_value(&mut app.bottom_tab, BottomTab::Run, "▶ Run & knowledge base");
+        ui.selectable_value(&mut app.bottom_tab, BottomTab::Log, format!("☰ Log ({})", app.log.len()));
+    });
+    ui.separator();
+    match app.bottom_tab {
+        BottomTab::Diagnostics => diagnostics_tab(ui, app, actions),
+        BottomTab::Run => run_tab(ui, app),
+        BottomTab::Log => log_tab(ui, app),
+    }
+}
+
+fn diagnostics_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
+    if app.diagnostics.is_empty() {
+        ui.label(
+            RichText::new("✔ No problems found: the static analysis, the structure checks and every condition are clean.")
+                .color(visuals::status_color(umbra_engine::Status::Success)),
+        );
+        return;
+    }
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
+        for diagnostic in &app.diagnostics {
+            ui.horizontal(|ui| {
+                let color = severity_color(diagnostic.severity);
+                ui.label(
+                    RichText::new(format!(
+                        "{} {}",
+                        if diagnostic.severity == Severity::Info { "ℹ" } else { "⚠" },
+                        diagnostic.severity.label()
+                    ))
+                    .color(color)
+                    .strong(),
+                );
+                let mut place = String::new();
+                if let Some(tree) = &diagnostic.tree {
+                    place.push_str(tree);
+                    if let Some(node) = diagnostic.nodes.first() {
+                        let name = app
+                            .editor
+                            .document()
+                            .tree(tree)
+                            .and_then(|t| t.get(*node))
+                            .map(umbra_engine::Node::display_name)
+                            .unwrap_or_default();
+                        let _ = write!(place, " › {name} {node}");
+                    }
+                }
+                if let Some(location) = &diagnostic.location {
+                    if !place.is_empty() {
+                        place.push(' ');
+                    }
+                    if let Some(file) = &location.file {
+                        let _ = write!(place, "{file}:");
+                    }
+                    place.push_str(&location.position.to_string());
+                }
+                let text = if place.is_empty() { diagnostic.message.clone() } else { format!("{place}: {}", diagnostic.message) };
+                let mut hover = String::new();
+                for reason in &diagnostic.explanation {
+                    let _ = writeln!(hover, "• {reason}");
+                }
+                let _ = write!(hover, "Found by: {}. Click to show the node.", diagnostic.source);
+                let response = ui.add(egui::Label::new(text).sense(egui::Sense::click())).on_hover_text(hover);
+                if response.clicked()
+                    && let (Some(tree), Some(node)) = (&diagnostic.tree, diagnostic.nodes.first())
+                {
+                    actions.push(Action::Focus(tree.clone(), *node));
+                }
+            });
+        }
+    });
+}
+
+fn run_tab(ui: &mut Ui, app: &mut StudioApp) {
+    let scenario = app.run.scenario().clone();
+    ui.horizontal_wrapped(|ui| {
+        ui.weak("Scenario:");
+        egui::ComboBox::from_id_salt("scenario_kb").selected_text(scenario.kb_name.clone()).show_ui(ui, |ui| {
+            for kb in crate::examples::KNOWLEDGE_BASES {
+                if ui.selectable_label(scenario.kb_name == kb.file_name, kb.title).clicked() {
+                    let script = crate::examples::SCRIPTS
+                        .iter()
+                        .find(|s| s.file_name == scenario.script_name)
+                        .unwrap_or(&crate::examples::SCRIPTS[0]);
+                    app.run.set_scenario(crate::examples::scenario(kb, script));
+                }
+            }
+        });
+        ui.weak(format!("script {}", scenario.script_name));
+        if let Some(error) = &app.run.error {
+            ui.label(RichText::new(error).color(visuals::ERROR_COLOR));
+        }
+    });
+    let count = app.run.history().len();
+    ui.horizontal(|ui| {
+        if count == 0 {
+            ui.weak("Not run yet: press ▶ Run or ⏭ Step. Statuses appear on the canvas: S green, F red, R amber, P blue.");
+            return;
+        }
+        ui.label("Timeline");
+        let mut index = app.run.cursor.unwrap_or(count - 1);
+        let slider = egui::Slider::new(&mut index, 0..=count - 1).custom_formatter(|value, _| {
+            #[allow(clippy::cast_sign_loss)] // the slider's range starts at 0
+            let index = value as usize;
+            app.run.history().get(index).map_or_else(String::new, |record| format!("tick {}", record.tick))
+        });
+        if ui.add(slider).changed() {
+            app.run.playing = false;
+            app.run.cursor = if index + 1 == count { None } else { Some(index) };
+        }
+        if app.run.cursor.is_some() && ui.button("⏩ Live").clicked() {
+            app.run.cursor = None;
+        }
+    });
+    if count > 0 {
+        timeline_strip(ui, app);
+    }
+    let (lines, previous) = app.run.shown_kb();
+    ui.label(RichText::new("Knowledge base at the shown tick").small().strong());
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
+        ui.horizontal_wrapped(|ui| {
+            for line in lines.iter() {
+                let added = !previous.contains(line);
+                let text = RichText::new(line).monospace();
+                ui.label(if added { text.color(visuals::status_color(umbra_engine::Status::Success)).strong() } else { text });
+            }
+            for line in previous.iter().filter(|line| !lines.contains(line)) {
+                ui.label(RichText::new(line).monospace().strikethrough().color(visuals::ERROR_COLOR));
+            }
+        });
+    });
+}
+
+/// A strip with one coloured cell per recorded tick (the root status); click to replay it.
+fn timeline_strip(ui: &mut Ui, app: &mut StudioApp) {
+    let history = app.run.history();
+    let width = ui.available_width();
+    let (rect, response) = ui.allocate_exact_size(egui::vec2(width, 12.0), egui::Sense::click_and_drag());
+    let count = history.len();
+    let cell = (width / count as f32).max(1.0);
+    let painter = ui.painter_at(rect);
+    let shown = app.run.cursor.unwrap_or(count - 1);
+    for (index, record) in history.iter().enumerate() {
+        let x = rect.left() + index as f32 * cell;
+        if x > rect.right() {
+            break;
+        }
+        let cell_rect = egui::Rect::from_min_size(egui::pos2(x, rect.top()), egui::vec2((cell - 1.0).max(1.0), rect.height()));
+        let mut color = visuals::status_color(record.root);
+        if index != shown {
+            color = color.gamma_multiply(0.55);
+        }
+        painter.rect_filled(cell_rect, 1.0, color);
+    }
+    let marker = egui::Rect::from_min_size(
+        egui::pos2(rect.left() + shown as f32 * cell, rect.top() - 1.0),
+        egui::vec2(cell.max(2.0), rect.height() + 2.0),
+    );
+    painter.rect_stroke(marker, 1.0, egui::Stroke::new(1.5, Color32::WHITE), egui::StrokeKind::Outside);
+    if (response.clicked() || response.dragged())
+        && let Some(pointer) = response.interact_pointer_pos()
+    {
+        #[allow(clippy::cast_sign_loss)] // clamped at 0
+        let index = (((pointer.x - rect.left()).max(0.0) / cell) as usize).min(count - 1);
+        app.run.playing = false;
+        app.run.cursor = if index + 1 == count { None } else { Some(index) };
+    }
+}
+
+fn log_tab(ui: &mut Ui, app: &StudioApp) {
+    egui::ScrollArea::vertical().auto_shrink([false, false]).stick_to_bottom(true).show(ui, |ui| {
+        if app.log.is_empty() {
+            ui.weak("Messages about opening, saving, editing and running appear here.");
+        }
+        for line in &app.log {
+            let color = match line.severity {
+                Severity::Error => visuals::ERROR_COLOR,
+                Severity::Warning => visuals::WARNING_COLOR,
+                Severity::Info => ui.visuals().text_color(),
+            };
+            ui.label(RichText::new(&line.text).color(color));
+        }
+    });
+}

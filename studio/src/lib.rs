@@ -1,0 +1,29 @@
+//! # Umbra Studio
+//!
+//! The visual behavior-tree editor of Umbra, one code base for the native app
+//! (`cargo run -p umbra_studio`) and the browser (Trunk, `web/index.html`).
+//!
+//! - [`editor`]: the editing model — document, undo/redo commands, selection, clipboard.
+//! - [`layout`]: the tidy top-down tree layout (a pure function) and its incremental cache.
+//! - [`canvas`]: drawing and interacting with the laid-out tree.
+//! - [`palette`], [`inspector`], [`diagnostics`], [`run`]: the panels around the canvas.
+//! - [`StudioApp`]: everything together, as an `eframe::App`.
+//!
+//! The studio opens with embedded defaults ([`examples`]): the pick-and-place tree of thesis
+//! Fig 2.5 and a conveyor knowledge base with scripted leaves to run it against.
+
+pub mod actions;
+pub mod app;
+pub mod canvas;
+pub mod diagnostics;
+pub mod editor;
+pub mod examples;
+pub mod inspector;
+pub mod layout;
+pub mod models;
+pub mod palette;
+pub mod persist;
+pub mod run;
+pub mod visuals;
+
+pub use app::StudioApp;

@@ -1,0 +1,38 @@
+//! The `umbra-studio` binary: a thin native or web entry point around [`umbra_studio::StudioApp`].
+
+#![cfg_attr(not(debug_assertions), windows_subsystem = "windows")]
+
+#[cfg(not(target_arch = "wasm32"))]
+fn main() -> eframe::Result {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("Umbra Studio")
+            .with_inner_size([1400.0, 880.0])
+            .with_min_inner_size([800.0, 500.0]),
+        ..Default::default()
+    };
+    eframe::run_native("umbra-studio", options, Box::new(|cc| Ok(Box::new(umbra_studio::StudioApp::from_creation_context(cc)))))
+}
+
+#[cfg(target_arch = "wasm32")]
+fn main() {
+    use wasm_bindgen::JsCast as _;
+
+    wasm_bindgen_futures::spawn_local(async {
+        let Some(document) = web_sys::window().and_then(|window| window.document()) else { return };
+        let Some(canvas) =
+            document.get_element_by_id("umbra_canvas").and_then(|element| element.dyn_into::<web_sys::HtmlCanvasElement>().ok())
+        else {
+            return;
+        };
+        let result = eframe::WebRunner::new()
+            .start(canvas, eframe::WebOptions::default(), Box::new(|cc| Ok(Box::new(umbra_studio::StudioApp::from_creation_context(cc)))))
+            .await;
+        if let Some(loading) = document.get_element_by_id("umbra_loading") {
+            match result {
+                Ok(()) => loading.remove(),
+                Err(error) => loading.set_inner_html(&format!("<p>Umbra Studio could not start: {error:?}</p>")),
+            }
+        }
+    });
+}

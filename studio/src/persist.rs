@@ -1,0 +1,90 @@
+//! Autosave and recovery: the document, what it was called, whether it had unsaved changes and
+//! the view settings, stored every few seconds (in the browser's local storage on the web, in a
+//! file of the user's data directory natively — both through eframe's storage) and restored on
+//! the next start, so nothing is lost to a crash or a reload.
+
+use serde::{Deserialize, Serialize};
+use umbra_engine::TreeDocument;
+use umbra_engine::format::json::{from_json, to_json};
+
+use crate::editor::FileFormat;
+
+/// The storage key of the autosave.
+pub const AUTOSAVE_KEY: &str = "umbra_studio_autosave";
+
+/// The current autosave format version.
+pub const AUTOSAVE_VERSION: u32 = 1;
+
+/// What an autosave holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Autosave {
+    /// [`AUTOSAVE_VERSION`].
+    pub version: u32,
+    /// The document as canonical Umbra JSON.
+    pub document: String,
+    /// The file it came from.
+    pub file_name: Option<String>,
+    /// That file's format.
+    pub file_format: FileFormat,
+    /// `true` if it had changes that were not saved to the file.
+    pub dirty: bool,
+    /// The tree that was on the canvas.
+    pub current_tree: String,
+    /// Dark theme?
+    pub dark_mode: bool,
+    /// The loaded PDDL domain (file name and text), so the web build keeps it across reloads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain: Option<(String, String)>,
+}
+
+/// Why an autosave could not be restored.
+#[derive(Debug, thiserror::Error)]
+pub enum RestoreError {
+    /// The autosave is not valid JSON of the expected shape.
+    #[error("the autosave is unreadable: {0}")]
+    Format(#[from] serde_json::Error),
+    /// Written by a newer studio.
+    #[error("the autosave was written by a newer Umbra Studio (format {0})")]
+    NewerVersion(u32),
+    /// The saved document does not parse.
+    #[error("the autosaved document is damaged: {0}")]
+    Document(#[from] umbra_engine::format::json::JsonError),
+}
+
+impl Autosave {
+    /// An autosave of `document`.
+    pub fn new(
+        document: &TreeDocument,
+        file_name: Option<String>,
+        file_format: FileFormat,
+        dirty: bool,
+        current_tree: String,
+        dark_mode: bool,
+    ) -> Self {
+        Self {
+            version: AUTOSAVE_VERSION,
+            document: to_json(document),
+            file_name,
+            file_format,
+            dirty,
+            current_tree,
+            dark_mode,
+            domain: None,
+        }
+    }
+
+    /// The stored text.
+    pub fn to_text(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Reads a stored text and its document.
+    pub fn from_text(text: &str) -> Result<(Self, TreeDocument), RestoreError> {
+        let autosave: Self = serde_json::from_str(text)?;
+        if autosave.version > AUTOSAVE_VERSION {
+            return Err(RestoreError::NewerVersion(autosave.version));
+        }
+        let document = from_json(&autosave.document)?;
+        Ok((autosave, document))
+    }
+}

@@ -1,0 +1,117 @@
+//! Snapshot PNGs of the studio's main states, rendered offscreen with wgpu (lavapipe in CI):
+//! empty, example tree loaded (dark and light theme), diagnostics shown, running with statuses,
+//! palette search, and a 10,000-node tree. Regenerate with
+//! `UPDATE_SNAPSHOTS=1 cargo test -p umbra_studio --test snapshots`, then look at every PNG.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use egui::Key;
+use egui_kittest::kittest::Queryable as _;
+use umbra_studio::StudioApp;
+use umbra_studio::actions::Action;
+use umbra_studio::examples::generated_document;
+
+#[test]
+fn empty_document() {
+    let mut harness = common::harness(StudioApp::empty());
+    common::settle(&mut harness);
+    common::snapshot(&mut harness, "empty");
+}
+
+#[test]
+fn example_tree_dark_theme() {
+    let mut harness = common::harness(StudioApp::new());
+    harness.get_by_label("pick(red) (Action)").click();
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    common::snapshot(&mut harness, "example_tree_dark");
+}
+
+#[test]
+fn example_tree_light_theme() {
+    let mut app = StudioApp::new();
+    app.dark_mode = false;
+    let mut harness = common::harness(app);
+    harness.get_by_label("handle green (Fallback)").click();
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    common::snapshot(&mut harness, "example_tree_light");
+}
+
+#[test]
+fn diagnostics_shown() {
+    let mut harness = common::harness(StudioApp::new());
+    // A broken formula and a fallback without children.
+    harness.get_by_label("has(green) (Condition)").click();
+    harness.run_ok();
+    common::text_field(&harness, "(has green)").focus();
+    harness.run_ok();
+    harness.key_press(Key::End);
+    common::text_field(&harness, "(has green)").type_text(" (and (free)");
+    harness.run_ok();
+    harness.key_press(Key::Escape);
+    harness.get_by_label("handle blue (Fallback)").click();
+    harness.run_ok();
+    harness.get_by_label("Reactive fallback").click();
+    common::settle(&mut harness);
+    harness.key_press(Key::F);
+    harness.run_ok();
+    harness.get_by_label("has(green) (Condition)").click();
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    assert!(harness.state().diagnostics.len() >= 2, "{:?}", harness.state().diagnostics);
+    common::snapshot(&mut harness, "diagnostics");
+}
+
+#[test]
+fn running_with_statuses() {
+    let mut harness = common::harness(StudioApp::new());
+    for _ in 0..14 {
+        harness.key_press(Key::F10);
+        harness.run_ok();
+    }
+    harness.get_by_label("pick(green) (Action)").click();
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    common::snapshot(&mut harness, "running");
+}
+
+#[test]
+fn palette_search() {
+    let mut harness = common::harness(StudioApp::new());
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, Key::F);
+    harness.run_ok();
+    harness.get_by_label("🔍").type_text("human");
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    common::snapshot(&mut harness, "palette_search");
+}
+
+#[test]
+fn ten_thousand_nodes() {
+    let mut harness = common::harness(StudioApp::with_document(generated_document(10_000)));
+    common::settle(&mut harness);
+    assert!(harness.state().editor.current_tree().len() > 10_000);
+    assert!(harness.state().canvas.layout().nodes.len() < 40, "opens as an overview of the top levels");
+    common::snapshot(&mut harness, "large_tree_overview");
+
+    let ctx = egui::Context::default();
+    harness.state_mut().perform(Action::ExpandAll, &ctx);
+    let tree = harness.state().editor.current_tree().clone();
+    let station = tree.iter().find(|(_, node)| node.label.as_deref() == Some("station 455")).map(|(id, _)| id).unwrap();
+    harness.state_mut().perform(Action::Focus(String::new(), station), &ctx);
+    common::settle(&mut harness);
+    let canvas = &harness.state().canvas;
+    assert_eq!(canvas.layout().nodes.len(), tree.len(), "everything expanded");
+    assert!(canvas.detailed_last_frame);
+    assert!((1..200).contains(&canvas.painted_last_frame), "culled to the view: {} painted", canvas.painted_last_frame);
+    harness.remove_cursor();
+    common::snapshot(&mut harness, "large_tree_zoomed");
+}

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs (idempotently) what the web build of Umbra Studio needs: the wasm32 target, Trunk and
+# wasm-bindgen-cli at the versions of ../shared/TOOLCHAIN.md. Both are built from crates.io
+# (nothing downloads a binary). Trunk is built without its update check and without LTO at
+# opt-level 1, which halves its ~11 min cold build; its speed does not matter (it runs cargo).
+# Sourced by scripts/run.sh and scripts/test.sh: defines `install_web_tools`.
+
+TRUNK_VERSION=0.21.14
+WASM_BINDGEN_VERSION=0.2.130
+
+# The web build optimizes for size (`env "${WEB_BUILD_ENV[@]}" trunk build --release`): fat LTO,
+# one codegen unit, opt-level s — 12.3 → 8.9 MB raw, 4.3 → 3.5 MB gzip. Only this build uses it.
+# shellcheck disable=SC2034 # used by the scripts that source this file
+WEB_BUILD_ENV=(CARGO_PROFILE_RELEASE_LTO=true CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 CARGO_PROFILE_RELEASE_OPT_LEVEL=s)
+
+install_web_tools() {
+  rustup target add wasm32-unknown-unknown >/dev/null
+  local fast_build=(env CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_OPT_LEVEL=1)
+  if [[ "$(trunk --version 2>/dev/null)" != "trunk $TRUNK_VERSION" ]]; then
+    echo "installing trunk $TRUNK_VERSION (a few minutes, once)"
+    "${fast_build[@]}" cargo install --locked trunk --version "$TRUNK_VERSION" --no-default-features --features rustls
+  fi
+  if [[ "$(wasm-bindgen --version 2>/dev/null)" != "wasm-bindgen $WASM_BINDGEN_VERSION" ]]; then
+    echo "installing wasm-bindgen-cli $WASM_BINDGEN_VERSION (a few minutes, once)"
+    # Not --locked: its lockfile names a crate version the registry lacks (TOOLCHAIN.md).
+    "${fast_build[@]}" cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION"
+  fi
+}

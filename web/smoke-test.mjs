@@ -1,0 +1,73 @@
+// Smoke test of the web build: headless Chromium (Debian's, driven by playwright-core) loads the
+// studio served from dist/ on 127.0.0.1, and the test fails on any console error, page error or
+// panic, or if the canvas stays blank. Headless Chromium has no WebGPU here, so wgpu runs on
+// WebGL through SwiftShader.
+//
+// Usage: node web/smoke-test.mjs URL SCREENSHOT.png
+import { chromium } from 'playwright-core';
+
+const [url, screenshotPath] = process.argv.slice(2);
+if (!url || !screenshotPath) {
+  console.error('usage: node web/smoke-test.mjs URL SCREENSHOT.png');
+  process.exit(2);
+}
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader-webgl', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+});
+const problems = [];
+try {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
+  page.on('console', (message) => {
+    if (message.type() === 'error') problems.push(`console error: ${message.text()}`);
+  });
+  page.on('pageerror', (error) => problems.push(`page error: ${error.message}`));
+  page.on('crash', () => problems.push('the page crashed'));
+  await page.goto(url, { waitUntil: 'load', timeout: 120_000 });
+  // main.rs removes the loading message once eframe started (or replaces it with the error).
+  await page.waitForFunction(() => !document.getElementById('umbra_loading'), null, { timeout: 120_000 }).catch(async () => {
+    const text = await page.evaluate(() => document.getElementById('umbra_loading')?.innerText ?? '');
+    problems.push(`the studio did not start within 120 s: ${text.trim()}`);
+  });
+  // Let a few frames render, then tick the example tree three times (F10 steps the run), so the
+  // executor and the status rendering run in the browser too.
+  await page.waitForTimeout(3_000);
+  await page.mouse.click(700, 600);
+  for (let tick = 0; tick < 3; tick++) {
+    await page.keyboard.press('F10');
+    await page.waitForTimeout(300);
+  }
+  await page.waitForTimeout(1_000);
+  const screenshot = await page.screenshot({ path: screenshotPath });
+  // Count pixels that differ from the page background, decoding the screenshot in the browser.
+  const painted = await page.evaluate(async (base64) => {
+    const image = new Image();
+    image.src = `data:image/png;base64,${base64}`;
+    await image.decode();
+    const canvas = document.createElement('canvas');
+    canvas.width = image.width;
+    canvas.height = image.height;
+    const context = canvas.getContext('2d');
+    context.drawImage(image, 0, 0);
+    const { data } = context.getImageData(0, 0, image.width, image.height);
+    const [r0, g0, b0] = [data[0], data[1], data[2]];
+    let differing = 0;
+    const colours = new Set();
+    for (let i = 0; i < data.length; i += 4 * 7) {
+      if (Math.abs(data[i] - r0) + Math.abs(data[i + 1] - g0) + Math.abs(data[i + 2] - b0) > 24) differing++;
+      colours.add((data[i] << 16) | (data[i + 1] << 8) | data[i + 2]);
+    }
+    return { differing, colours: colours.size, sampled: data.length / (4 * 7) };
+  }, screenshot.toString('base64'));
+  console.log(`smoke test: ${painted.differing} of ${Math.round(painted.sampled)} sampled pixels painted, ${painted.colours} colours`);
+  if (painted.differing < painted.sampled * 0.02 || painted.colours < 8) problems.push('the canvas is blank');
+} finally {
+  await browser.close();
+}
+if (problems.length > 0) {
+  for (const problem of problems) console.error(problem);
+  console.log('0 passed, 1 failed');
+  process.exit(1);
+}
+console.log('1 passed, 0 failed');
