@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+step() { printf "\n==> [%4d s] %s\n" "$SECONDS" "$*"; }
 
 step "toolchain components"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
@@ -62,7 +62,10 @@ if ! python3 -m rerun --version 2>/dev/null | grep -q "rerun-cli 0.36.3"; then
 fi
 python3 -m rerun analytics disable >/dev/null
 rrd="$(mktemp -d)/conveyor.rrd"
-cargo run --locked --quiet -p umbra -- sim conveyor --ticks 500 --save "$rrd" >/dev/null
+# The binary the test build made (`cargo run -p umbra` would resolve features for one package
+# and rebuild half the dependency graph).
+target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+"$target_dir/debug/umbra" sim conveyor --ticks 500 --save "$rrd" >/dev/null
 python3 -m rerun rrd verify "$rrd"
 
 step "doc tests"
@@ -81,7 +84,7 @@ env "${WEB_BUILD_ENV[@]}" trunk build --release --offline
 wasm=$(ls dist/*.wasm)
 echo "wasm bundle: $(stat -c %s "$wasm") bytes raw, $(gzip -9 -c "$wasm" | wc -c) bytes gzip"
 if [[ ! -d web/node_modules/playwright-core ]]; then
-  npm ci --prefix web --no-audit --no-fund --silent
+  npm ci --prefix web --no-audit --no-fund --loglevel=error
 fi
 smoke_port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 python3 -m http.server "$smoke_port" --bind 127.0.0.1 --directory dist >/dev/null 2>&1 &

@@ -9,7 +9,8 @@ TRUNK_VERSION=0.21.14
 WASM_BINDGEN_VERSION=0.2.130
 
 # The web build optimizes for size (`env "${WEB_BUILD_ENV[@]}" trunk build --release`): fat LTO,
-# one codegen unit, opt-level s — 12.3 → 8.9 MB raw, 4.3 → 3.5 MB gzip. Only this build uses it.
+# one codegen unit, opt-level s — 12.3 → 8.9 MB raw, 4.3 → 3.5 MB gzip (9.4 MB / 3.6 MB with the
+# simulated cells). Only this build uses it.
 # shellcheck disable=SC2034 # used by the scripts that source this file
 WEB_BUILD_ENV=(CARGO_PROFILE_RELEASE_LTO=true CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 CARGO_PROFILE_RELEASE_OPT_LEVEL=s)
 

@@ -1,6 +1,7 @@
 // Smoke test of the web build: headless Chromium (Debian's, driven by playwright-core) loads the
 // studio served from dist/ on 127.0.0.1, and the test fails on any console error, page error or
-// panic, or if the canvas stays blank. Headless Chromium has no WebGPU here, so wgpu runs on
+// panic, or if the canvas stays blank; then it opens `?cell=conveyor` and steps the tree in the
+// simulated conveyor cell, again failing on any console error or panic. Headless Chromium has no WebGPU here, so wgpu runs on
 // WebGL through SwiftShader.
 //
 // Usage: node web/smoke-test.mjs URL SCREENSHOT.png
@@ -62,6 +63,29 @@ try {
   }, screenshot.toString('base64'));
   console.log(`smoke test: ${painted.differing} of ${Math.round(painted.sampled)} sampled pixels painted, ${painted.colours} colours`);
   if (painted.differing < painted.sampled * 0.02 || painted.colours < 8) problems.push('the canvas is blank');
+
+  // The same in a simulated cell: `?cell=conveyor` opens the conveyor's reference tree and runs
+  // it against the cell (world, perception and behaviours of umbra_cells, in wasm).
+  const cellPage = await browser.newPage({ viewport: { width: 1400, height: 860 } });
+  cellPage.on('console', (message) => {
+    if (message.type() === 'error') problems.push(`console error (cell): ${message.text()}`);
+  });
+  cellPage.on('pageerror', (error) => problems.push(`page error (cell): ${error.message}`));
+  cellPage.on('crash', () => problems.push('the page crashed (cell)'));
+  const cellUrl = new URL(url);
+  cellUrl.searchParams.set('cell', 'conveyor');
+  await cellPage.goto(cellUrl.href, { waitUntil: 'load', timeout: 120_000 });
+  await cellPage.waitForFunction(() => !document.getElementById('umbra_loading'), null, { timeout: 120_000 }).catch(() => {
+    problems.push('the studio did not start within 120 s (cell)');
+  });
+  await cellPage.waitForTimeout(2_000);
+  await cellPage.mouse.click(700, 600);
+  for (let tick = 0; tick < 20; tick++) {
+    await cellPage.keyboard.press('F10');
+    await cellPage.waitForTimeout(100);
+  }
+  await cellPage.waitForTimeout(1_000);
+  await cellPage.screenshot({ path: screenshotPath.replace(/\.png$/, '-cell.png') });
 } finally {
   await browser.close();
 }

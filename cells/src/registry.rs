@@ -1,12 +1,12 @@
 //! The list of cells, for callers that pick one by name (the `umbra sim` command).
 
-use umbra_engine::TreeDocument;
+use umbra_engine::{NodeId, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellInfo, parse_config};
 use crate::cells::{
     conveyor::ConveyorCell, forging::ForgingCell, lamp::LampCell, nut_bolt::NutBoltCell, pouring::PouringCell, screwing::ScrewingCell,
 };
-use crate::runner::{Observer, RunOptions, Simulation, SimulationReport, SimulationView};
+use crate::runner::{Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};
 
 /// A simulation of any cell, behind a trait object.
 pub trait AnySimulation {
@@ -14,6 +14,13 @@ pub trait AnySimulation {
     fn run(&mut self, observer: &mut dyn Observer) -> Result<SimulationReport, CellError>;
     /// Read access for observers.
     fn view(&self) -> &dyn SimulationView;
+    /// Advances one tick (see [`Simulation::step`]); returns the outcome once the run is over.
+    fn step(&mut self) -> Option<Outcome>;
+    /// The tree and node of every executor instance, indexed by `PlanIndex` (tick order), so a
+    /// viewer such as the studio can colour its own nodes with [`SimulationView::node_status`].
+    fn instance_nodes(&self) -> Vec<(String, NodeId)>;
+    /// `true` while the root is PAUSED (waiting for a simulated human).
+    fn is_paused(&self) -> bool;
 }
 
 impl<C: Cell> AnySimulation for Simulation<C> {
@@ -23,6 +30,18 @@ impl<C: Cell> AnySimulation for Simulation<C> {
 
     fn view(&self) -> &dyn SimulationView {
         self
+    }
+
+    fn step(&mut self) -> Option<Outcome> {
+        Simulation::step(self)
+    }
+
+    fn instance_nodes(&self) -> Vec<(String, NodeId)> {
+        self.executor().instances().map(|instance| (instance.tree.to_owned(), instance.node)).collect()
+    }
+
+    fn is_paused(&self) -> bool {
+        self.executor().is_paused()
     }
 }
 

@@ -7,6 +7,9 @@
 //! umbra learn demos/forging demos/macro --out library.json --report report/
 //! ```
 //! DEMOS are CSV files or directories of them (see `umbra_library::demo` for both formats).
+//! The forging demonstrations come from the simulated forging cell of `umbra_cells` (the same
+//! generator as `umbra sim forging --demos N --out DIR`; `--forging-config` takes that cell's
+//! JSON configuration), the macro games from `umbra_library::synthetic::macro_domain`.
 //! All file I/O of the learning pipeline happens here; the library crate takes text and
 //! returns data.
 
@@ -21,11 +24,12 @@ use std::process::ExitCode;
 use anyhow::{Context as _, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use umbra_library::demo::{parse_any, write_demonstration_csv, write_state_action_csv};
+use umbra_cells::cells::forging::{ForgingCell, ForgingConfig, generate_demonstrations};
+use umbra_cells::parse_config;
+use umbra_library::demo::{parse_any, write_state_action_csv};
 use umbra_library::library::check::check_library;
 use umbra_library::pipeline::{LearnParams, learn_library};
 use umbra_library::report::markdown::{PlotFile, render};
-use umbra_library::synthetic::forging::{ForgingParams, generate_forging_demonstrations};
 use umbra_library::synthetic::macro_domain::{MacroParams, MacroVariant, generate_macro_games};
 
 use crate::files::{read_text, write_atomically};
@@ -45,9 +49,14 @@ pub struct LearnArgs {
     /// their defaults).
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Generate N synthetic forging teleoperation demonstrations (thesis Fig 5.2, Table 5.1).
+    /// Generate N forging teleoperation demonstrations (thesis Fig 5.2, Table 5.1) by running
+    /// the simulated forging cell (as `umbra sim forging --demos N`).
     #[arg(long, value_name = "N")]
     pub generate_forging: Option<usize>,
+    /// The forging cell's configuration (JSON, `umbra sim forging --print-config`; missing
+    /// fields keep their defaults) for --generate-forging.
+    #[arg(long, value_name = "FILE")]
+    pub forging_config: Option<PathBuf>,
     /// Generate N games of the synthetic macro-management domain.
     #[arg(long, value_name = "N")]
     pub generate_macro: Option<usize>,
@@ -104,9 +113,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode> {
         demos.push(parse_any(&name, &text).with_context(|| format!("{}", path.display()))?);
     }
     let bar = ProgressBar::new(1);
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg:40} [{bar:30}] {pos}/{len}").unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    bar.set_style(bar_style());
     let outcome = learn_library(&demos, &params, &mut |progress| {
         bar.set_message(progress.stage.clone());
         bar.set_length(progress.total.max(1) as u64);
@@ -138,6 +145,10 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn bar_style() -> ProgressStyle {
+    ProgressStyle::with_template("{spinner} {msg:40} [{bar:30}] {pos}/{len}").unwrap_or_else(|_| ProgressStyle::default_bar())
+}
+
 fn expand_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for path in paths {
@@ -163,12 +174,27 @@ fn generate(args: &LearnArgs, directory: &Path) -> Result<Vec<PathBuf>> {
     fs::create_dir_all(directory).with_context(|| format!("cannot create {}", directory.display()))?;
     let mut written = Vec::new();
     if let Some(count) = args.generate_forging {
-        for mut demo in generate_forging_demonstrations(count, args.seed, &ForgingParams::default()) {
+        let config = match &args.forging_config {
+            Some(path) => parse_config::<ForgingCell>(&read_text(path)?).with_context(|| format!("{}", path.display()))?,
+            None => ForgingConfig::default(),
+        };
+        let bar = ProgressBar::new(count as u64);
+        bar.set_style(bar_style());
+        bar.set_message("simulating the forging cell");
+        for index in 0..count {
+            // One execution at a time (seed + index, as `generate_demonstrations` numbers them),
+            // so the bar moves and nothing is held in memory.
+            let run_seed = args.seed.wrapping_add(index as u64);
+            let mut demo = generate_demonstrations(1, run_seed, &config)?.remove(0);
+            demo.name = format!("forging_{}_{index:03}", args.seed);
+            demo.metadata.insert("source".to_owned(), format!("umbra-cells forging seed={run_seed} index={index}"));
             demo.metadata.insert("domain".to_owned(), "forging".to_owned());
             let path = directory.join(format!("{}.csv", demo.name));
-            write_atomically(&path, &write_demonstration_csv(&demo))?;
+            write_atomically(&path, &demo.to_csv())?;
             written.push(path);
+            bar.inc(1);
         }
+        bar.finish_and_clear();
     }
     if let Some(count) = args.generate_macro {
         let variant = match args.macro_variant {

@@ -247,9 +247,6 @@ mod tests {
         let labels = parsed.labels.unwrap();
         assert!(labels.iter().any(|l| l[0] != 0) && labels.iter().any(|l| l[2] != 0));
         assert_eq!(parsed.metadata["passes"], "2");
-        assert_eq!(
-            umbra_library::synthetic::forging::ground_truth_moves(&umbra_library::demo::parse_demonstration_csv("d", &csv).unwrap()),
-            demos[0].ground_truth_moves()
-        );
+        assert_eq!(umbra_library::demo::parse_demonstration_csv("d", &csv).unwrap().ground_truth_moves(), demos[0].ground_truth_moves());
     }
 }

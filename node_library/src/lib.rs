@@ -23,8 +23,10 @@
 //! 8. [`report`]: the evaluation `umbra learn --report` writes (Table 5.2, sensitivity,
 //!    Fig 5.5/5.13/5.17/5.19 data, recovery of the true models, the Cybernetics Core caveat).
 //!
-//! [`synthetic`] generates deterministic demonstrations with known ground truth: open-die
-//! forging teleoperation (Fig 5.2, Table 5.1) and a Protoss-like macro-management domain.
+//! [`synthetic`] generates deterministic demonstrations with known ground truth for a
+//! Protoss-like macro-management domain. The forging teleoperation demonstrations (Fig 5.2,
+//! Table 5.1) come from the simulated forging cell of `umbra_cells`, which writes this crate's
+//! trajectory format; this crate does not depend on the cells.
 //!
 //! No file system, threads, wall-clock time or GUI: the crate builds for
 //! `wasm32-unknown-unknown`; the `umbra learn` command does the I/O and draws the plots.

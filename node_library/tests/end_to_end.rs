@@ -1,29 +1,19 @@
-//! Generate demonstrations → learn → library JSON → reload → the MSTs are valid engine trees
-//! whose models pass the engine's checks (issue 6, "Done when").
+//! Synthetic macro games → learn → library JSON → reload → the MSTs are valid engine trees
+//! whose models pass the engine's checks (issue 6, "Done when"), with the recovery of the true
+//! models and the Cybernetics Core caveat. The same chain for the forging demonstrations of the
+//! simulated forging cell is in `cli/tests/learn_end_to_end.rs` (this crate does not depend on
+//! the cells).
 
 #![allow(clippy::unwrap_used)]
 
 use umbra_engine::NodeKind;
 use umbra_engine::logic::parse_formula;
-use umbra_library::demo::{AnyDemonstration, parse_any, write_demonstration_csv, write_state_action_csv};
+use umbra_library::demo::{AnyDemonstration, parse_any, write_state_action_csv};
 use umbra_library::library::check::check_library;
 use umbra_library::library::{EntryKind, LibraryError, LibraryFile};
 use umbra_library::pipeline::{LearnOutcome, LearnParams, learn_library};
 use umbra_library::report::markdown::render;
-use umbra_library::synthetic::forging::{ForgingParams, generate_forging_demonstrations};
 use umbra_library::synthetic::macro_domain::{MacroParams, generate_macro_games};
-
-fn forging_demonstrations(count: usize) -> Vec<AnyDemonstration> {
-    let forging = ForgingParams { strokes: [30, 45], passes: [3, 4], ..ForgingParams::default() };
-    generate_forging_demonstrations(count, 11, &forging)
-        .into_iter()
-        .map(|mut demo| {
-            demo.metadata.insert("domain".to_owned(), "forging".to_owned());
-            // Through the file format, as the CLI does.
-            parse_any(&demo.name.clone(), &write_demonstration_csv(&demo)).unwrap()
-        })
-        .collect()
-}
 
 fn macro_games(count: usize, steps: usize) -> Vec<AnyDemonstration> {
     generate_macro_games(count, 2, &MacroParams { steps, ..MacroParams::default() })
@@ -71,30 +61,6 @@ fn node_kinds(library: &LibraryFile) -> Vec<NodeKind> {
 }
 
 #[test]
-fn forging_demonstrations_to_a_checked_library_with_table_5_2() {
-    let demos = forging_demonstrations(3);
-    let mut stages = Vec::new();
-    let outcome = learn_library(&demos, &fast_params(), &mut |p| stages.push(p.stage)).unwrap();
-    assert!(stages.iter().any(|s| s.contains("aligning")), "progress was reported: {stages:?}");
-    let library = reload_and_check(&outcome, demos.len());
-    // Fig 5.10: the strokes of a pass become a repeat decorator.
-    assert!(node_kinds(&library).iter().any(|k| matches!(k, NodeKind::Repeat { times: Some(n) } if *n >= 2)));
-    let idle = library.entry("forging_idle").unwrap();
-    assert_eq!(idle.kind, EntryKind::Lingering);
-    assert_eq!(idle.model.numeric_effects.iter().map(|e| e.attribute.as_str()).collect::<Vec<_>>(), ["billet_temp_c"]);
-    // Table 5.2: hysteresis against the baselines, plus the sensitivity rows.
-    let table = outcome.report.domains[0].discretization.as_ref().unwrap();
-    let hysteresis = &table.rows[0].metrics;
-    let gmm = &table.rows.iter().find(|r| r.method.starts_with("GMM")).unwrap().metrics;
-    assert!(hysteresis.any_match > 0.9 && hysteresis.exact_match > gmm.exact_match, "{hysteresis:?} vs {gmm:?}");
-    assert!(table.sensitivity.iter().any(|r| r.parameter == "k") && table.sensitivity.iter().any(|r| r.parameter == "l"));
-    let markdown = render(&outcome.report, &outcome.library, &[]);
-    for needle in ["Table 5.2", "TSLSTM (thesis)", "Sensitivity", "Patterns and MSTs"] {
-        assert!(markdown.contains(needle), "report lacks {needle}");
-    }
-}
-
-#[test]
 fn macro_games_to_a_checked_library_with_recovery_and_the_cybernetics_core_caveat() {
     let demos = macro_games(12, 400);
     let outcome = learn_library(&demos, &fast_params(), &mut |_| {}).unwrap();
@@ -117,7 +83,7 @@ fn macro_games_to_a_checked_library_with_recovery_and_the_cybernetics_core_cavea
     let recovery = outcome.report.domains[0].recovery.as_ref().unwrap();
     assert!(recovery.summary.actions_scored > 0);
     let probe = recovery.actions.iter().find(|a| a.name == "train_probe").unwrap();
-    assert_eq!(probe.cost[0].0, -50.0);
+    assert!((probe.cost[0].0 + 50.0).abs() < 1e-9, "the true probe cost is -50");
     assert!((probe.cost[0].1.unwrap() + 50.0).abs() < 5.0, "the probe's cost is learned: {:?}", probe.cost);
     assert_eq!(probe.delay, (3, Some(3)));
     // Without late-core games the learned precondition of build_stargate lacks the core;

@@ -3,7 +3,10 @@
 //!   one node changed (the cache reuses every untouched subtree);
 //! - `frame/fit`, `frame/zoom1`: a whole studio frame (all panels, the canvas culled to the
 //!   view) plus tessellation, with the tree fitted into the window or at 1:1 around the root;
-//! - `frame/edit`: a frame right after an edit (collapse toggled), so it re-lays out the tree;
+//! - `frame/edit`: a frame right after a view change (collapse toggled), so it re-lays out the tree;
+//! - `frame/document_edit`: a frame right after a document edit (a node moved among its siblings,
+//!   an undoable command): re-layout, palette entries of the document, run reset (diagnostics
+//!   are debounced, see `diagnostics`);
 //! - `frame/overview`: the frame of a large tree as it opens (collapsed below level 3);
 //! - `diagnostics`: the checks run after an edit (static analysis up to
 //!   `ANALYSIS_MAX_NODES`, then only the linear checks).
@@ -100,6 +103,17 @@ fn bench_frames(c: &mut Criterion) {
                 black_box(frame(&ctx, &mut app))
             });
         });
+        let (ctx, mut app) = setup(nodes, true);
+        let moved = app.editor.current_tree().depth_first_from_root()[2];
+        app.editor.select(moved);
+        let mut right = false;
+        group.bench_function(BenchmarkId::new("document_edit", nodes), |b| {
+            b.iter(|| {
+                right = !right;
+                app.perform(Action::Shift(if right { 1 } else { -1 }), &ctx);
+                black_box(frame(&ctx, &mut app))
+            });
+        });
     }
     group.finish();
 }
@@ -113,7 +127,7 @@ fn bench_diagnostics(c: &mut Criterion) {
         let leaves = app.run.leaves().clone();
         group.bench_function(BenchmarkId::new("check", nodes), |b| {
             b.iter(|| {
-                let context = CheckContext { leaves: &leaves, kb: app.run.initial_kb(), import_warnings: &[], domain: None };
+                let context = CheckContext { leaves: &leaves, kb: app.run.initial_kb(), import_warnings: &[], domain: None, cell: None };
                 black_box(check_document(&document, &context).len())
             });
         });

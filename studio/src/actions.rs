@@ -49,6 +49,8 @@ pub enum Action {
     LoadExample(usize),
     /// Open a generated tree of about this many nodes.
     LoadGenerated(usize),
+    /// Open the reference tree of the simulated cell of this name.
+    LoadCellTree(String),
     /// Undo the last edit.
     Undo,
     /// Redo the last undone edit.

@@ -8,7 +8,8 @@
 //! - [`umbra_engine::Tree::structure_problems`] of every tree (controls without children, …)
 //!   and `SubTree` references to missing trees, where the analysis did not report the node;
 //! - FOL conditions that do not parse, with the line:col and span inside the formula;
-//! - compile problems of the main tree with the studio's permissive behaviours
+//! - compile problems of the main tree: against the picked simulated cell's behaviours (leaves
+//!   the cell does not know are errors), or else with the studio's permissive behaviours
 //!   ([`crate::run::behaviors`]), so unregistered leaves are not reported but e.g. a δ phase
 //!   that names no phase is;
 //! - BehaviorTree.CPP import warnings of the last opened file.
@@ -113,6 +114,9 @@ pub struct CheckContext<'a> {
     pub import_warnings: &'a [ImportWarning],
     /// The PDDL domain action leaves bind to, if one is loaded.
     pub domain: Option<&'a Domain>,
+    /// The simulated cell the tree runs in, if one is picked: its behaviours replace the
+    /// permissive studio ones, so leaves the cell does not know are reported.
+    pub cell: Option<&'static umbra_cells::CellEntry>,
 }
 
 /// Runs every check; the result is sorted by severity, then tree and node.
@@ -266,12 +270,32 @@ fn compile_main(document: &TreeDocument, context: &CheckContext<'_>, skip: &Hash
     if document.trees.values().all(umbra_engine::Tree::is_empty) {
         return;
     }
-    let registry = studio_registry(document, context.leaves);
-    let mut kb = context.kb.clone();
-    let Err(error) = Executor::new(document, &registry, &mut kb) else { return };
+    let (problems, source) = if let Some(cell) = context.cell {
+        match cell.build(None, Some(document.clone()), umbra_cells::RunOptions::default()) {
+            Ok(_) => return,
+            Err(umbra_cells::CellError::Compile(error)) => (error.problems, "cell"),
+            Err(error) => {
+                diagnostics.push(Diagnostic {
+                    severity: Severity::Error,
+                    message: format!("cell `{}`: {error}", cell.info().name),
+                    tree: None,
+                    nodes: Vec::new(),
+                    location: None,
+                    source: "cell",
+                    explanation: Vec::new(),
+                });
+                return;
+            }
+        }
+    } else {
+        let registry = studio_registry(document, context.leaves);
+        let mut kb = context.kb.clone();
+        let Err(error) = Executor::new(document, &registry, &mut kb) else { return };
+        (error.problems, "compile")
+    };
     let structural: HashSet<(Option<String>, Vec<NodeId>, String)> =
         diagnostics.iter().map(|d| (d.tree.clone(), d.nodes.clone(), d.message.clone())).collect();
-    for problem in error.problems {
+    for problem in problems {
         let tree = (!problem.tree.is_empty()).then(|| problem.tree.clone());
         let nodes: Vec<NodeId> = problem.node.into_iter().collect();
         if let Some(node) = problem.node
@@ -288,7 +312,7 @@ fn compile_main(document: &TreeDocument, context: &CheckContext<'_>, skip: &Hash
             tree,
             nodes,
             location: None,
-            source: "compile",
+            source,
             explanation: Vec::new(),
         });
     }

@@ -140,6 +140,7 @@ impl Inspector {
         }
         if matches!(node.kind, NodeKind::HumanAction(_))
             && run.is_paused()
+            && run.cell().is_none()
             && run.shown_statuses(editor.current_tree_name()).contains_key(&id)
             && ui.button("👷 Mark the human task as done").on_hover_text("Applies the node's expected effects to the KB").clicked()
         {

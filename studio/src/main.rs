@@ -26,7 +26,18 @@ fn main() {
             return;
         };
         let result = eframe::WebRunner::new()
-            .start(canvas, eframe::WebOptions::default(), Box::new(|cc| Ok(Box::new(umbra_studio::StudioApp::from_creation_context(cc)))))
+            .start(
+                canvas,
+                eframe::WebOptions::default(),
+                Box::new(|cc| {
+                    let mut app = umbra_studio::StudioApp::from_creation_context(cc);
+                    // `?cell=NAME` links straight to running a simulated cell.
+                    if let Some(name) = query_parameter("cell") {
+                        app.open_cell(&name, &cc.egui_ctx);
+                    }
+                    Ok(Box::new(app))
+                }),
+            )
             .await;
         if let Some(loading) = document.get_element_by_id("umbra_loading") {
             match result {
@@ -35,4 +46,14 @@ fn main() {
             }
         }
     });
+}
+
+/// The value of `name` in the page URL's query string (`?cell=conveyor`).
+#[cfg(target_arch = "wasm32")]
+fn query_parameter(name: &str) -> Option<String> {
+    let search = web_sys::window()?.location().search().ok()?;
+    search.trim_start_matches('?').split('&').find_map(|pair| {
+        let (key, value) = pair.split_once('=')?;
+        (key == name && !value.is_empty()).then(|| value.to_owned())
+    })
 }

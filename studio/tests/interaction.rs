@@ -1,7 +1,7 @@
 //! Interaction tests through AccessKit queries, as a user would work: add a node from the
 //! palette, undo, redo, reorder (keyboard and drag and drop), type a condition with a syntax
 //! error and see the diagnostic, save and load (JSON and BT.CPP XML) through the file dialog,
-//! step the run.
+//! step the run against scripted leaves and against a simulated cell.
 
 #![allow(clippy::unwrap_used)]
 
@@ -179,12 +179,69 @@ fn stepping_the_run_shows_statuses_and_the_kb() {
     assert!(app.run.kb().holds("placed", &["red"]));
     assert_eq!(app.run.history().len(), 21);
     assert!(harness.query_all_by_label_contains("tick 21").next().is_some(), "the toolbar shows the tick");
-    // Editing invalidates the run.
+    // Collapsing and expanding is a view change: the run keeps its history.
     harness.get_by_label("handle blue (Fallback)").click();
     harness.run_ok();
+    harness.key_press(Key::Space);
+    harness.run_ok();
+    assert!(harness.state().editor.is_collapsed(node_named(harness.state(), "handle blue")));
+    assert_eq!(harness.state().run.history().len(), 21, "collapsing does not reset the run");
+    harness.key_press(Key::Space);
+    harness.run_ok();
+    // Editing invalidates the run.
     harness.key_press(Key::Delete);
     harness.run_ok();
     assert!(!harness.state().run.has_history());
+}
+
+#[test]
+fn running_the_tree_in_a_simulated_cell() {
+    let mut harness = common::harness(StudioApp::new());
+    // Pick the conveyor cell in the Run panel and open its reference tree.
+    harness.get_by_label("▶ Run & knowledge base").click();
+    harness.run_ok();
+    harness
+        .get_by(|node| {
+            node.role() == egui::Role::ComboBox && node.value().as_deref() == Some("conveyor_missing_green.json + conveyor.json")
+        })
+        .click();
+    harness.run_ok();
+    harness.get_by_label_contains("conveyor — ").click();
+    common::settle(&mut harness);
+    assert_eq!(harness.state().run.cell().map(umbra_studio::run::cell::CellRun::name), Some("conveyor"));
+    harness.get_by_label("📂 Reference tree").click();
+    common::settle(&mut harness);
+    assert_eq!(harness.state().editor.file_name.as_deref(), Some("conveyor.json"));
+    let errors = harness.state().diagnostics.iter().filter(|d| d.severity == umbra_studio::diagnostics::Severity::Error).count();
+    assert_eq!(errors, 0, "the reference tree compiles against the cell: {:?}", harness.state().diagnostics);
+
+    // Step it: statuses appear on the canvas, the KB is the cell's, the world reports metrics.
+    for _ in 0..60 {
+        harness.key_press(Key::F10);
+        harness.run_ok();
+    }
+    let app = harness.state();
+    assert_eq!(app.run.history().len(), 60);
+    assert!(!app.run.shown_statuses(app.editor.current_tree_name()).is_empty());
+    assert!(harness.query_all_by_label_contains("cubes_placed = ").next().is_some(), "the cell's metrics are shown");
+    // The same seed gives the same run: replaying from a reset reproduces the KB at tick 60.
+    let kb_at_60 = app.run.history()[59].kb.clone();
+    harness.get_by_label("⟲ Reset").click();
+    harness.run_ok();
+    for _ in 0..60 {
+        harness.key_press(Key::F10);
+        harness.run_ok();
+    }
+    assert_eq!(harness.state().run.history()[59].kb, kb_at_60);
+
+    // A leaf the cell does not know is reported before running.
+    harness.get_by_label("Action").click();
+    common::settle(&mut harness);
+    assert!(
+        harness.state().diagnostics.iter().any(|d| d.source == "cell"),
+        "the cell's behaviours check the tree: {:?}",
+        harness.state().diagnostics
+    );
 }
 
 /// A minimal learned library: one pattern that references a sub-pattern tree, one action.

@@ -1,6 +1,6 @@
 //! Snapshot PNGs of the studio's main states, rendered offscreen with wgpu (lavapipe in CI):
-//! empty, example tree loaded (dark and light theme), diagnostics shown, running with statuses,
-//! palette search, and a 10,000-node tree. Regenerate with
+//! empty, example tree loaded (dark and light theme), diagnostics shown, running with statuses
+//! (scripted leaves, and the simulated conveyor cell), palette search, and a 10,000-node tree. Regenerate with
 //! `UPDATE_SNAPSHOTS=1 cargo test -p umbra_studio --test snapshots`, then look at every PNG.
 
 #![allow(clippy::unwrap_used)]
@@ -80,6 +80,28 @@ fn running_with_statuses() {
     harness.remove_cursor();
     common::settle(&mut harness);
     common::snapshot(&mut harness, "running");
+}
+
+#[test]
+fn running_in_a_simulated_cell() {
+    let mut app = StudioApp::empty();
+    app.run.set_cell("conveyor", 1).unwrap();
+    let mut harness = common::harness(app);
+    harness.state_mut().perform(Action::LoadCellTree("conveyor".to_owned()), &egui::Context::default());
+    common::settle(&mut harness);
+    harness.get_by_label("▶ Run & knowledge base").click();
+    harness.run_ok();
+    // 20 simulated seconds (0.05 s per tick), the last tick through the keyboard.
+    let ctx = egui::Context::default();
+    for _ in 0..399 {
+        harness.state_mut().perform(Action::Step, &ctx);
+    }
+    harness.key_press(Key::F10);
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    assert_eq!(harness.state().run.history().len(), 400);
+    common::snapshot(&mut harness, "running_cell");
 }
 
 #[test]

@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! # format: umbra-demonstration 1
-//! # source: synthetic-forging seed=7 index=0
+//! # source: umbra-cells forging seed=7 index=0
 //! time_s,x_m,y_m,z_m,joint_travel_m,joint_rotate_rad,cmd_x_mps,cmd_y_mps,cmd_z_mps,billet_temp_c,label_x,label_y,label_z
 //! 0.00,0.0000,0.0000,0.8000,0.0000,0.0000,0.0000,0.0000,0.0000,1180.0,0,0,0
 //! ```

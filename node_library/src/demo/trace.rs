@@ -134,7 +134,7 @@ mod tests {
     fn parses_and_round_trips() {
         let text = "# step_secs: 0.5\nstep,action,minerals,gas\n0,,50,0\n1,train_probe,54.5,0\n2,idle,4,1\n";
         let trace = parse_state_action_csv("g", text).unwrap();
-        assert_eq!(trace.step_secs, 0.5);
+        assert!((trace.step_secs - 0.5).abs() < 1e-12);
         assert_eq!(trace.actions, [None, Some("train_probe".to_owned()), None]);
         assert_eq!(trace.states[1], [54.5, 0.0]);
         let mut again = parse_state_action_csv("g", &write_state_action_csv(&trace)).unwrap();

@@ -63,6 +63,18 @@ impl Demonstration {
         names
     }
 
+    /// Number of ground-truth moves per axis (runs of one non-zero label; 0 without labels),
+    /// for tests and reports.
+    pub fn ground_truth_moves(&self) -> [usize; 3] {
+        let mut moves = [0; 3];
+        let Some(labels) = &self.labels else { return moves };
+        for (axis, count) in moves.iter_mut().enumerate() {
+            *count = usize::from(labels.first().is_some_and(|l| l[axis] != 0))
+                + labels.windows(2).filter(|w| w[1][axis] != 0 && w[1][axis] != w[0][axis]).count();
+        }
+        moves
+    }
+
     /// The state vector at sample `t` (same order as [`Demonstration::state_names`]).
     pub fn state(&self, t: usize) -> Vec<f64> {
         let mut state = self.position_m[t].to_vec();

@@ -369,6 +369,9 @@ fn describe_node(node: &TreeNode, features: &[FeatureInfo], depth: usize, prefix
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
+    // Exact comparisons are the point here: `shortest_between` must return the short decimal
+    // itself (the printed FOL threshold), and the Gini values are exactly representable.
+    #![allow(clippy::float_cmp)]
     use super::*;
 
     fn features() -> Vec<FeatureInfo> {

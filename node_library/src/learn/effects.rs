@@ -5,6 +5,12 @@
 //! actions, with fewer samples than features, solvable); weights are reported on raw features.
 //! Features that are (nearly) constant in the training samples get no weight.
 //!
+//! Predictions clamp every feature to the range it had in the training samples
+//! ([`EffectModel::input_range`], [`StepRegression::predict_within`]): a linear model is only
+//! evidence inside the data it was fitted on, and a late-game state with, say, 18 warp prisms
+//! where training saw at most 3 would otherwise be extrapolated into a mineral change of
+//! −2000 (measured: test R² of `build_pylon` went from ≈ −35 to the values in the report).
+//!
 //! The lingering effect (§5.3.3) is the *idle* pattern: the same regressions over windows in
 //! which no action was taken.
 
@@ -12,6 +18,9 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::r_squared;
+
+/// The fewest test samples a step's R² is computed on (see [`EffectModel::r_squared_per_step`]).
+pub const MIN_R2_SAMPLES: usize = 10;
 
 /// Effect-model parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,9 +71,18 @@ pub struct StepRegression {
 }
 
 impl StepRegression {
-    /// The predicted change of the attribute after `step` steps from `state`.
+    /// The predicted change of the attribute after `step` steps from `state`, extrapolating
+    /// linearly (prefer [`StepRegression::predict_within`]).
     pub fn predict(&self, state: &[f64]) -> f64 {
         self.weights.first().copied().unwrap_or(0.0) + self.weights.iter().skip(1).zip(state).map(|(w, x)| w * x).sum::<f64>()
+    }
+
+    /// The prediction with every feature clamped to `range[f] = [low, high]` (the training
+    /// range, [`EffectModel::input_range`]); features without a range are used as given.
+    pub fn predict_within(&self, state: &[f64], range: &[[f64; 2]]) -> f64 {
+        let clamped =
+            state.iter().enumerate().map(|(f, &x)| range.get(f).map_or(x, |&[low, high]| if low <= high { x.clamp(low, high) } else { x }));
+        self.weights.first().copied().unwrap_or(0.0) + self.weights.iter().skip(1).zip(clamped).map(|(w, x)| w * x).sum::<f64>()
     }
 }
 
@@ -77,12 +95,15 @@ pub struct EffectModel {
     pub index: usize,
     /// One regression per step (steps without enough samples are missing).
     pub steps: Vec<StepRegression>,
+    /// `[min, max]` of every state feature over the training samples; predictions clamp to it.
+    pub input_range: Vec<[f64; 2]>,
 }
 
 impl EffectModel {
-    /// R² of each step on `samples` (eq 5.16): `(t, R²)`. Steps where the observed change's
-    /// standard deviation is below `min_std` are skipped: R² compares against the variance of
-    /// the observations and is meaningless (and explodes) when they hardly vary.
+    /// R² of each step on `samples` (eq 5.16): `(t, R²)`. Steps with fewer than
+    /// [`MIN_R2_SAMPLES`] samples, or where the observed change's standard deviation is below
+    /// `min_std`, are skipped: R² compares against the variance of the observations and is
+    /// meaningless (and explodes) when there are a handful of them or they hardly vary.
     pub fn r_squared_per_step(&self, samples: &[EffectSample], min_std: f64) -> Vec<(usize, f64)> {
         self.steps
             .iter()
@@ -92,10 +113,13 @@ impl EffectModel {
                     .filter_map(|s| {
                         s.future
                             .get(regression.step - 1)
-                            .map(|later| (later[self.index] - s.state[self.index], regression.predict(&s.state)))
+                            .map(|later| (later[self.index] - s.state[self.index], regression.predict_within(&s.state, &self.input_range)))
                     })
                     .unzip();
-                let n = observed.len().max(1) as f64;
+                if observed.len() < MIN_R2_SAMPLES {
+                    return None;
+                }
+                let n = observed.len() as f64;
                 let mean = observed.iter().sum::<f64>() / n;
                 let std = (observed.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / n).sqrt();
                 if std < min_std {
@@ -110,9 +134,21 @@ impl EffectModel {
 /// Fits the effect models of `attributes` (indices) from `samples`; `names` names the
 /// features.
 pub fn fit_effects(samples: &[EffectSample], attributes: &[usize], names: &[String], params: &EffectParams) -> Vec<EffectModel> {
+    let width = samples.first().map_or(0, |s| s.state.len());
+    let mut input_range = vec![[f64::INFINITY, f64::NEG_INFINITY]; width];
+    for sample in samples {
+        for (range, &x) in input_range.iter_mut().zip(&sample.state) {
+            *range = [range[0].min(x), range[1].max(x)];
+        }
+    }
     let mut models: Vec<EffectModel> = attributes
         .iter()
-        .map(|&index| EffectModel { attribute: names.get(index).cloned().unwrap_or_default(), index, steps: Vec::new() })
+        .map(|&index| EffectModel {
+            attribute: names.get(index).cloned().unwrap_or_default(),
+            index,
+            steps: Vec::new(),
+            input_range: input_range.clone(),
+        })
         .collect();
     for step in 1..=params.t_max {
         let used: Vec<&EffectSample> = samples.iter().filter(|s| s.future.len() >= step).collect();
@@ -240,7 +276,7 @@ mod tests {
         let stargate: Vec<f64> = models[1].steps.iter().map(|s| s.mean_change).collect();
         assert_eq!(stargate, [0.0, 0.0, 1.0, 1.0, 1.0]);
         let r2 = models[0].r_squared_per_step(&samples, 0.0);
-        assert!(r2.iter().all(|&(_, r)| r > 0.999999));
+        assert!(r2.iter().all(|&(_, r)| r > 0.999_999));
         // The stargate change is constant per step: R² undefined, skipped.
         assert!(models[1].r_squared_per_step(&samples, 0.0).is_empty());
         // Minerals vary by ±4.5 per step 1 sample: a floor above that skips them.
@@ -259,6 +295,31 @@ mod tests {
         // Two samples cannot support two weights at two samples per weight: mean change only.
         assert!(!models[0].steps[0].state_dependent);
         assert_eq!(models[0].steps[0].weights, [1.0]);
-        assert_eq!(models[0].steps[0].predict(&[7.0]), 1.0);
+        assert!((models[0].steps[0].predict(&[7.0]) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn predictions_do_not_extrapolate_beyond_the_training_range() {
+        // Δ = 2·x on x ∈ [0, 19]; a test state x = 1000 predicts as x = 19.
+        let samples: Vec<EffectSample> =
+            (0..20).map(|k| EffectSample { state: vec![f64::from(k)], future: vec![vec![f64::from(k) * 3.0]] }).collect();
+        let models = fit_effects(
+            &samples,
+            &[0],
+            &["x".to_owned()],
+            &EffectParams { t_max: 1, ridge: 1e-9, min_samples: 1, samples_per_weight: 2.0 },
+        );
+        let model = &models[0];
+        assert_eq!(model.input_range, [[0.0, 19.0]]);
+        let step = &model.steps[0];
+        assert!((step.predict(&[1000.0]) - 2000.0).abs() < 1e-3, "raw extrapolation");
+        assert!((step.predict_within(&[1000.0], &model.input_range) - 38.0).abs() < 1e-3);
+        // Scoring uses the clamped prediction: an out-of-range test state costs bounded error.
+        let mut test: Vec<EffectSample> =
+            (0..10).map(|k| EffectSample { state: vec![f64::from(k)], future: vec![vec![f64::from(k) * 3.0]] }).collect();
+        test.push(EffectSample { state: vec![1000.0], future: vec![vec![1038.0]] });
+        assert!(model.r_squared_per_step(&test, 0.0)[0].1 > 0.9);
+        // Fewer than MIN_R2_SAMPLES test samples: no R².
+        assert!(model.r_squared_per_step(&test[..MIN_R2_SAMPLES - 1], 0.0).is_empty());
     }
 }

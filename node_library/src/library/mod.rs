@@ -178,6 +178,10 @@ pub struct NumericEffect {
     pub onset_step: Option<usize>,
     /// The regressions y_{i,t} = [1, v] W_{i,t} (eq 5.10–5.12).
     pub regressions: Vec<StepRegression>,
+    /// `[min, max]` of each state feature in the training samples: use
+    /// [`StepRegression::predict_within`] with it, a linear model does not extrapolate.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub input_range: Vec<[f64; 2]>,
 }
 
 /// Reliability figures (thesis §5.4: sample sizes tell the designer how far to trust a model).

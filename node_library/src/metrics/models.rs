@@ -70,7 +70,7 @@ mod tests {
         let ba = balanced_accuracy(&truth, &predicted);
         assert!((ba.value - 0.625).abs() < 1e-12);
         assert_eq!((ba.positives, ba.negatives), (4, 6));
-        assert_eq!(balanced_accuracy(&[true, true], &[true, false]).value, 0.5);
+        assert!((balanced_accuracy(&[true, true], &[true, false]).value - 0.5).abs() < 1e-12);
     }
 
     #[test]

@@ -434,7 +434,7 @@ fn numeric_effects(models: Vec<EffectModel>, domain: &Domain, idle_drift: &[Vec<
                 .iter()
                 .find(|s| idle_drift.get(s.step - 1).is_some_and(|drift| (s.mean_change - drift[model.index]).abs() >= threshold))
                 .map(|s| s.step);
-            NumericEffect { attribute: model.attribute, mean_change, onset_step, regressions: model.steps }
+            NumericEffect { attribute: model.attribute, mean_change, onset_step, regressions: model.steps, input_range: model.input_range }
         })
         .collect()
 }

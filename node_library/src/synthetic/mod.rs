@@ -1,11 +1,15 @@
-//! Synthetic, deterministic demonstration generators with known ground truth: open-die forging
-//! teleoperation ([`forging`], thesis §5.2, Fig 5.2, Table 5.1) and a Protoss-like
+//! Synthetic, deterministic demonstrations with known ground truth: the Protoss-like
 //! macro-management domain ([`macro_domain`], standing in for the MSC data of §5.3.3).
 //!
-//! Every generator takes a seed and uses [`rand_chacha::ChaCha8Rng`] (portable, no OS entropy):
+//! The forging teleoperation demonstrations (thesis §5.2, Fig 5.2, Table 5.1) are not generated
+//! here: the simulated forging cell of `umbra_cells` (`umbra sim forging --demos N --out DIR`,
+//! or `umbra learn --generate-forging N`) runs its reference tree with a simulated operator and
+//! writes them in this crate's trajectory format ([`crate::demo`]). One generator, one source
+//! of truth; this crate stays independent of the cells.
+//!
+//! The generator takes a seed and uses [`rand_chacha::ChaCha8Rng`] (portable, no OS entropy):
 //! the same seed gives the same demonstrations on every platform.
 
-pub mod forging;
 pub mod macro_domain;
 
 use rand::{Rng, RngExt};
@@ -23,9 +27,4 @@ pub(crate) fn whole(value: f64) -> usize {
     #[allow(clippy::cast_sign_loss)]
     let count = value.round().max(0.0) as usize;
     count
-}
-
-/// A uniform sample in `[low, high]`.
-pub(crate) fn uniform(rng: &mut impl Rng, low: f64, high: f64) -> f64 {
-    if high <= low { low } else { low + (high - low) * rng.random::<f64>() }
 }

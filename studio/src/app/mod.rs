@@ -30,6 +30,9 @@ pub const DIAGNOSTICS_DEBOUNCE_SECS: f64 = 0.3;
 /// Trees with more nodes open collapsed below their third level.
 pub const LARGE_TREE_NODES: usize = 1_500;
 
+/// What the palette entries depend on: (document revision, shown tree, run world revision).
+type PaletteKey = (u64, String, u64);
+
 /// One line of the log panel.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LogLine {
@@ -65,6 +68,11 @@ pub struct StudioApp {
     /// Current diagnostics.
     pub diagnostics: Vec<Diagnostic>,
     diagnostics_revision: Option<u64>,
+    /// The document revision the last frame ended with (edits made between frames, e.g. by
+    /// [`StudioApp::perform`] from outside, count as edits too).
+    seen_document_revision: u64,
+    /// The run world ([`RunSession::world_revision`]) the diagnostics were computed for.
+    diagnostics_world: u64,
     edited_at: f64,
     import_warnings: Vec<ImportWarning>,
     /// Messages shown in the log panel, oldest first.
@@ -79,7 +87,7 @@ pub struct StudioApp {
     focus_search: bool,
     theme_applied: Option<bool>,
     fonts_installed: bool,
-    palette_cache: Option<(u64, Rc<Vec<PaletteEntry>>)>,
+    palette_cache: Option<(PaletteKey, Rc<Vec<PaletteEntry>>)>,
     /// The loaded node library's name and palette entries.
     library: Option<(String, Vec<PaletteEntry>)>,
     /// The loaded PDDL domain: file name, text and parse.
@@ -115,6 +123,7 @@ impl StudioApp {
 
     fn with_editor(editor: Editor) -> Self {
         Self {
+            seen_document_revision: editor.document_revision(),
             editor,
             canvas: Canvas::default(),
             palette: Palette::default(),
@@ -122,6 +131,7 @@ impl StudioApp {
             run: RunSession::new(examples::default_scenario()),
             diagnostics: Vec::new(),
             diagnostics_revision: None,
+            diagnostics_world: 0,
             edited_at: f64::NEG_INFINITY,
             import_warnings: Vec::new(),
             log: Vec::new(),
@@ -186,6 +196,22 @@ impl StudioApp {
                 self.error(format!("Could not restore the last session: {error}"));
                 false
             }
+        }
+    }
+
+    /// Runs against the simulated cell `name` and, unless there are unsaved changes (which are
+    /// never thrown away), opens the cell's reference tree. Used by the web build's `?cell=NAME`
+    /// link.
+    pub fn open_cell(&mut self, name: &str, ctx: &egui::Context) {
+        if let Err(error) = self.run.set_cell(name, 1) {
+            self.error(format!("Cannot pick the cell: {error}"));
+            return;
+        }
+        self.bottom_tab = BottomTab::Run;
+        if self.editor.is_dirty() {
+            self.info(format!("Running against the `{name}` cell; your unsaved tree stays open (📂 Reference tree opens the cell's)."));
+        } else {
+            self.perform(Action::LoadCellTree(name.to_owned()), ctx);
         }
     }
 
@@ -264,15 +290,16 @@ impl StudioApp {
 
     /// Recomputes diagnostics now if the document changed since they were computed.
     pub fn refresh_diagnostics(&mut self) {
-        if self.diagnostics_revision == Some(self.editor.revision()) {
+        if self.diagnostics_revision == Some(self.editor.document_revision()) {
             return;
         }
-        self.diagnostics_revision = Some(self.editor.revision());
+        self.diagnostics_revision = Some(self.editor.document_revision());
         let context = CheckContext {
             leaves: self.run.leaves(),
             kb: self.run.initial_kb(),
             import_warnings: &self.import_warnings,
             domain: self.domain.as_ref().map(|(_, _, domain)| domain),
+            cell: self.run.cell().map(crate::run::cell::CellRun::entry),
         };
         self.diagnostics = check_document(self.editor.document(), &context);
     }
@@ -290,9 +317,9 @@ impl StudioApp {
     }
 
     fn palette_entries(&mut self) -> Rc<Vec<PaletteEntry>> {
-        let key = self.editor.revision();
-        if let Some((revision, entries)) = &self.palette_cache
-            && *revision == key
+        let key = (self.editor.document_revision(), self.editor.current_tree_name().to_owned(), self.run.world_revision());
+        if let Some((cached, entries)) = &self.palette_cache
+            && *cached == key
         {
             return Rc::clone(entries);
         }
@@ -366,12 +393,19 @@ impl StudioApp {
         {
             self.canvas.request_reveal(id);
         }
-        if self.editor.revision() != revision {
+        // Only document edits reset the run; collapsing or switching trees keeps its history.
+        if self.editor.document_revision() != self.seen_document_revision {
+            self.seen_document_revision = self.editor.document_revision();
             self.edited_at = now;
             self.run.invalidate();
         }
+        // A new run world (another cell, KB or seed) changes the initial state: check at once.
+        if self.run.world_revision() != self.diagnostics_world {
+            self.diagnostics_world = self.run.world_revision();
+            self.diagnostics_revision = None;
+        }
         // Diagnostics after each edit, debounced while the user keeps typing.
-        if self.diagnostics_revision != Some(self.editor.revision()) {
+        if self.diagnostics_revision != Some(self.editor.document_revision()) {
             let wait = self.edited_at + DIAGNOSTICS_DEBOUNCE_SECS - now;
             if wait <= 0.0 || self.diagnostics_revision.is_none() {
                 self.refresh_diagnostics();

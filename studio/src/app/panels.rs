@@ -53,7 +53,7 @@ pub fn bottom_panel(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>)
     ui.separator();
     match app.bottom_tab {
         BottomTab::Diagnostics => diagnostics_tab(ui, app, actions),
-        BottomTab::Run => run_tab(ui, app),
+        BottomTab::Run => run_tab(ui, app, actions),
         BottomTab::Log => log_tab(ui, app),
     }
 }
@@ -119,22 +119,9 @@ fn diagnostics_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     });
 }
 
-fn run_tab(ui: &mut Ui, app: &mut StudioApp) {
-    let scenario = app.run.scenario().clone();
+fn run_tab(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
-        ui.weak("Scenario:");
-        egui::ComboBox::from_id_salt("scenario_kb").selected_text(scenario.kb_name.clone()).show_ui(ui, |ui| {
-            for kb in crate::examples::KNOWLEDGE_BASES {
-                if ui.selectable_label(scenario.kb_name == kb.file_name, kb.title).clicked() {
-                    let script = crate::examples::SCRIPTS
-                        .iter()
-                        .find(|s| s.file_name == scenario.script_name)
-                        .unwrap_or(&crate::examples::SCRIPTS[0]);
-                    app.run.set_scenario(crate::examples::scenario(kb, script));
-                }
-            }
-        });
-        ui.weak(format!("script {}", scenario.script_name));
+        world_picker(ui, app, actions);
         if let Some(error) = &app.run.error {
             ui.label(RichText::new(error).color(visuals::ERROR_COLOR));
         }
@@ -163,6 +150,16 @@ fn run_tab(ui: &mut Ui, app: &mut StudioApp) {
     if count > 0 {
         timeline_strip(ui, app);
     }
+    if let Some(record) = app.run.shown_record()
+        && !record.events.is_empty()
+    {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new(format!("In the cell at tick {}:", record.tick)).small().strong());
+            for event in &record.events {
+                ui.label(RichText::new(event).small());
+            }
+        });
+    }
     let (lines, previous) = app.run.shown_kb();
     ui.label(RichText::new("Knowledge base at the shown tick").small().strong());
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
@@ -177,6 +174,64 @@ fn run_tab(ui: &mut Ui, app: &mut StudioApp) {
             }
         });
     });
+}
+
+/// What the run ticks against: a simulated cell (with its seed, metrics and reference tree) or
+/// a knowledge base with scripted leaves.
+fn world_picker(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+    ui.weak("Runs against:");
+    let cell = app.run.cell().map(|cell| (cell.name(), cell.seed(), cell.entry().info().title));
+    let scenario = app.run.scenario().clone();
+    let shown = match cell {
+        Some((name, _, _)) => format!("cell {name}"),
+        None => format!("{} + {}", scenario.kb_name, scenario.script_name),
+    };
+    let mut problem = None;
+    egui::ComboBox::from_id_salt("run_world").selected_text(shown).width(220.0).show_ui(ui, |ui| {
+        ui.label(RichText::new("Simulated cells").small().strong());
+        for (name, title) in crate::run::cell::available_cells() {
+            let selected = cell.is_some_and(|(current, _, _)| current == name);
+            if ui.selectable_label(selected, format!("{name} — {title}")).clicked() && !selected {
+                let seed = cell.map_or(1, |(_, seed, _)| seed);
+                if let Err(error) = app.run.set_cell(name, seed) {
+                    problem = Some(error);
+                }
+            }
+        }
+        ui.separator();
+        ui.label(RichText::new("Knowledge base + scripted leaves").small().strong());
+        for kb in crate::examples::KNOWLEDGE_BASES {
+            let selected = cell.is_none() && scenario.kb_name == kb.file_name;
+            if ui.selectable_label(selected, kb.title).clicked() {
+                let script =
+                    crate::examples::SCRIPTS.iter().find(|s| s.file_name == scenario.script_name).unwrap_or(&crate::examples::SCRIPTS[0]);
+                app.run.set_scenario(crate::examples::scenario(kb, script));
+            }
+        }
+    });
+    if let Some((name, seed, title)) = cell {
+        let mut new_seed = seed;
+        ui.add(egui::DragValue::new(&mut new_seed).prefix("seed ").range(0..=u64::from(u32::MAX)))
+            .on_hover_text("Seed of every random stream of the cell: the same seed gives the same run");
+        if new_seed != seed
+            && let Err(error) = app.run.set_cell(name, new_seed)
+        {
+            problem = Some(error);
+        }
+        if ui.button("📂 Reference tree").on_hover_text(format!("Open the reference tree of the {title} cell")).clicked() {
+            actions.push(Action::LoadCellTree(name.to_owned()));
+        }
+        if let Some(outcome) = app.run.outcome() {
+            ui.label(RichText::new(format!("stopped: {}", crate::run::cell::describe_outcome(outcome))).strong());
+        }
+        let metrics = app.run.cell().map(crate::run::cell::CellRun::metrics).unwrap_or_default();
+        if !metrics.is_empty() {
+            ui.weak(metrics.join(" · "));
+        }
+    }
+    if let Some(error) = problem {
+        app.error(format!("Cannot pick the cell: {error}"));
+    }
 }
 
 /// A strip with one coloured cell per recorded tick (the root status); click to replay it.

@@ -23,7 +23,8 @@ impl StudioApp {
             | Action::SaveAs
             | Action::ExportXml
             | Action::LoadExample(_)
-            | Action::LoadGenerated(_) => {
+            | Action::LoadGenerated(_)
+            | Action::LoadCellTree(_) => {
                 self.perform_file(&action, ctx);
                 Ok(())
             }
@@ -73,6 +74,18 @@ impl StudioApp {
                     self.guard_unsaved(Action::LoadExample(index), |app| app.open_text(example.file_name, example.text));
                 }
             }
+            Action::LoadCellTree(ref name) => {
+                let reference = umbra_cells::find_cell(name).and_then(umbra_cells::CellEntry::reference_tree);
+                match reference {
+                    Ok(document) => self.guard_unsaved(action.clone(), |app| {
+                        app.editor.replace_document(document, Some(format!("{name}.json")), FileFormat::Json, false);
+                        app.import_warnings.clear();
+                        app.after_document_replaced();
+                        app.info(format!("Opened the reference tree of the `{name}` cell."));
+                    }),
+                    Err(error) => self.error(format!("Cannot open the reference tree: {error}")),
+                }
+            }
             Action::LoadGenerated(nodes) => self.guard_unsaved(Action::LoadGenerated(nodes), |app| {
                 let document = examples::generated_document(nodes);
                 let count = document.node_count();
@@ -114,6 +127,9 @@ impl StudioApp {
             Action::ResetRun => {
                 self.run.invalidate();
                 self.info("Run reset to the initial knowledge base.");
+            }
+            Action::CompleteHumanAction(_) if self.run.cell().is_some() => {
+                self.info("The cell simulates the human: keep ticking until the human's effects appear.");
             }
             Action::CompleteHumanAction(id) => {
                 let model = self.editor.current_tree().get(id).and_then(|node| node.model.clone());

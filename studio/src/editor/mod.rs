@@ -53,6 +53,7 @@ pub struct Editor {
     primary: Option<NodeId>,
     collapsed: HashSet<(String, NodeId)>,
     revision: u64,
+    document_revision: u64,
     saved_state: Option<u64>,
     /// The file the document was loaded from or last saved to (a name on the web).
     pub file_name: Option<String>,
@@ -77,6 +78,7 @@ impl Editor {
             primary: None,
             collapsed: HashSet::new(),
             revision: 0,
+            document_revision: 0,
             saved_state: Some(0),
             file_name: None,
             file_format: FileFormat::Json,
@@ -108,11 +110,18 @@ impl Editor {
         self.saved_state = if dirty { None } else { Some(0) };
         self.ensure_current_tree();
         self.revision += 1;
+        self.document_revision += 1;
     }
 
     /// Counts every change of document, current tree or collapse state (for caches).
     pub fn revision(&self) -> u64 {
         self.revision
+    }
+
+    /// Counts changes of the document itself (edits, undo/redo, loading), not of the view
+    /// (collapse, shown tree): diagnostics and the run depend only on these.
+    pub fn document_revision(&self) -> u64 {
+        self.document_revision
     }
 
     /// `true` if there are changes since the last load or save.
@@ -315,6 +324,7 @@ impl Editor {
 
     fn after_change(&mut self, focus: Option<(String, Vec<NodePath>)>) {
         self.revision += 1;
+        self.document_revision += 1;
         self.ensure_current_tree();
         if let Some((tree_name, paths)) = focus
             && let Some(tree) = self.document.trees.get(&tree_name)

@@ -1,20 +1,22 @@
-//! Running the tree in the studio: tick the main tree against a knowledge base with scripted
-//! leaves (a [`Scenario`]), record every tick, and replay the history with a timeline scrubber.
-//!
-//! Simulated work cells plug in here once they exist; until then the KB + script pair plays
-//! the cell (actions apply their models' effects, script events change the KB).
+//! Running the tree in the studio: tick the main tree against a simulated work cell of
+//! `umbra_cells` ([`cell`]) or, where no cell fits, a knowledge base with scripted leaves (a
+//! [`Scenario`]: actions apply their models' effects, script events change the KB); record every
+//! tick, and replay the history with a timeline scrubber.
 
 pub mod behaviors;
+pub mod cell;
 
 use std::collections::HashMap;
 use std::rc::Rc;
 
+use umbra_cells::Outcome;
 use umbra_engine::exec::{Executor, PlanIndex};
 use umbra_engine::kb::KnowledgeBaseFile;
 use umbra_engine::model::ModelAtom;
 use umbra_engine::{KnowledgeBase, NodeId, Status, TreeDocument};
 
 use behaviors::{LeafScript, studio_registry};
+use cell::CellRun;
 
 /// The most ticks kept for replay; older ones are dropped.
 pub const MAX_RECORDED_TICKS: usize = 5_000;
@@ -47,6 +49,8 @@ pub struct TickRecord {
     pub instances: Box<[(Option<Status>, bool)]>,
     /// The KB after the tick.
     pub kb: KbLines,
+    /// What happened in the simulated cell during the tick (empty for scripted runs).
+    pub events: Box<[String]>,
 }
 
 /// A node's status as shown on the canvas.
@@ -77,6 +81,11 @@ pub struct RunSession {
     pub cursor: Option<usize>,
     /// Why the scenario or the tree cannot run.
     pub error: Option<String>,
+    /// The simulated cell the run ticks against; `None`: the scripted scenario.
+    cell: Option<CellRun>,
+    /// Why the cell's run stopped, once it has.
+    outcome: Option<Outcome>,
+    world_revision: u64,
 }
 
 impl RunSession {
@@ -96,14 +105,19 @@ impl RunSession {
             seconds_to_next_tick: 0.0,
             cursor: None,
             error: None,
+            cell: None,
+            outcome: None,
+            world_revision: 0,
         };
         session.set_scenario(scenario);
         session
     }
 
-    /// Switches to another scenario (resets the run).
+    /// Switches to another scenario (resets the run; leaves the cell if one was picked).
     pub fn set_scenario(&mut self, scenario: Scenario) {
         self.error = None;
+        self.cell = None;
+        self.world_revision += 1;
         self.scenario = scenario;
         match serde_json::from_str::<KnowledgeBaseFile>(&self.scenario.kb_text)
             .map_err(|error| format!("{}: {error}", self.scenario.kb_name))
@@ -126,7 +140,35 @@ impl RunSession {
         self.invalidate();
     }
 
-    /// The scenario.
+    /// Runs against the simulated cell `name` with `seed` (resets the run). On error (an unknown
+    /// cell) the run stays as it was and the error is returned.
+    pub fn set_cell(&mut self, name: &str, seed: u64) -> Result<(), String> {
+        let cell = CellRun::new(name, seed).map_err(|error| error.to_string())?;
+        self.error = None;
+        self.initial_kb = cell.initial_kb().clone();
+        self.initial_lines = kb_lines(&self.initial_kb);
+        self.cell = Some(cell);
+        self.world_revision += 1;
+        self.invalidate();
+        Ok(())
+    }
+
+    /// Counts changes of what the run ticks against (scenario, cell, seed).
+    pub fn world_revision(&self) -> u64 {
+        self.world_revision
+    }
+
+    /// The simulated cell the run ticks against, if one is picked.
+    pub fn cell(&self) -> Option<&CellRun> {
+        self.cell.as_ref()
+    }
+
+    /// Why the cell's run stopped, once it has (`None` while it goes on, and for scripted runs).
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+
+    /// The scenario (used when no cell is picked).
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
@@ -154,6 +196,10 @@ impl RunSession {
         self.playing = false;
         self.kb = self.initial_kb.clone();
         self.instance_nodes.clear();
+        self.outcome = None;
+        if let Some(cell) = &mut self.cell {
+            cell.reset();
+        }
     }
 
     /// `true` if at least one tick was recorded.
@@ -166,14 +212,21 @@ impl RunSession {
         &self.history
     }
 
-    /// The KB as it is now.
+    /// The KB as it is now (the cell's robot knowledge when running a cell).
     pub fn kb(&self) -> &KnowledgeBase {
-        &self.kb
+        match &self.cell {
+            Some(cell) => cell.kb(),
+            None => &self.kb,
+        }
     }
 
     fn compile(&mut self, document: &TreeDocument) -> Result<(), String> {
         if let Some(error) = &self.error {
             return Err(error.clone());
+        }
+        if let Some(cell) = &mut self.cell {
+            self.instance_nodes = cell.start(document).map_err(|error| format!("cell `{}`: {error}", cell.name()))?;
+            return Ok(());
         }
         let registry = studio_registry(document, &self.leaves);
         self.kb = self.initial_kb.clone();
@@ -185,6 +238,9 @@ impl RunSession {
 
     /// Ticks once (compiling first if needed); returns the root status.
     pub fn step(&mut self, document: &TreeDocument) -> Result<Status, String> {
+        if self.cell.is_some() {
+            return self.step_cell(document);
+        }
         if self.executor.is_none() {
             self.compile(document)?;
         }
@@ -201,12 +257,35 @@ impl RunSession {
             _ if self.history.is_empty() && *self.initial_lines == *lines => Rc::clone(&self.initial_lines),
             _ => lines,
         };
-        self.history.push(TickRecord { tick, root, instances, kb });
+        self.record(TickRecord { tick, root, instances, kb, events: Box::default() });
+        Ok(root)
+    }
+
+    fn step_cell(&mut self, document: &TreeDocument) -> Result<Status, String> {
+        if self.outcome.is_some() {
+            return Err("the cell's run is over: reset to run it again".to_owned());
+        }
+        if !self.cell.as_ref().is_some_and(CellRun::is_started) {
+            self.compile(document)?;
+        }
+        let Some(cell) = self.cell.as_mut() else { return Err("no cell is picked".to_owned()) };
+        let Some(tick) = cell.step() else { return Err("the cell is not set up".to_owned()) };
+        let lines = kb_lines(cell.kb());
+        let kb = match self.history.last() {
+            Some(previous) if *previous.kb == *lines => Rc::clone(&previous.kb),
+            _ => lines,
+        };
+        self.outcome = tick.outcome;
+        self.record(TickRecord { tick: tick.tick, root: tick.root, instances: tick.instances, kb, events: tick.events.into() });
+        Ok(tick.root)
+    }
+
+    fn record(&mut self, record: TickRecord) {
+        self.history.push(record);
         if self.history.len() > MAX_RECORDED_TICKS {
             self.history.remove(0);
             self.cursor = self.cursor.map(|cursor| cursor.saturating_sub(1));
         }
-        Ok(root)
     }
 
     /// Advances a playing run by `dt_secs` of wall time; returns the statuses of the ticks run.
@@ -224,7 +303,9 @@ impl RunSession {
             self.seconds_to_next_tick += 1.0 / self.tick_rate_hz.max(0.1);
             let status = self.step(document)?;
             statuses.push(status);
-            if status.is_finished() {
+            // A cell restarts a finished tree until its task is done; a scripted run stops.
+            let over = if self.cell.is_some() { self.outcome.is_some() } else { status.is_finished() };
+            if over {
                 self.playing = false;
                 self.seconds_to_next_tick = 0.0;
                 break;
@@ -282,14 +363,19 @@ impl RunSession {
 
     /// The last h(x) of the first CBF instance of `node` (NaN before its first tick).
     pub fn barrier_value(&self, tree: &str, node: NodeId) -> Option<f64> {
-        let executor = self.executor.as_ref()?;
-        let index = self.instance_nodes.iter().position(|(t, n)| t == tree && *n == node)?;
-        executor.barrier_value(index as PlanIndex)
+        let index = self.instance_nodes.iter().position(|(t, n)| t == tree && *n == node)? as PlanIndex;
+        match &self.cell {
+            Some(cell) => cell.barrier_value(index),
+            None => self.executor.as_ref()?.barrier_value(index),
+        }
     }
 
     /// `true` if the root is PAUSED, waiting for a human co-worker.
     pub fn is_paused(&self) -> bool {
-        self.executor.as_ref().is_some_and(Executor::is_paused)
+        match &self.cell {
+            Some(cell) => cell.is_paused(),
+            None => self.executor.as_ref().is_some_and(Executor::is_paused),
+        }
     }
 
     /// Simulates the human finishing a Human Action Node: applies its model's effects to the KB
