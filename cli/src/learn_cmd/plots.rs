@@ -190,17 +190,20 @@ fn grouped_bars(
         .draw()
         .map_err(plot_error)?;
     let clamp = |v: f64| v.clamp(x_range.0, x_range.1);
+    // A bar beyond the axis is cut at its end and labelled with its true value.
+    let clipped_style = TextStyle::from((FONT, 13).into_font()).color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
     for (i, (first, second)) in values.iter().enumerate() {
         let y = i as f64;
-        if let Some(v) = first {
+        for (value, (top, bottom), colour) in [(first, (0.1, 0.45), BLUE), (second, (0.5, 0.85), ORANGE)] {
+            let Some(v) = value else { continue };
             chart
-                .draw_series(std::iter::once(Rectangle::new([(clamp(0.0), y + 0.1), (clamp(*v), y + 0.45)], BLUE.filled())))
+                .draw_series(std::iter::once(Rectangle::new([(clamp(0.0), y + top), (clamp(*v), y + bottom)], colour.filled())))
                 .map_err(plot_error)?;
-        }
-        if let Some(v) = second {
-            chart
-                .draw_series(std::iter::once(Rectangle::new([(clamp(0.0), y + 0.5), (clamp(*v), y + 0.85)], ORANGE.filled())))
-                .map_err(plot_error)?;
+            if *v < x_range.0 || *v > x_range.1 {
+                let (px, py) = chart.backend_coord(&(clamp(*v), y + f64::midpoint(top, bottom)));
+                let offset = if *v < x_range.0 { 4 } else { -70 };
+                area.draw(&Text::new(format!("cut: {v:.2}"), (px + offset, py), clipped_style.clone())).map_err(plot_error)?;
+            }
         }
     }
     let style = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
