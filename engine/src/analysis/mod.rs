@@ -103,17 +103,8 @@ pub fn declared_invariants(document: &TreeDocument) -> (Vec<(Formula, String)>, 
             Err(error) => {
                 let tree = document.main_tree_name().unwrap_or_default().to_owned();
                 let node = NodeRef { tree, node: crate::NodeId(0) };
-                problems.push(Diagnostic {
-                    severity: Severity::Error,
-                    code: Code::ConditionSyntax,
-                    message: format!("declared invariant `{name}` {text:?}: {error}"),
-                    node: node.clone(),
-                    related: Vec::new(),
-                    dead: Vec::new(),
-                    path: vec![node],
-                    literal: None,
-                    explanation: Vec::new(),
-                });
+                let message = format!("declared invariant `{name}` {text:?}: {error}");
+                problems.push(Diagnostic::new(Severity::Error, Code::ConditionSyntax, message, node.clone(), vec![node]));
             }
         }
     }

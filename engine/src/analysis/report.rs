@@ -207,6 +207,14 @@ pub struct Diagnostic {
     pub explanation: Vec<Explanation>,
 }
 
+impl Diagnostic {
+    /// A finding about `node` at `path`, with no related nodes, dead branches, literal or
+    /// explanation yet (the checks fill those in where they have them).
+    pub fn new(severity: Severity, code: Code, message: String, node: NodeRef, path: Vec<NodeRef>) -> Self {
+        Self { severity, code, message, node, related: Vec::new(), dead: Vec::new(), path, literal: None, explanation: Vec::new() }
+    }
+}
+
 /// Source positions of nodes, when the document came from a file.
 pub type NodeLocations = BTreeMap<NodeRef, SourceLocation>;
 

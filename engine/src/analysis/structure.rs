@@ -29,17 +29,7 @@ pub(super) fn check(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
 impl Checker<'_, '_> {
     fn push(&mut self, severity: Severity, code: Code, tree_name: &str, tree: &Tree, node: NodeId, message: String) -> usize {
         let path = tree.path_to(node).into_iter().map(|id| NodeRef { tree: tree_name.to_owned(), node: id }).collect();
-        self.diagnostics.push(Diagnostic {
-            severity,
-            code,
-            message,
-            node: NodeRef { tree: tree_name.to_owned(), node },
-            related: Vec::new(),
-            dead: Vec::new(),
-            path,
-            literal: None,
-            explanation: Vec::new(),
-        });
+        self.diagnostics.push(Diagnostic::new(severity, code, message, NodeRef { tree: tree_name.to_owned(), node }, path));
         self.diagnostics.len() - 1
     }
 

@@ -112,17 +112,7 @@ impl<'a> Walker<'_, 'a> {
         if path.last() != Some(node) {
             path.push(node.clone());
         }
-        self.diagnostics.push(Diagnostic {
-            severity,
-            code,
-            message,
-            node: node.clone(),
-            related: Vec::new(),
-            dead: Vec::new(),
-            path,
-            literal: None,
-            explanation: Vec::new(),
-        });
+        self.diagnostics.push(Diagnostic::new(severity, code, message, node.clone(), path));
         self.diagnostics.len() - 1
     }
 
