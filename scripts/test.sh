@@ -7,7 +7,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf "\n==> [%4d s] %s\n" "$SECONDS" "$*"; }
+step() { printf "\n==> [%4d s] %s (%s free)\n" "$SECONDS" "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')"; }
+
+# A cold, one-shot build gains nothing from incremental compilation, whose caches would add
+# about 3 GB to the target directory (a CI run once ran out of disk space); a developer's own
+# incremental settings are kept.
+if [[ "${CI:-}" == "true" ]]; then
+  export CARGO_INCREMENTAL=0
+fi
 
 step "toolchain components"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
@@ -32,10 +39,10 @@ cargo fmt --all --check
 step "clippy (native, all targets)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
-step "clippy (wasm32) for ${WASM_CRATES[*]}"
-for crate in "${WASM_CRATES[@]}"; do
-  cargo clippy -p "$crate" --target wasm32-unknown-unknown --locked -- -D warnings
-done
+# The studio and the cells (without their rerun feature) also build for the browser.
+step "clippy (wasm32) for ${WASM_CRATES[*]} umbra_cells umbra_studio"
+cargo clippy "${WASM_CRATES[@]/#/-p=}" -p umbra_cells -p umbra_studio --target wasm32-unknown-unknown \
+  --locked -- -D warnings
 
 step "dependency guard: no GUI/rerun/threads/fs in ${WASM_CRATES[*]}"
 forbidden='^(egui|eframe|epaint|winit|wgpu|rerun|re_[a-z_]+|tokio|rayon|crossbeam[a-z_-]*|mio|notify|walkdir) '

@@ -1,5 +1,5 @@
-//! Autosave and recovery: the document, what it was called, whether it had unsaved changes and
-//! the view settings, stored every few seconds (in the browser's local storage on the web, in a
+//! Autosave and recovery: the document, what it was called, whether it had unsaved changes, the
+//! view settings and what the Run tab ticks against, stored every few seconds (in the browser's local storage on the web, in a
 //! file of the user's data directory natively — both through eframe's storage) and restored on
 //! the next start, so nothing is lost to a crash or a reload.
 
@@ -8,6 +8,7 @@ use umbra_engine::TreeDocument;
 use umbra_engine::format::json::{from_json, to_json};
 
 use crate::editor::FileFormat;
+use crate::run::Scenario;
 
 /// The storage key of the autosave.
 pub const AUTOSAVE_KEY: &str = "umbra_studio_autosave";
@@ -35,6 +36,21 @@ pub struct Autosave {
     /// The loaded PDDL domain (file name and text), so the web build keeps it across reloads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub domain: Option<(String, String)>,
+    /// What the Run tab ticked against (absent in autosaves of earlier studios).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run: Option<RunSettings>,
+}
+
+/// The Run tab's settings: the scripted scenario, the simulated cell picked instead of it (with
+/// its seed), and the tick rate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSettings {
+    /// The knowledge base and leaf script.
+    pub scenario: Scenario,
+    /// The simulated cell and its seed, if one was picked.
+    pub cell: Option<(String, u64)>,
+    /// Ticks per second when running.
+    pub tick_rate_hz: f32,
 }
 
 /// Why an autosave could not be restored.
@@ -70,6 +86,7 @@ impl Autosave {
             current_tree,
             dark_mode,
             domain: None,
+            run: None,
         }
     }
 

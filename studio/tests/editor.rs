@@ -257,3 +257,45 @@ fn autosave_round_trips_the_document_and_the_dirty_flag() {
     assert_eq!(shape(&document), shape(editor.document()));
     assert!(Autosave::from_text("{").is_err());
 }
+
+#[test]
+fn autosave_keeps_the_run_world_cell_seed_and_tick_rate() {
+    use umbra_studio::StudioApp;
+    let mut app = StudioApp::new();
+    app.run.set_cell("screwing", 42).unwrap();
+    app.run.tick_rate_hz = 12.5;
+    let text = app.autosave_text();
+
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&text));
+    let cell = restored.run.cell().expect("the cell is picked again");
+    assert_eq!((cell.name(), cell.seed()), ("screwing", 42));
+    assert!((restored.run.tick_rate_hz - 12.5).abs() < f32::EPSILON);
+
+    // A scripted scenario (no cell) comes back as it was.
+    let mut scripted = StudioApp::new();
+    let scenario = umbra_studio::examples::scenario(&umbra_studio::examples::KNOWLEDGE_BASES[1], &umbra_studio::examples::SCRIPTS[0]);
+    scripted.run.set_scenario(scenario.clone());
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&scripted.autosave_text()));
+    assert!(restored.run.cell().is_none());
+    assert_eq!(restored.run.scenario(), &scenario);
+
+    // A cell this build does not know: the document is still recovered and the problem logged.
+    let unknown = text.replace("\"screwing\"", "\"welding\"");
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&unknown));
+    assert!(restored.run.cell().is_none());
+    assert!(
+        restored.log.iter().any(|line| line.text.contains("`welding`")),
+        "{:?}",
+        restored.log.iter().map(|l| &l.text).collect::<Vec<_>>()
+    );
+
+    // An autosave of an earlier studio, without run settings, still restores.
+    let mut old: serde_json::Value = serde_json::from_str(&text).unwrap();
+    old.as_object_mut().unwrap().remove("run");
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&old.to_string()));
+    assert!(restored.run.cell().is_none());
+}

@@ -17,8 +17,9 @@
 //!   inverters, effects of earlier actions — plus invariants inferred from the domain by h²
 //!   ([`invariants`]) and declared ones. Conditions are grounded over the KB's finite objects
 //!   (closed world, thesis ch. 2.3), Tseitin-encoded and decided by a SAT solver
-//!   ([`sat`]); unsatisfiable guards, tautologies and dead branches are reported with the unsat
-//!   core mapped back to literals and nodes.
+//!   ([`sat`]); comparisons of a numeric quantity with constants are encoded exactly by the
+//!   order encoding ([`numeric`]); unsatisfiable guards, tautologies and dead branches are
+//!   reported with the unsat core mapped back to literals and nodes.
 //! - **Conflicts**: (a) a precondition an earlier sibling undid, (b) a precondition nothing
 //!   establishes, (c) interfering parallel children, (d) an action undoing an effect the
 //!   parent's model promises.
@@ -31,6 +32,7 @@ pub mod domain;
 mod facts;
 pub mod invariants;
 pub mod models;
+pub mod numeric;
 pub mod prop;
 mod report;
 pub mod sat;

@@ -6,8 +6,9 @@ use std::collections::BTreeMap;
 
 use rustc_hash::FxHashMap;
 
+use super::numeric::{BoundPoint, Threshold, bound_literals, constant_value, flipped};
 use crate::kb::KnowledgeBase;
-use crate::logic::{Expression, Formula, FormulaKind, Term, TypedVariable};
+use crate::logic::{Comparison, Expression, Formula, FormulaKind, Term, TypedVariable};
 use crate::model::ModelAtom;
 
 /// Index of a propositional variable.
@@ -113,6 +114,19 @@ impl Prop {
 pub enum StateKey {
     /// A ground atom of the state.
     Atom(ModelAtom),
+    /// A point of a numeric quantity's order chain, `quantity ≥ c` or `quantity > c`
+    /// ([`super::numeric`]).
+    Bound {
+        /// The quantity's canonical text, e.g. `(fuel truck1)` or `(distance tcp nut)`.
+        quantity: String,
+        /// The point.
+        point: BoundPoint,
+    },
+    /// The quantity has a value (none of the fluents it reads is undefined).
+    Defined {
+        /// The quantity's canonical text.
+        quantity: String,
+    },
     /// A numeric comparison or other test the encoder cannot decide, by its canonical text
     /// (what it reads is kept in [`AtomTable::reads`]).
     Opaque {
@@ -126,8 +140,10 @@ pub enum StateKey {
 pub struct AtomTable {
     keys: Vec<StateKey>,
     index: FxHashMap<StateKey, Var>,
-    /// For opaque variables: the fluent terms (as atoms named `(f args)`) they read.
+    /// For opaque and numeric variables: the fluent terms (as atoms named `(f args)`) they read.
     reads: BTreeMap<Var, Vec<ModelAtom>>,
+    /// The bound points of each quantity with their variables, in order.
+    bounds: BTreeMap<String, BTreeMap<BoundPoint, Var>>,
 }
 
 impl AtomTable {
@@ -149,12 +165,38 @@ impl AtomTable {
         var
     }
 
+    /// The variable of the bound point `quantity ≥ c` / `quantity > c`; `reads` lists the
+    /// fluents the quantity depends on.
+    pub fn bound(&mut self, quantity: &str, point: BoundPoint, reads: Vec<ModelAtom>) -> Var {
+        let var = self.intern(StateKey::Bound { quantity: quantity.to_owned(), point });
+        self.reads.entry(var).or_insert(reads);
+        self.bounds.entry(quantity.to_owned()).or_default().insert(point, var);
+        var
+    }
+
+    /// The variable of "`quantity` is defined".
+    pub fn defined(&mut self, quantity: &str, reads: Vec<ModelAtom>) -> Var {
+        let var = self.intern(StateKey::Defined { quantity: quantity.to_owned() });
+        self.reads.entry(var).or_insert(reads);
+        var
+    }
+
+    /// For a bound variable: its nearest neighbours among the points of the same quantity
+    /// allocated before it (lower, upper), the pairs the order chain links.
+    pub fn bound_neighbours(&self, var: Var) -> (Option<Var>, Option<Var>) {
+        let Some(StateKey::Bound { quantity, point }) = self.key(var) else { return (None, None) };
+        let Some(points) = self.bounds.get(quantity) else { return (None, None) };
+        let lower = points.range(..*point).rev().map(|(_, &other)| other).find(|&other| other < var);
+        let upper = points.range(*point..).map(|(_, &other)| other).find(|&other| other < var);
+        (lower, upper)
+    }
+
     /// What `var` stands for.
     pub fn key(&self, var: Var) -> Option<&StateKey> {
         self.keys.get(var as usize)
     }
 
-    /// The fluents an opaque variable reads (empty for atoms).
+    /// The fluents an opaque or numeric variable reads (empty for atoms).
     pub fn reads(&self, var: Var) -> &[ModelAtom] {
         self.reads.get(&var).map_or(&[], Vec::as_slice)
     }
@@ -173,6 +215,8 @@ impl AtomTable {
     pub fn describe(&self, var: Var) -> String {
         match self.key(var) {
             Some(StateKey::Atom(atom)) => atom.to_string(),
+            Some(StateKey::Bound { quantity, point }) => format!("({} {quantity} {})", point.symbol(), point.threshold),
+            Some(StateKey::Defined { quantity }) => format!("{quantity} is defined"),
             Some(StateKey::Opaque { text }) => text.clone(),
             None => format!("v{var}"),
         }
@@ -234,8 +278,9 @@ impl Universe {
 }
 
 /// Grounds `formula` into a propositional formula. Free variables take their values from
-/// `bindings`; unbound ones, unknown types and numeric tests become opaque variables (an
-/// over-approximation: a result of "unsatisfiable" stays sound).
+/// `bindings`; comparisons of a quantity with a constant become bound points
+/// ([`super::numeric`]); unbound variables, unknown types and other numeric tests become
+/// opaque variables (an over-approximation: a result of "unsatisfiable" stays sound).
 pub fn ground(formula: &Formula, universe: &Universe, atoms: &mut AtomTable, bindings: &BTreeMap<String, String>) -> Prop {
     let mut grounder = Grounder { universe, atoms, bindings: bindings.clone() };
     grounder.formula(formula)
@@ -281,12 +326,54 @@ impl Grounder<'_> {
                 }
                 _ => self.opaque(formula, Vec::new()),
             },
-            FormulaKind::Compare(_, left, right) => {
-                let mut reads = Vec::new();
-                self.fluents(left, &mut reads);
-                self.fluents(right, &mut reads);
-                self.opaque(formula, reads)
-            }
+            FormulaKind::Compare(op, left, right) => match (constant_value(left), constant_value(right)) {
+                (Some(a), Some(b)) => {
+                    if op.apply(a, b) {
+                        Prop::True
+                    } else {
+                        Prop::False
+                    }
+                }
+                (None, Some(c)) if self.is_ground(left) => self.comparison(*op, left, c),
+                (Some(c), None) if self.is_ground(right) => self.comparison(flipped(*op), right, c),
+                _ => {
+                    let mut reads = Vec::new();
+                    self.fluents(left, &mut reads);
+                    self.fluents(right, &mut reads);
+                    self.opaque(formula, reads)
+                }
+            },
+        }
+    }
+
+    /// `quantity op c` in the order encoding: defined, and the bound points it needs.
+    fn comparison(&mut self, op: Comparison, quantity: &Expression, c: f64) -> Prop {
+        let Some(threshold) = Threshold::new(c) else { return Prop::False };
+        let text = self.substituted(&quantity.to_string());
+        let mut reads = Vec::new();
+        self.fluents(quantity, &mut reads);
+        reads.sort();
+        reads.dedup();
+        let literals = bound_literals(op, threshold);
+        let mut parts = vec![Prop::Var(self.atoms.defined(&text, reads.clone()))];
+        for point in literals.holds {
+            parts.push(Prop::Var(self.atoms.bound(&text, point, reads.clone())));
+        }
+        for point in literals.fails {
+            parts.push(Prop::Var(self.atoms.bound(&text, point, reads.clone())).negate());
+        }
+        Prop::and(parts)
+    }
+
+    /// `true` if every variable in the expression is bound (the quantity is one ground term).
+    fn is_ground(&self, expression: &Expression) -> bool {
+        let bound = |term: &Term| !term.is_variable() || self.bindings.contains_key(&term.name);
+        match expression {
+            Expression::Number(..) => true,
+            Expression::Fluent { args, .. } => args.iter().all(bound),
+            Expression::Distance(a, b, _) => bound(a) && bound(b),
+            Expression::Binary(_, a, b, _) => self.is_ground(a) && self.is_ground(b),
+            Expression::Negate(inner, _) => self.is_ground(inner),
         }
     }
 

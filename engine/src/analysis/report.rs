@@ -167,6 +167,8 @@ pub enum ExplanationSource {
     InferredInvariant,
     /// An invariant declared by the designer.
     DeclaredInvariant,
+    /// The order of the real numbers between two comparisons of one quantity.
+    NumericOrder,
 }
 
 /// One reason in an explanation (an element of the unsat core, mapped back).

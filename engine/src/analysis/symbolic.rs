@@ -214,7 +214,9 @@ impl<'a> SymbolicState<'a> {
         for var in prop.variables() {
             match self.atoms.key(var) {
                 Some(StateKey::Atom(atom)) => reads.push(atom.clone()),
-                Some(StateKey::Opaque { .. }) => reads.extend(self.atoms.reads(var).iter().cloned()),
+                Some(StateKey::Opaque { .. } | StateKey::Bound { .. } | StateKey::Defined { .. }) => {
+                    reads.extend(self.atoms.reads(var).iter().cloned());
+                }
                 None => {}
             }
         }
@@ -223,44 +225,64 @@ impl<'a> SymbolicState<'a> {
         reads
     }
 
-    /// Adds invariant groups for atoms allocated since the last call: fixed values and mutexes
-    /// with every atom known so far.
+    /// Adds invariant groups for variables allocated since the last call: for atoms, fixed
+    /// values and mutexes with every atom known so far; for numeric bound points, their links
+    /// in the quantity's order chain ([`super::numeric`]).
     fn sync_invariants(&mut self) {
-        let Some(inferred) = self.inferred else {
-            self.synced_atoms = self.atoms.len();
-            return;
-        };
         while self.synced_atoms < self.atoms.len() {
             let var = self.synced_atoms as Var;
             self.synced_atoms += 1;
-            let Some(StateKey::Atom(atom)) = self.atoms.key(var).cloned() else { continue };
-            if inferred.never_true(&atom) {
-                self.add_invariant(
-                    &Prop::Var(var).negate(),
-                    format!("{atom} is never true (unreachable, h²)"),
-                    ExplanationSource::InferredInvariant,
-                );
-            } else if inferred.always_true.contains(&atom) {
-                self.add_invariant(
-                    &Prop::Var(var),
-                    format!("{atom} is always true (no action deletes it)"),
-                    ExplanationSource::InferredInvariant,
-                );
-            }
-            let partners: Vec<ModelAtom> = inferred.mutex_partners(&atom).cloned().collect();
-            for partner in partners {
-                let Some(other) = self.atoms.lookup_atom(&partner) else { continue };
-                if other >= var {
-                    continue;
+            match self.atoms.key(var).cloned() {
+                Some(StateKey::Atom(atom)) => {
+                    if let Some(inferred) = self.inferred {
+                        self.add_atom_invariants(inferred, var, &atom);
+                    }
                 }
-                let clause = Prop::or(vec![Prop::Var(var).negate(), Prop::Var(other).negate()]);
-                let (first, second) = if atom <= partner { (&atom, &partner) } else { (&partner, &atom) };
-                self.add_invariant(
-                    &clause,
-                    format!("not both {first} and {second} (inferred mutex, h²)"),
-                    ExplanationSource::InferredInvariant,
-                );
+                Some(StateKey::Bound { .. }) => self.add_order_links(var),
+                _ => {}
             }
+        }
+    }
+
+    /// Order-chain links of a new bound point with its nearest lower and upper neighbours:
+    /// a higher point implies a lower one.
+    fn add_order_links(&mut self, var: Var) {
+        let (lower, upper) = self.atoms.bound_neighbours(var);
+        for (higher, lower) in [(Some(var), lower), (upper, Some(var))] {
+            let (Some(higher), Some(lower)) = (higher, lower) else { continue };
+            let clause = Prop::or(vec![Prop::Var(higher).negate(), Prop::Var(lower)]);
+            let text = format!("{} implies {} (order of numbers)", self.atoms.describe(higher), self.atoms.describe(lower));
+            self.add_invariant(&clause, text, ExplanationSource::NumericOrder);
+        }
+    }
+
+    fn add_atom_invariants(&mut self, inferred: &InferredInvariants, var: Var, atom: &ModelAtom) {
+        if inferred.never_true(atom) {
+            self.add_invariant(
+                &Prop::Var(var).negate(),
+                format!("{atom} is never true (unreachable, h²)"),
+                ExplanationSource::InferredInvariant,
+            );
+        } else if inferred.always_true.contains(atom) {
+            self.add_invariant(
+                &Prop::Var(var),
+                format!("{atom} is always true (no action deletes it)"),
+                ExplanationSource::InferredInvariant,
+            );
+        }
+        let partners: Vec<ModelAtom> = inferred.mutex_partners(atom).cloned().collect();
+        for partner in partners {
+            let Some(other) = self.atoms.lookup_atom(&partner) else { continue };
+            if other >= var {
+                continue;
+            }
+            let clause = Prop::or(vec![Prop::Var(var).negate(), Prop::Var(other).negate()]);
+            let (first, second) = if *atom <= partner { (atom, &partner) } else { (&partner, atom) };
+            self.add_invariant(
+                &clause,
+                format!("not both {first} and {second} (inferred mutex, h²)"),
+                ExplanationSource::InferredInvariant,
+            );
         }
     }
 

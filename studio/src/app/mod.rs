@@ -20,7 +20,7 @@ use crate::diagnostics::{CheckContext, Diagnostic, Severity, check_document};
 use crate::editor::{Editor, FileFormat};
 use crate::inspector::Inspector;
 use crate::palette::{Palette, PaletteEntry, builtin_entries, document_entries};
-use crate::persist::{AUTOSAVE_KEY, Autosave};
+use crate::persist::{AUTOSAVE_KEY, Autosave, RunSettings};
 use crate::run::RunSession;
 use crate::{examples, visuals};
 
@@ -170,6 +170,11 @@ impl StudioApp {
             self.dark_mode,
         );
         autosave.domain = self.domain.as_ref().map(|(name, text, _)| (name.clone(), text.clone()));
+        autosave.run = Some(RunSettings {
+            scenario: self.run.scenario().clone(),
+            cell: self.run.cell().map(|cell| (cell.name().to_owned(), cell.seed())),
+            tick_rate_hz: self.run.tick_rate_hz,
+        });
         autosave.to_text()
     }
 
@@ -182,6 +187,9 @@ impl StudioApp {
                 self.dark_mode = autosave.dark_mode;
                 if let Some((name, text)) = &autosave.domain {
                     self.load_domain(name, text);
+                }
+                if let Some(run) = &autosave.run {
+                    self.restore_run_settings(run);
                 }
                 let name = autosave.file_name.unwrap_or_else(|| "the untitled document".to_owned());
                 if autosave.dirty {
@@ -196,6 +204,20 @@ impl StudioApp {
                 self.error(format!("Could not restore the last session: {error}"));
                 false
             }
+        }
+    }
+
+    /// Restores what the Run tab ticked against; a cell this build does not have is reported and
+    /// the scenario kept.
+    fn restore_run_settings(&mut self, run: &RunSettings) {
+        self.run.set_scenario(run.scenario.clone());
+        if run.tick_rate_hz.is_finite() {
+            self.run.tick_rate_hz = run.tick_rate_hz.clamp(0.5, 60.0);
+        }
+        if let Some((name, seed)) = &run.cell
+            && let Err(error) = self.run.set_cell(name, *seed)
+        {
+            self.error(format!("Cannot run against the autosaved cell `{name}` again: {error}"));
         }
     }
 

@@ -22,7 +22,7 @@ use cell::CellRun;
 pub const MAX_RECORDED_TICKS: usize = 5_000;
 
 /// The world a run ticks against: an initial KB and the leaf script.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Scenario {
     /// Name of the KB (file name).
     pub kb_name: String,
