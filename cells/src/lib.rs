@@ -17,7 +17,7 @@
 //! robot's belief, updated by the cell's perception. [`Simulation`] ticks a tree against it and
 //! produces a [`SimulationReport`] with a digest of the tick trace: the same seed gives the same
 //! digest. Safety nodes come from the [`safety::BarrierLibrary`]. With the `rerun` feature,
-//! [`rerun_stream`] streams a run to the rerun viewer.
+//! `rerun_stream` streams a run to the rerun viewer.
 //!
 //! [`KnowledgeBase`]: umbra_engine::KnowledgeBase
 

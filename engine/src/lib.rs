@@ -4,7 +4,7 @@
 //! executor with the PAUSED status of Human Action Nodes ([`exec`]), the knowledge base
 //! ([`kb`]), first-order-logic conditions ([`logic`]), STRIPS action models ([`model`]), PDDL
 //! domains, problems, grounding and plan validation ([`pddl`]) and the tree file formats
-//! ([`format`]: canonical JSON and BehaviorTree.CPP v4 XML).
+//! ([`mod@format`]: canonical JSON and BehaviorTree.CPP v4 XML).
 //!
 //! This crate has no GUI, no threads and no file-system access, and compiles to
 //! `wasm32-unknown-unknown`; readers of included files are supplied by the caller.

@@ -8,7 +8,9 @@ use super::node::{Node, NodeClass, NodeId, NodeKind};
 ///
 /// Ids are never reused, so the studio, diagnostics and traces can keep referring to a node
 /// across edits. Structure is changed only through the validated editing methods of
-/// [`super::edit`], which keep every decorator at ≤ 1 child and every leaf at none.
+/// [`Tree::insert`], [`Tree::remove`], [`Tree::move_node`], [`Tree::wrap`],
+/// [`Tree::replace_kind`] and their kin, which keep every decorator at ≤ 1 child and every
+/// leaf at none.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tree {
     pub(crate) slots: Vec<Option<Node>>,

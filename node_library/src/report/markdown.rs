@@ -4,6 +4,8 @@ use std::fmt::Write as _;
 
 use super::discretization::THESIS_TABLE_5_2;
 use super::{DomainReport, LearnReport, ModelSummary, RecoveryReport};
+use crate::learn::EffectParams;
+use crate::learn::effects::MIN_R2_SAMPLES;
 use crate::library::LibraryFile;
 
 /// A plot written next to the report: domain, kind (`label_timeline`, `similarity_matrix`,
@@ -41,13 +43,16 @@ pub fn render(report: &LearnReport, library: &LibraryFile, plots: &[PlotFile]) -
         library.entries.len(),
         library.actions.len()
     );
+    // The effect parameters the library was learned with (the defaults if not recorded).
+    let effects: EffectParams =
+        library.provenance.parameters.get("effects").and_then(|value| serde_json::from_value(value.clone()).ok()).unwrap_or_default();
     for domain in &report.domains {
-        render_domain(domain, plots, &mut out);
+        render_domain(domain, plots, &effects, &mut out);
     }
     out
 }
 
-fn render_domain(domain: &DomainReport, plots: &[PlotFile], out: &mut String) {
+fn render_domain(domain: &DomainReport, plots: &[PlotFile], effects: &EffectParams, out: &mut String) {
     let _ = writeln!(out, "## Domain `{}` ({})\n", domain.name, domain.kind);
     let _ = writeln!(
         out,
@@ -136,7 +141,7 @@ fn render_domain(domain: &DomainReport, plots: &[PlotFile], out: &mut String) {
             writeln!(out, "| `{}` | {} | {} | {} | {} | {} |", p.name, p.title, p.items, p.occurrences, p.demonstrations, p.pair_support);
     }
     out.push('\n');
-    render_models(domain, plots, out);
+    render_models(domain, plots, effects, out);
     if let Some(recovery) = &domain.recovery {
         render_recovery(recovery, out);
     }
@@ -147,7 +152,7 @@ fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
     (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
 }
 
-fn render_models(domain: &DomainReport, plots: &[PlotFile], out: &mut String) {
+fn render_models(domain: &DomainReport, plots: &[PlotFile], effects: &EffectParams, out: &mut String) {
     let _ = writeln!(out, "### PDDL models (§5.3.2)\n");
     let tree = mean(domain.action_models.iter().filter_map(|m| m.tree_accuracy));
     let logistic = mean(domain.action_models.iter().filter_map(|m| m.logistic_accuracy));
@@ -171,7 +176,8 @@ fn render_models(domain: &DomainReport, plots: &[PlotFile], out: &mut String) {
     }
     let _ = writeln!(
         out,
-        "Steps with fewer than 10 samples per regression weight use the mean change (no state dependence); a step is scored only where the observed change varies by at least the attribute's resolution. Later steps mix in the effects of the actions the player takes meanwhile, which the start state cannot predict.\n"
+        "A step's model is the mean change (no state dependence) where it has fewer than {} training samples per regression weight, or where {}-fold cross-validation on the training demonstrations finds that no ridge penalty lets the start state predict the change better than its mean; a step is scored only on at least {MIN_R2_SAMPLES} test samples whose observed change varies by at least the attribute's resolution. Later steps mix in the effects of the actions the player takes meanwhile, which the start state cannot predict.\n",
+        effects.samples_per_weight, effects.cross_validation_folds
     );
     let disagreements: usize = domain.action_models.iter().chain(&domain.pattern_models).map(|m| m.fol_disagreements).sum();
     let _ = writeln!(
