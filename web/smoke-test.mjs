@@ -1,8 +1,8 @@
 // Smoke test of the web build: headless Chromium (Debian's, driven by playwright-core) loads the
 // studio served from dist/ on 127.0.0.1, and the test fails on any console error, page error or
 // panic, or if the canvas stays blank; then it opens `?cell=conveyor` and steps the tree in the
-// simulated conveyor cell, again failing on any console error or panic. Headless Chromium has no WebGPU here, so wgpu runs on
-// WebGL through SwiftShader.
+// simulated conveyor cell, again failing on any console error or panic. Headless Chromium has no
+// WebGPU here, so wgpu runs on WebGL through SwiftShader.
 //
 // Usage: node web/smoke-test.mjs URL SCREENSHOT.png
 import { chromium } from 'playwright-core';
@@ -18,28 +18,42 @@ const browser = await chromium.launch({
   args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader-webgl', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
 });
 const problems = [];
-try {
+
+// Opens the studio at `pageUrl` in a new page, recording console errors, page errors and crashes
+// (tagged with `label`), and waits until eframe has started.
+async function openStudio(pageUrl, label) {
+  const tag = label ? ` (${label})` : '';
   const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
   page.on('console', (message) => {
-    if (message.type() === 'error') problems.push(`console error: ${message.text()}`);
+    if (message.type() === 'error') problems.push(`console error${tag}: ${message.text()}`);
   });
-  page.on('pageerror', (error) => problems.push(`page error: ${error.message}`));
-  page.on('crash', () => problems.push('the page crashed'));
-  await page.goto(url, { waitUntil: 'load', timeout: 120_000 });
+  page.on('pageerror', (error) => problems.push(`page error${tag}: ${error.message}`));
+  page.on('crash', () => problems.push(`the page crashed${tag}`));
+  await page.goto(pageUrl, { waitUntil: 'load', timeout: 120_000 });
   // main.rs removes the loading message once eframe started (or replaces it with the error).
   await page.waitForFunction(() => !document.getElementById('umbra_loading'), null, { timeout: 120_000 }).catch(async () => {
     const text = await page.evaluate(() => document.getElementById('umbra_loading')?.innerText ?? '');
-    problems.push(`the studio did not start within 120 s: ${text.trim()}`);
+    problems.push(`the studio did not start within 120 s${tag}: ${text.trim()}`);
   });
-  // Let a few frames render, then tick the example tree three times (F10 steps the run), so the
-  // executor and the status rendering run in the browser too.
-  await page.waitForTimeout(3_000);
+  return page;
+}
+
+// Lets a few frames render, focuses the canvas and steps the run `ticks` times (F10).
+async function stepRun(page, { settleMs, ticks, pauseMs }) {
+  await page.waitForTimeout(settleMs);
   await page.mouse.click(700, 600);
-  for (let tick = 0; tick < 3; tick++) {
+  for (let tick = 0; tick < ticks; tick++) {
     await page.keyboard.press('F10');
-    await page.waitForTimeout(300);
+    await page.waitForTimeout(pauseMs);
   }
   await page.waitForTimeout(1_000);
+}
+
+try {
+  // Tick the example tree three times, so the executor and the status rendering run in the
+  // browser too.
+  const page = await openStudio(url, '');
+  await stepRun(page, { settleMs: 3_000, ticks: 3, pauseMs: 300 });
   const screenshot = await page.screenshot({ path: screenshotPath });
   // Count pixels that differ from the page background, decoding the screenshot in the browser.
   const painted = await page.evaluate(async (base64) => {
@@ -66,25 +80,10 @@ try {
 
   // The same in a simulated cell: `?cell=conveyor` opens the conveyor's reference tree and runs
   // it against the cell (world, perception and behaviours of umbra_cells, in wasm).
-  const cellPage = await browser.newPage({ viewport: { width: 1400, height: 860 } });
-  cellPage.on('console', (message) => {
-    if (message.type() === 'error') problems.push(`console error (cell): ${message.text()}`);
-  });
-  cellPage.on('pageerror', (error) => problems.push(`page error (cell): ${error.message}`));
-  cellPage.on('crash', () => problems.push('the page crashed (cell)'));
   const cellUrl = new URL(url);
   cellUrl.searchParams.set('cell', 'conveyor');
-  await cellPage.goto(cellUrl.href, { waitUntil: 'load', timeout: 120_000 });
-  await cellPage.waitForFunction(() => !document.getElementById('umbra_loading'), null, { timeout: 120_000 }).catch(() => {
-    problems.push('the studio did not start within 120 s (cell)');
-  });
-  await cellPage.waitForTimeout(2_000);
-  await cellPage.mouse.click(700, 600);
-  for (let tick = 0; tick < 20; tick++) {
-    await cellPage.keyboard.press('F10');
-    await cellPage.waitForTimeout(100);
-  }
-  await cellPage.waitForTimeout(1_000);
+  const cellPage = await openStudio(cellUrl.href, 'cell');
+  await stepRun(cellPage, { settleMs: 2_000, ticks: 20, pauseMs: 100 });
   await cellPage.screenshot({ path: screenshotPath.replace(/\.png$/, '-cell.png') });
 } finally {
   await browser.close();

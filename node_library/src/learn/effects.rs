@@ -177,28 +177,30 @@ pub fn fit_effects(samples: &[EffectSample], attributes: &[usize], names: &[Stri
             used.iter().map(|s| attributes.iter().map(|&i| s.future[step - 1][i] - s.state[i]).collect()).collect();
         let width = rows.first().map_or(0, |r| r.len());
         let enough = used.len() as f64 >= params.samples_per_weight * (width + 1) as f64;
+        let problem = RidgeProblem::new(&rows, &targets, enough.then_some(params.cross_validation_folds));
         let penalties: Vec<Option<f64>> = if !enough {
             vec![None; attributes.len()]
         } else if params.cross_validation_folds >= 2 {
             let candidates: Vec<f64> = RIDGE_FACTORS.iter().map(|factor| factor * params.ridge).collect();
-            cross_validate(&rows, &targets, &candidates, params.cross_validation_folds)
+            problem.cross_validate(&candidates)
         } else {
             vec![Some(params.ridge); attributes.len()]
         };
-        let mut solutions: Vec<(Option<f64>, Vec<Vec<f64>>)> = Vec::new();
-        for penalty in &penalties {
-            if !solutions.iter().any(|(p, _)| p == penalty) {
-                solutions.push((*penalty, ridge(&rows, &targets, penalty.unwrap_or(0.0), penalty.is_some())));
+        let mut solutions: Vec<(f64, Vec<Vec<f64>>)> = Vec::new();
+        for &lambda in penalties.iter().flatten() {
+            if !solutions.iter().any(|(p, _)| p.to_bits() == lambda.to_bits()) {
+                solutions.push((lambda, problem.coefficients(lambda)));
             }
         }
         for (k, (model, penalty)) in models.iter_mut().zip(&penalties).enumerate() {
-            let mean_change = targets.iter().map(|t| t[k]).sum::<f64>() / targets.len() as f64;
-            let solution = solutions.iter().find(|(p, _)| p == penalty).map(|(_, solution)| &solution[k]);
+            let mean_change = problem.target_mean[k];
             // A mean-only step keeps just its intercept (predict treats missing weights as 0).
-            let weights = match (solution, penalty) {
-                (Some(solution), Some(_)) => solution.clone(),
-                (Some(solution), None) => solution[..1].to_vec(),
-                (None, _) => vec![mean_change],
+            let weights = match penalty {
+                Some(lambda) => solutions
+                    .iter()
+                    .find(|(p, _)| p.to_bits() == lambda.to_bits())
+                    .map_or_else(|| vec![mean_change], |(_, solution)| solution[k].clone()),
+                None => vec![mean_change],
             };
             model.steps.push(StepRegression {
                 step,
@@ -213,84 +215,136 @@ pub fn fit_effects(samples: &[EffectSample], attributes: &[usize], names: &[Stri
     models
 }
 
-/// For each target column, the penalty among `candidates` (or `None`: the mean alone) with the
-/// least squared error on held-out folds. The features are standardised once on all rows (as
-/// [`ridge`] does); each fold's model is fitted on the other folds' centred sufficient
-/// statistics, so the cost is one pass over the rows plus `folds × candidates` small solves.
-fn cross_validate(rows: &[&[f64]], targets: &[Vec<f64>], candidates: &[f64], folds: usize) -> Vec<Option<f64>> {
-    let n = rows.len();
-    let m = targets.first().map_or(0, Vec::len);
-    let folds = folds.min(n);
-    if folds < 2 {
-        return vec![candidates.first().copied(); m];
-    }
-    let standard = Standardisation::new(rows, true);
-    let d = standard.mean.len();
-    let z_rows: Vec<Vec<f64>> = rows.iter().map(|row| standard.apply(row)).collect();
-    // Uncentred sums per fold: Σzzᵀ, Σzyᵀ, Σz, Σy, count.
-    let fold_of = |index: usize| index * folds / n;
-    let mut stats: Vec<FoldSums> = (0..folds).map(|_| FoldSums::new(d, m)).collect();
-    for (index, (z, y)) in z_rows.iter().zip(targets).enumerate() {
-        stats[fold_of(index)].add(z, y);
-    }
-    let mut total = FoldSums::new(d, m);
-    for fold in &stats {
-        total.merge(fold, 1.0);
-    }
-    // errors[c][k]: held-out squared error of candidate c (the last one: the mean) on target k.
-    let mut errors = vec![vec![0.0; m]; candidates.len() + 1];
-    for (held_out, fold) in stats.iter().enumerate() {
-        let mut train = total.clone();
-        train.merge(fold, -1.0);
-        if train.count < 2.0 {
-            continue;
+/// One step's multi-output ridge regression: the rows standardised once ([`Standardisation`]),
+/// and uncentred sufficient statistics per cross-validation fold (contiguous blocks of rows)
+/// and in total. Every fit — each fold's for each candidate penalty, and the final one on all
+/// rows — is a small solve on these sums, so the rows are read once per step.
+struct RidgeProblem<'a> {
+    standard: Standardisation,
+    z_rows: Vec<Vec<f64>>,
+    targets: &'a [Vec<f64>],
+    folds: Vec<FoldSums>,
+    total: FoldSums,
+    /// The mean of each target column over all rows.
+    target_mean: Vec<f64>,
+}
+
+impl<'a> RidgeProblem<'a> {
+    /// Standardises `rows` (dropping every feature unless `folds` is given) and sums them into
+    /// `folds` folds (at least 1, at most one per row).
+    fn new(rows: &[&[f64]], targets: &'a [Vec<f64>], folds: Option<usize>) -> Self {
+        let n = rows.len();
+        let m = targets.first().map_or(0, Vec::len);
+        let standard = Standardisation::new(rows, folds.is_some());
+        let d = standard.mean.len();
+        let z_rows: Vec<Vec<f64>> = rows.iter().map(|row| standard.apply(row)).collect();
+        let fold_count = folds.unwrap_or(1).clamp(1, n.max(1));
+        let mut fold_sums: Vec<FoldSums> = (0..fold_count).map(|_| FoldSums::new(d, m)).collect();
+        for (index, (z, y)) in z_rows.iter().zip(targets).enumerate() {
+            fold_sums[index * fold_count / n].add(z, y);
         }
-        let count = train.count;
-        let z_mean: Vec<f64> = train.z.iter().map(|v| v / count).collect();
-        let y_mean: Vec<f64> = train.y.iter().map(|v| v / count).collect();
+        let mut total = FoldSums::new(d, m);
+        for fold in &fold_sums {
+            total.merge(fold, 1.0);
+        }
+        let target_mean = total.y.iter().map(|sum| sum / total.count.max(1.0)).collect();
+        Self { standard, z_rows, targets, folds: fold_sums, total, target_mean }
+    }
+
+    /// The fold of row `index`.
+    fn fold_of(&self, index: usize) -> usize {
+        index * self.folds.len() / self.z_rows.len()
+    }
+
+    /// Ridge weights (standardised features × targets) on the rows summed in `sums`, with
+    /// their feature and target means; `None` if the system is not solvable.
+    fn solve(&self, sums: &FoldSums, lambda: f64) -> Option<(DMatrix<f64>, Vec<f64>, Vec<f64>)> {
+        let (d, m) = (self.standard.mean.len(), self.target_mean.len());
+        let count = sums.count;
+        let z_mean: Vec<f64> = sums.z.iter().map(|v| v / count).collect();
+        let y_mean: Vec<f64> = sums.y.iter().map(|v| v / count).collect();
         let mut gram = DMatrix::<f64>::zeros(d, d);
         let mut right = DMatrix::<f64>::zeros(d, m);
         for a in 0..d {
             for b in 0..d {
-                gram[(a, b)] = train.zz[(a, b)] - count * z_mean[a] * z_mean[b];
+                gram[(a, b)] = sums.zz[(a, b)] - count * z_mean[a] * z_mean[b];
             }
+            gram[(a, a)] += lambda * count + 1e-9;
             for k in 0..m {
-                right[(a, k)] = train.zy[(a, k)] - count * z_mean[a] * y_mean[k];
+                right[(a, k)] = sums.zy[(a, k)] - count * z_mean[a] * y_mean[k];
             }
         }
-        let members: Vec<usize> = (0..n).filter(|&index| fold_of(index) == held_out).collect();
-        for (c, &lambda) in candidates.iter().enumerate() {
-            let mut penalised = gram.clone();
-            for a in 0..d {
-                penalised[(a, a)] += lambda * count + 1e-9;
-            }
-            let Some(cholesky) = penalised.cholesky() else {
-                // Not solvable: count it as no better than the mean.
-                errors[c].fill(f64::INFINITY);
+        let weights = gram.cholesky()?.solve(&right);
+        Some((weights, z_mean, y_mean))
+    }
+
+    /// Per target [intercept, weights…] on raw features, fitted on all rows with `lambda`
+    /// (all weights 0, the intercept the mean, if the system is not solvable).
+    fn coefficients(&self, lambda: f64) -> Vec<Vec<f64>> {
+        let d = self.standard.mean.len();
+        let solved = self.solve(&self.total, lambda);
+        (0..self.target_mean.len())
+            .map(|k| {
+                let Some((weights, z_mean, y_mean)) = &solved else {
+                    return std::iter::once(self.target_mean[k]).chain(std::iter::repeat_n(0.0, d)).collect();
+                };
+                let scale = &self.standard.scale;
+                let coefficients: Vec<f64> = (0..d).map(|f| if scale[f] > 1e-12 { weights[(f, k)] / scale[f] } else { 0.0 }).collect();
+                // ŷ = ȳ + Σ w_f (z_f − z̄_f) with z_f = (x_f − mean_f) / scale_f.
+                let intercept = y_mean[k] - (0..d).map(|f| coefficients[f] * (self.standard.mean[f] + scale[f] * z_mean[f])).sum::<f64>();
+                std::iter::once(intercept).chain(coefficients).collect()
+            })
+            .collect()
+    }
+
+    /// For each target column, the penalty among `candidates` (or `None`: the mean alone) with
+    /// the least squared error on held-out folds, each fold predicted by a fit on the others.
+    /// Features are standardised on all rows, held-out ones included.
+    fn cross_validate(&self, candidates: &[f64]) -> Vec<Option<f64>> {
+        let m = self.target_mean.len();
+        if self.folds.len() < 2 {
+            return vec![candidates.first().copied(); m];
+        }
+        let d = self.standard.mean.len();
+        // errors[c][k]: held-out squared error of candidate c (the last one: the mean) on target k.
+        let mut errors = vec![vec![0.0; m]; candidates.len() + 1];
+        for (held_out, fold) in self.folds.iter().enumerate() {
+            let mut train = self.total.clone();
+            train.merge(fold, -1.0);
+            if train.count < 2.0 {
                 continue;
-            };
-            let weights = cholesky.solve(&right);
+            }
+            let members: Vec<usize> = (0..self.z_rows.len()).filter(|&index| self.fold_of(index) == held_out).collect();
+            for (c, &lambda) in candidates.iter().enumerate() {
+                let Some((weights, z_mean, y_mean)) = self.solve(&train, lambda) else {
+                    // Not solvable: count it as no better than the mean.
+                    errors[c].fill(f64::INFINITY);
+                    continue;
+                };
+                for &index in &members {
+                    let z = &self.z_rows[index];
+                    for k in 0..m {
+                        let predicted = y_mean[k] + (0..d).map(|f| weights[(f, k)] * (z[f] - z_mean[f])).sum::<f64>();
+                        errors[c][k] += (self.targets[index][k] - predicted).powi(2);
+                    }
+                }
+            }
+            let y_mean: Vec<f64> = train.y.iter().map(|v| v / train.count).collect();
             for &index in &members {
                 for k in 0..m {
-                    let predicted = y_mean[k] + (0..d).map(|f| weights[(f, k)] * (z_rows[index][f] - z_mean[f])).sum::<f64>();
-                    errors[c][k] += (targets[index][k] - predicted).powi(2);
+                    errors[candidates.len()][k] += (self.targets[index][k] - y_mean[k]).powi(2);
                 }
             }
         }
-        for &index in &members {
-            for k in 0..m {
-                errors[candidates.len()][k] += (targets[index][k] - y_mean[k]).powi(2);
-            }
-        }
+        (0..m)
+            .map(|k| {
+                let mean_error = errors[candidates.len()][k];
+                let best = (0..candidates.len()).min_by(|&a, &b| errors[a][k].total_cmp(&errors[b][k]));
+                // Strictly better than the mean, or the mean change is kept.
+                best.filter(|&c| errors[c][k] < mean_error).map(|c| candidates[c])
+            })
+            .collect()
     }
-    (0..m)
-        .map(|k| {
-            let mean_error = errors[candidates.len()][k];
-            let best = (0..candidates.len()).min_by(|&a, &b| errors[a][k].total_cmp(&errors[b][k]));
-            // Strictly better than the mean, or the mean change is kept.
-            best.filter(|&c| errors[c][k] < mean_error).map(|c| candidates[c])
-        })
-        .collect()
 }
 
 /// Uncentred sufficient statistics of a set of standardised rows and their targets.
@@ -339,47 +393,6 @@ impl FoldSums {
         }
         self.count += sign * other.count;
     }
-}
-
-/// Multi-output ridge regression; returns per target [intercept, weights…] on raw features.
-/// Without `use_features` every weight is 0 and the intercept is the mean.
-fn ridge(rows: &[&[f64]], targets: &[Vec<f64>], lambda: f64, use_features: bool) -> Vec<Vec<f64>> {
-    let n = rows.len();
-    let m = targets.first().map_or(0, Vec::len);
-    let standard = Standardisation::new(rows, use_features);
-    let d = standard.mean.len();
-    let target_mean: Vec<f64> = (0..m).map(|k| targets.iter().map(|t| t[k]).sum::<f64>() / n as f64).collect();
-    let mut gram = DMatrix::<f64>::zeros(d, d);
-    let mut right = DMatrix::<f64>::zeros(d, m);
-    for (row, target) in rows.iter().zip(targets) {
-        let z = standard.apply(row);
-        for a in 0..d {
-            if z[a] == 0.0 {
-                continue;
-            }
-            for b in a..d {
-                gram[(a, b)] += z[a] * z[b];
-            }
-            for k in 0..m {
-                right[(a, k)] += z[a] * (target[k] - target_mean[k]);
-            }
-        }
-    }
-    for a in 0..d {
-        for b in 0..a {
-            gram[(a, b)] = gram[(b, a)];
-        }
-        gram[(a, a)] += lambda * n as f64 + 1e-9;
-    }
-    let solved = gram.cholesky().map_or_else(|| DMatrix::zeros(d, m), |c| c.solve(&right));
-    (0..m)
-        .map(|k| {
-            let coefficients: Vec<f64> =
-                (0..d).map(|f| if standard.scale[f] > 1e-12 { solved[(f, k)] / standard.scale[f] } else { 0.0 }).collect();
-            let intercept = target_mean[k] - coefficients.iter().zip(&standard.mean).map(|(w, mu)| w * mu).sum::<f64>();
-            std::iter::once(intercept).chain(coefficients).collect()
-        })
-        .collect()
 }
 
 /// Per-feature mean and scale of the training rows; a scale of 0 drops the feature.
