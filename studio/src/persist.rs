@@ -36,8 +36,9 @@ pub struct Autosave {
     /// The loaded PDDL domain (file name and text), so the web build keeps it across reloads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub domain: Option<(String, String)>,
-    /// What the Run tab ticked against (absent in autosaves of earlier studios).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// What the Run tab ticked against (absent in autosaves of earlier studios; ignored if
+    /// unreadable, so a damaged setting never costs the document).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "unless_unreadable")]
     pub run: Option<RunSettings>,
 }
 
@@ -51,6 +52,12 @@ pub struct RunSettings {
     pub cell: Option<(String, u64)>,
     /// Ticks per second when running.
     pub tick_rate_hz: f32,
+}
+
+/// `Some` value if it reads as a `T`, else `None` (for optional settings beside the document).
+fn unless_unreadable<'de, D: serde::Deserializer<'de>, T: serde::de::DeserializeOwned>(deserializer: D) -> Result<Option<T>, D::Error> {
+    let value = serde_json::Value::deserialize(deserializer)?;
+    Ok(serde_json::from_value(value).ok())
 }
 
 /// Why an autosave could not be restored.

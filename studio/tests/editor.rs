@@ -292,6 +292,13 @@ fn autosave_keeps_the_run_world_cell_seed_and_tick_rate() {
         restored.log.iter().map(|l| &l.text).collect::<Vec<_>>()
     );
 
+    // Damaged run settings are dropped; the document is still recovered.
+    let mut damaged: serde_json::Value = serde_json::from_str(&text).unwrap();
+    damaged["run"]["tick_rate_hz"] = serde_json::Value::from("fast");
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&damaged.to_string()));
+    assert!(restored.run.cell().is_none());
+
     // An autosave of an earlier studio, without run settings, still restores.
     let mut old: serde_json::Value = serde_json::from_str(&text).unwrap();
     old.as_object_mut().unwrap().remove("run");
