@@ -5,7 +5,7 @@ use std::fmt::Debug;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use thiserror::Error;
-use umbra_engine::exec::BehaviorRegistry;
+use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue};
 use umbra_engine::format::json;
 use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::tree::LeafCall;
@@ -71,6 +71,9 @@ pub struct CellInfo {
     pub thesis: &'static str,
     /// The default tick limit of a run.
     pub default_max_ticks: u64,
+    /// The reference tree as Umbra JSON (shipped in `assets/trees/cells/`).
+    #[serde(skip)]
+    pub reference_tree_json: &'static str,
 }
 
 /// One number a cell reports: `cubes_placed = 12`.
@@ -129,14 +132,32 @@ pub trait Cell: Sized + 'static {
     /// The behaviours (actions, conditions, barrier functions, SCAN functions) of the cell.
     fn registry() -> BehaviorRegistry<Self>;
 
-    /// The cell's reference tree (shipped in `assets/trees/cells/`).
-    fn reference_tree() -> Result<TreeDocument, CellError>;
+    /// The same behaviours as data (names, kinds, parameters), for checking a tree against the
+    /// cell without building its world (the analysis's [`BehaviourCatalogue`]). A test keeps
+    /// it equal to [`Cell::registry`].
+    fn behaviours() -> BehaviourCatalogue;
+
+    /// The cell's reference tree ([`CellInfo::reference_tree_json`]).
+    fn reference_tree() -> Result<TreeDocument, CellError> {
+        let info = Self::info();
+        load_reference_tree(info.name, info.reference_tree_json)
+    }
+
+    /// The cell's simulated time and the events of the world since they were last drained.
+    fn clock(&self) -> &SimClock;
+
+    /// Mutable access to [`Cell::clock`] (to drain its events).
+    fn clock_mut(&mut self) -> &mut SimClock;
 
     /// The fixed simulation step: the time between two ticks.
-    fn tick_period_secs(&self) -> f64;
+    fn tick_period_secs(&self) -> f64 {
+        self.clock().tick_period_secs()
+    }
 
     /// Simulated time since the start.
-    fn sim_time_secs(&self) -> f64;
+    fn sim_time_secs(&self) -> f64 {
+        self.clock().now_secs()
+    }
 
     /// Advances the world by one tick period before the tree is ticked: belts, humans,
     /// disturbances and faults, sensor streams, and perception updating `kb`.
@@ -149,7 +170,9 @@ pub trait Cell: Sized + 'static {
     fn metrics(&self) -> Vec<Metric>;
 
     /// Moves the world's events since the last call into `out`.
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>);
+    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
+        out.append(&mut self.clock_mut().events);
+    }
 
     /// The parts of the scene that never change (belts, tables, fixtures).
     fn static_scene(&self, scene: &mut Scene);
@@ -162,6 +185,46 @@ pub trait Cell: Sized + 'static {
     fn human_action_model(&self, call: &LeafCall) -> Option<ActionModel> {
         let _ = call;
         None
+    }
+}
+
+/// Simulated time in fixed steps and the world's events: what every cell keeps the same way.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SimClock {
+    tick_period_secs: f64,
+    steps: u64,
+    events: Vec<CellEvent>,
+}
+
+impl SimClock {
+    /// A clock at time 0 that advances by `tick_period_secs` per step.
+    pub fn new(tick_period_secs: f64) -> Self {
+        Self { tick_period_secs, steps: 0, events: Vec::new() }
+    }
+
+    /// The fixed step.
+    pub fn tick_period_secs(&self) -> f64 {
+        self.tick_period_secs
+    }
+
+    /// Steps taken since the start.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time since the start (steps × step, so it does not drift).
+    pub fn now_secs(&self) -> f64 {
+        self.steps as f64 * self.tick_period_secs
+    }
+
+    /// One step on.
+    pub fn advance(&mut self) {
+        self.steps = self.steps.saturating_add(1);
+    }
+
+    /// Records an event of the world at the current time.
+    pub fn event(&mut self, level: EventLevel, message: String) {
+        self.events.push(CellEvent { sim_time_secs: self.now_secs(), level, message });
     }
 }
 

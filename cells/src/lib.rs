@@ -16,8 +16,8 @@
 //! steps, seeded random streams) plus its behaviours; the engine's [`KnowledgeBase`] is the
 //! robot's belief, updated by the cell's perception. [`Simulation`] ticks a tree against it and
 //! produces a [`SimulationReport`] with a digest of the tick trace: the same seed gives the same
-//! digest. Safety nodes come from the [`safety::BarrierLibrary`]. With the `rerun` feature,
-//! `rerun_stream` streams a run to the rerun viewer.
+//! digest. Safety nodes come from the [`safety::BarrierLibrary`]. The `umbra_rerun` crate
+//! streams a run to the rerun viewer through an [`Observer`].
 //!
 //! [`KnowledgeBase`]: umbra_engine::KnowledgeBase
 
@@ -30,9 +30,6 @@ mod runner;
 pub mod safety;
 pub mod scene;
 
-#[cfg(feature = "rerun")]
-pub mod rerun_stream;
-
-pub use cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, parse_config};
+pub use cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, SimClock, parse_config};
 pub use registry::{AnySimulation, CellEntry, cell_entries, find_cell};
 pub use runner::{NoObserver, NodeView, Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};

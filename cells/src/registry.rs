@@ -1,5 +1,6 @@
 //! The list of cells, for callers that pick one by name (the `umbra sim` command).
 
+use umbra_engine::exec::BehaviourCatalogue;
 use umbra_engine::{NodeId, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellInfo, parse_config};
@@ -51,6 +52,7 @@ type BuildFn = fn(Option<&str>, Option<TreeDocument>, RunOptions) -> Result<Box<
 #[derive(Clone, Copy)]
 pub struct CellEntry {
     info: fn() -> CellInfo,
+    behaviours: fn() -> BehaviourCatalogue,
     build: BuildFn,
     reference_tree: fn() -> Result<TreeDocument, CellError>,
     default_config: fn() -> String,
@@ -64,12 +66,30 @@ impl std::fmt::Debug for CellEntry {
 
 impl CellEntry {
     const fn of<C: Cell>() -> Self {
-        Self { info: C::info, build: build::<C>, reference_tree: C::reference_tree, default_config: default_config::<C> }
+        Self {
+            info: C::info,
+            behaviours: C::behaviours,
+            build: build::<C>,
+            reference_tree: C::reference_tree,
+            default_config: default_config::<C>,
+        }
     }
 
     /// Name, title, thesis reference and default tick limit.
     pub fn info(&self) -> CellInfo {
         (self.info)()
+    }
+
+    /// The cell's behaviours as data, for checking trees against the cell without running it.
+    pub fn behaviours(&self) -> BehaviourCatalogue {
+        (self.behaviours)()
+    }
+
+    /// The robot's knowledge at the start of a run with `seed` (what a tree is checked against
+    /// before it runs in the cell).
+    pub fn initial_kb(&self, seed: u64) -> Result<umbra_engine::KnowledgeBase, CellError> {
+        let simulation = self.build(None, None, RunOptions { seed, max_ticks: Some(0), ..RunOptions::default() })?;
+        Ok(simulation.view().kb().clone())
     }
 
     /// Sets up a simulation. `config_json` is the cell's configuration as JSON (`None`: the
@@ -126,4 +146,40 @@ pub fn find_cell(name: &str) -> Result<&'static CellEntry, CellError> {
         name: name.to_owned(),
         known: ENTRIES.iter().map(|entry| entry.info().name.to_owned()).collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use umbra_engine::analysis::{AnalysisInput, Code, analyze};
+
+    use super::*;
+
+    /// A cell's catalogue names exactly the behaviours its registry registers, and its
+    /// reference tree fits the catalogue.
+    fn catalogue_describes_registry<C: Cell>() {
+        let name = C::info().name;
+        let catalogue = C::behaviours();
+        let (registered_only, described_only) = catalogue.differences(&C::registry());
+        assert!(registered_only.is_empty(), "{name}: registered but not in the catalogue: {registered_only:?}");
+        assert!(described_only.is_empty(), "{name}: in the catalogue but not registered: {described_only:?}");
+        let document = C::reference_tree().unwrap();
+        let mut input = AnalysisInput::new(&document);
+        input.behaviours = Some(&catalogue);
+        let report = analyze(&input);
+        let behaviour_codes = [Code::UnknownBehaviour, Code::BehaviourArity, Code::HumanActionModel];
+        let misfits: Vec<&str> =
+            report.diagnostics.iter().filter(|d| behaviour_codes.contains(&d.code)).map(|d| d.message.as_str()).collect();
+        assert!(misfits.is_empty(), "{name}: {misfits:?}");
+    }
+
+    #[test]
+    fn every_catalogue_describes_its_cells_registry() {
+        catalogue_describes_registry::<ConveyorCell>();
+        catalogue_describes_registry::<NutBoltCell>();
+        catalogue_describes_registry::<LampCell>();
+        catalogue_describes_registry::<ScrewingCell>();
+        catalogue_describes_registry::<PouringCell>();
+        catalogue_describes_registry::<ForgingCell>();
+    }
 }

@@ -12,7 +12,7 @@ use serde::Serialize;
 use umbra_engine::exec::{Executor, PlanIndex, TraceHasher};
 use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::logic::{CompiledFormula, parse_formula};
-use umbra_engine::{ActionModel, NodeKind, Status, TreeDocument};
+use umbra_engine::{ActionModel, Limits, NodeKind, Status, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric};
 use crate::scene::Scene;
@@ -26,11 +26,13 @@ pub struct RunOptions {
     pub max_ticks: Option<u64>,
     /// Tick a finished tree again while the task is not done (default `true`).
     pub restart_on_finish: bool,
+    /// The tree depth and SubTree budgets the executor compiles within.
+    pub limits: Limits,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { seed: 1, max_ticks: None, restart_on_finish: true }
+        Self { seed: 1, max_ticks: None, restart_on_finish: true, limits: Limits::default() }
     }
 }
 
@@ -189,7 +191,7 @@ impl<C: Cell> Simulation<C> {
             None => C::reference_tree()?,
         };
         let registry = C::registry();
-        let mut executor = Executor::new(&document, &registry, &mut kb)?;
+        let mut executor = Executor::with_limits(&document, &registry, &mut kb, &options.limits)?;
         executor.record_trace();
         let tree_name = document.main_tree_name().unwrap_or_default().to_owned();
         let nodes = node_views(&executor, &document);

@@ -14,6 +14,7 @@ use umbra_cells::cells::screwing::{ScrewingCell, ScrewingConfig};
 use umbra_cells::{CellError, NoObserver, Observer, Outcome, RunOptions, Simulation, SimulationView};
 use umbra_engine::Status;
 use umbra_engine::format::json::from_json;
+use umbra_library::demo::{parse_demonstration_csv, write_demonstration_csv};
 
 #[test]
 fn conveyor_fig_2_5_misses_fewer_cubes_than_fig_2_4() {
@@ -154,18 +155,35 @@ fn forging_follows_the_drawn_pass_schedule() {
 #[test]
 fn forging_demonstrations_carry_labels_and_table_5_1_metadata() {
     let config = ForgingConfig { strokes: [30, 30], passes: [3, 3], ..ForgingConfig::default() };
-    let demos = generate_demonstrations(2, 9, &config).unwrap();
+    let mut demos = Vec::new();
+    generate_demonstrations(2, 9, &config, |index, demo| -> Result<(), umbra_cells::CellError> {
+        assert_eq!(index, demos.len());
+        demos.push(demo);
+        Ok(())
+    })
+    .unwrap();
     assert_eq!(demos.len(), 2);
     assert_eq!(demos[0].name, "forging_9_000");
-    assert_ne!(demos[0].samples.len(), demos[1].samples.len());
-    let csv = demos[0].to_csv();
+    assert_eq!(demos[1].metadata["source"], "umbra-cells forging seed=10 index=1");
+    assert_eq!(demos[0].metadata["domain"], "forging");
+    assert_ne!(demos[0].len(), demos[1].len());
+    let csv = write_demonstration_csv(&demos[0]);
     let mut lines = csv.lines().filter(|line| !line.starts_with('#'));
-    assert_eq!(lines.next(), Some(umbra_cells::cells::forging::demo::HEADER));
+    assert_eq!(
+        lines.next(),
+        Some("time_s,x_m,y_m,z_m,joint_rotate_rad,cmd_x_mps,cmd_y_mps,cmd_z_mps,billet_temp_c,label_x,label_y,label_z")
+    );
     assert_eq!(demos[0].metadata["passes"], "3");
     let moves = demos[0].ground_truth_moves();
     assert!(moves[0] >= 30, "at least one feed per stroke along x: {moves:?}");
-    let period = demos[0].samples[1].time_secs - demos[0].samples[0].time_secs;
+    let period = demos[0].time_secs[1] - demos[0].time_secs[0];
     assert!((period - 0.02).abs() < 1e-9, "50 Hz");
     // Small slow moves and idle samples both occur.
-    assert!(demos[0].samples.iter().any(|s| s.labels == [0, 0, 0]));
+    let labels = demos[0].labels.as_ref().unwrap();
+    assert!(labels.contains(&[0, 0, 0]));
+    // What the cell writes is what the library reads.
+    let parsed = parse_demonstration_csv(&demos[0].name, &csv, &umbra_engine::Limits::default()).unwrap();
+    assert_eq!(parsed.len(), demos[0].len());
+    assert_eq!(parsed.ground_truth_moves(), moves);
+    assert_eq!(write_demonstration_csv(&parsed), csv);
 }

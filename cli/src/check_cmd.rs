@@ -1,18 +1,19 @@
-//! `umbra check TREE [--domain D] [--problem P]`: static analysis of a tree document.
+//! `umbra check TREE [--domain D] [--problem P] [--cell C]`: the document check (structure,
+//! domain binding, model inference, guard satisfiability, the cell's behaviours) of a tree file.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use anyhow::{Context as _, Result};
 use clap::{Args, ValueEnum};
-use umbra_engine::SourceLocation;
-use umbra_engine::analysis::domain::DomainContext;
-use umbra_engine::analysis::{AnalysisInput, NodeLocations, NodeRef, analyze};
-use umbra_engine::format::json::node_locations;
+use umbra_cells::find_cell;
+use umbra_engine::Limits;
+use umbra_engine::analysis::{CheckWorld, analyze};
 use umbra_engine::pddl::{parse_domain, parse_problem};
 
-use crate::files::{TreeFormat, load_kb, load_tree, read_text};
+use crate::files::{load_kb, node_locations, read_text, read_tree};
 
 /// Arguments of `umbra check`.
 #[derive(Args)]
@@ -26,6 +27,13 @@ pub struct CheckArgs {
     /// `problem`).
     #[arg(long)]
     problem: Option<PathBuf>,
+    /// Check the tree against a simulated cell (see `umbra sim --list`): its behaviours (leaves
+    /// it does not provide are errors) and, unless a problem is given, its initial knowledge.
+    #[arg(long, value_name = "CELL")]
+    cell: Option<String>,
+    /// The seed of the cell's initial knowledge.
+    #[arg(long, default_value_t = 1, requires = "cell")]
+    seed: u64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = CheckFormat::Text)]
     format: CheckFormat,
@@ -43,43 +51,48 @@ pub enum CheckFormat {
 }
 
 /// Runs `umbra check`; exit code 1 if there are errors.
-pub fn run(args: &CheckArgs) -> Result<ExitCode> {
-    let loaded = load_tree(&args.tree)?;
+pub fn run(args: &CheckArgs, limits: &Limits) -> Result<ExitCode> {
+    let loaded = read_tree(&args.tree, limits)?;
     let document = &loaded.document;
     let tree_file = args.tree.display().to_string();
-    let locations = locations_of(&args.tree, &tree_file, &loaded.locations)?;
+    let locations = node_locations(&loaded);
     let base = args.tree.parent().unwrap_or_else(|| Path::new("."));
     let domain_path = args.domain.clone().or_else(|| document.domain.as_ref().map(|d| base.join(d)));
     let problem_path = args.problem.clone().or_else(|| document.problem.as_ref().map(|p| base.join(p)));
 
     let domain = match &domain_path {
         Some(path) => {
-            let text = read_text(path)?;
-            Some(parse_domain(&text).map_err(|error| error.in_file(path.display().to_string()))?)
+            let text = read_text(path, limits)?;
+            Some(Arc::new(parse_domain(&text).map_err(|error| error.in_file(path.display().to_string()))?))
         }
         None => None,
     };
     let problem_is_kb = problem_path.as_ref().is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")));
-    let kb = match &problem_path {
-        Some(path) if problem_is_kb => Some(load_kb(path)?),
+    let mut kb = match &problem_path {
+        Some(path) if problem_is_kb => Some(load_kb(path, limits)?),
         _ => None,
     };
-    let context = match (&domain, &problem_path) {
-        (Some(domain), Some(path)) if !problem_is_kb => {
-            let text = read_text(path)?;
-            let problem = parse_problem(&text).map_err(|error| error.in_file(path.display().to_string()))?;
-            Some(DomainContext::with_problem(domain, &problem).with_context(|| format!("{}: cannot ground the problem", path.display()))?)
+    let mut world = CheckWorld::new(*limits);
+    if let Some(name) = &args.cell {
+        let cell = find_cell(name)?;
+        world = world.with_behaviours(cell.behaviours());
+        if problem_path.is_none() {
+            kb = Some(cell.initial_kb(args.seed).with_context(|| format!("cell `{name}`"))?);
         }
-        (Some(domain), _) => Some(DomainContext::with_kb(domain, kb.clone())),
-        (None, _) => None,
+    }
+    world = match (&domain, &problem_path) {
+        (Some(domain), Some(path)) if !problem_is_kb => {
+            let text = read_text(path, limits)?;
+            let problem = parse_problem(&text).map_err(|error| error.in_file(path.display().to_string()))?;
+            world.with_problem(Arc::clone(domain), &problem).with_context(|| format!("{}: cannot ground the problem", path.display()))?
+        }
+        (Some(domain), _) => world.with_domain(Arc::clone(domain), kb),
+        (None, _) => match kb {
+            Some(kb) => world.with_kb(kb),
+            None => world,
+        },
     };
-    let report = if let Some(context) = &context {
-        analyze(&context.input(document))
-    } else {
-        let mut input = AnalysisInput::new(document);
-        input.initial_state = kb.as_ref();
-        analyze(&input)
-    };
+    let report = analyze(&world.input(document, &loaded.warnings));
 
     let output = match args.format {
         CheckFormat::Text => report.to_text(document, Some(&tree_file), &locations),
@@ -88,18 +101,4 @@ pub fn run(args: &CheckArgs) -> Result<ExitCode> {
     };
     std::io::stdout().lock().write_all(output.as_bytes())?;
     Ok(if report.has_errors() { ExitCode::from(1) } else { ExitCode::SUCCESS })
-}
-
-/// Node positions in the tree file: from the XML importer, or scanned from the JSON text.
-fn locations_of(path: &Path, file: &str, imported: &NodeLocations) -> Result<NodeLocations> {
-    match TreeFormat::of(path)? {
-        TreeFormat::Xml => Ok(imported.clone()),
-        TreeFormat::Json => {
-            let text = read_text(path)?;
-            Ok(node_locations(&text)
-                .into_iter()
-                .map(|((tree, node), at)| (NodeRef { tree, node }, SourceLocation { file: Some(file.to_owned()), at }))
-                .collect())
-        }
-    }
 }

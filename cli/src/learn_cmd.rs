@@ -24,14 +24,16 @@ use std::process::ExitCode;
 use anyhow::{Context as _, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use umbra_cells::cells::forging::{ForgingCell, ForgingConfig, generate_demonstrations};
+use umbra_cells::cells::forging::{ForgingCell, ForgingConfig};
 use umbra_cells::parse_config;
+use umbra_engine::Limits;
 use umbra_library::demo::{parse_any, write_state_action_csv};
 use umbra_library::library::check::check_library;
 use umbra_library::pipeline::{LearnParams, learn_library};
 use umbra_library::report::markdown::{PlotFile, render};
 use umbra_library::synthetic::macro_domain::{MacroParams, MacroVariant, generate_macro_games};
 
+use crate::demos::write_forging_demonstrations;
 use crate::files::{read_text, write_atomically};
 
 /// Arguments of `umbra learn`.
@@ -82,12 +84,12 @@ pub enum VariantArg {
 }
 
 /// Runs `umbra learn`.
-pub fn run(args: &LearnArgs) -> Result<ExitCode> {
+pub fn run(args: &LearnArgs, limits: &Limits) -> Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     let mut inputs = expand_inputs(&args.demos)?;
     if args.generate_forging.is_some() || args.generate_macro.is_some() {
         let Some(directory) = &args.out_demos else { bail!("--generate-forging/--generate-macro need --out-demos DIR") };
-        let written = generate(args, directory)?;
+        let written = generate(args, directory, limits)?;
         writeln!(out, "wrote {} demonstrations to {}", written.len(), directory.display())?;
         inputs.extend(written);
     }
@@ -102,15 +104,15 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode> {
     }
     let params: LearnParams = match &args.params {
         Some(path) => {
-            serde_json::from_str(&read_text(path)?).with_context(|| format!("{}: not valid learning parameters", path.display()))?
+            serde_json::from_str(&read_text(path, limits)?).with_context(|| format!("{}: not valid learning parameters", path.display()))?
         }
         None => LearnParams::default(),
     };
     let mut demos = Vec::with_capacity(inputs.len());
     for path in &inputs {
-        let text = read_text(path)?;
+        let text = read_text(path, limits)?;
         let name = path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned());
-        demos.push(parse_any(&name, &text).with_context(|| format!("{}", path.display()))?);
+        demos.push(parse_any(&name, &text, limits).with_context(|| format!("{}", path.display()))?);
     }
     let bar = ProgressBar::new(1);
     bar.set_style(bar_style());
@@ -120,7 +122,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode> {
         bar.set_position(progress.done as u64);
     })?;
     bar.finish_and_clear();
-    write_atomically(library_path, &outcome.library.to_json())?;
+    write_atomically(library_path, outcome.library.to_json().as_bytes())?;
     writeln!(
         out,
         "wrote {} ({} entries, {} action models)",
@@ -132,9 +134,9 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode> {
     if let Some(directory) = &args.report {
         fs::create_dir_all(directory).with_context(|| format!("cannot create {}", directory.display()))?;
         let plots = plots::write_all(&outcome.report, directory)?;
-        write_atomically(&directory.join("report.json"), &serde_json::to_string_pretty(&outcome.report)?)?;
+        write_atomically(&directory.join("report.json"), serde_json::to_string_pretty(&outcome.report)?.as_bytes())?;
         let files: Vec<PlotFile> = plots.into_iter().map(|(domain, kind, file)| PlotFile { domain, kind, file }).collect();
-        write_atomically(&directory.join("report.md"), &render(&outcome.report, &outcome.library, &files))?;
+        write_atomically(&directory.join("report.md"), render(&outcome.report, &outcome.library, &files).as_bytes())?;
         writeln!(out, "wrote {} (report.md, report.json, {} plots)", directory.display(), files.len())?;
     }
     let problems = check_library(&outcome.library);
@@ -170,31 +172,15 @@ fn expand_inputs(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn generate(args: &LearnArgs, directory: &Path) -> Result<Vec<PathBuf>> {
+fn generate(args: &LearnArgs, directory: &Path, limits: &Limits) -> Result<Vec<PathBuf>> {
     fs::create_dir_all(directory).with_context(|| format!("cannot create {}", directory.display()))?;
     let mut written = Vec::new();
     if let Some(count) = args.generate_forging {
         let config = match &args.forging_config {
-            Some(path) => parse_config::<ForgingCell>(&read_text(path)?).with_context(|| format!("{}", path.display()))?,
+            Some(path) => parse_config::<ForgingCell>(&read_text(path, limits)?).with_context(|| format!("{}", path.display()))?,
             None => ForgingConfig::default(),
         };
-        let bar = ProgressBar::new(count as u64);
-        bar.set_style(bar_style());
-        bar.set_message("simulating the forging cell");
-        for index in 0..count {
-            // One execution at a time (seed + index, as `generate_demonstrations` numbers them),
-            // so the bar moves and nothing is held in memory.
-            let run_seed = args.seed.wrapping_add(index as u64);
-            let mut demo = generate_demonstrations(1, run_seed, &config)?.remove(0);
-            demo.name = format!("forging_{}_{index:03}", args.seed);
-            demo.metadata.insert("source".to_owned(), format!("umbra-cells forging seed={run_seed} index={index}"));
-            demo.metadata.insert("domain".to_owned(), "forging".to_owned());
-            let path = directory.join(format!("{}.csv", demo.name));
-            write_atomically(&path, &demo.to_csv())?;
-            written.push(path);
-            bar.inc(1);
-        }
-        bar.finish_and_clear();
+        written.extend(write_forging_demonstrations(count, args.seed, &config, directory)?.into_iter().map(|(path, _)| path));
     }
     if let Some(count) = args.generate_macro {
         let variant = match args.macro_variant {
@@ -204,7 +190,7 @@ fn generate(args: &LearnArgs, directory: &Path) -> Result<Vec<PathBuf>> {
         for mut game in generate_macro_games(count, args.seed, &MacroParams { variant, ..MacroParams::default() }) {
             game.metadata.insert("domain".to_owned(), "macro".to_owned());
             let path = directory.join(format!("{}.csv", game.name));
-            write_atomically(&path, &write_state_action_csv(&game))?;
+            write_atomically(&path, write_state_action_csv(&game).as_bytes())?;
             written.push(path);
         }
     }

@@ -2,8 +2,10 @@
 //! libraries; see `umbra --help`.
 
 mod check_cmd;
+mod demos;
 mod files;
 mod learn_cmd;
+mod limits_args;
 mod pddl_cmd;
 mod sim_cmd;
 mod tree_cmd;
@@ -11,6 +13,7 @@ mod tree_cmd;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use umbra_engine::Limits;
 
 /// Umbra: behavior trees as Digital Shadows of industrial robot tasks.
 #[derive(Parser)]
@@ -18,6 +21,8 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    limits: limits_args::LimitArgs,
 }
 
 #[derive(Subcommand)]
@@ -38,12 +43,18 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Tree(command) => tree_cmd::run(command),
-        Command::Pddl(command) => pddl_cmd::run(command),
-        Command::Check(args) => check_cmd::run(&args),
-        Command::Learn(args) => learn_cmd::run(&args),
-        Command::Sim(args) => sim_cmd::run(&args),
+    let limits = cli.limits.limits();
+    // Reading, running and analysing recurse on tree depth: the work runs on a thread whose
+    // stack fits the depth limit (which may be raised on the command line).
+    let worker =
+        std::thread::Builder::new().name("umbra".to_owned()).stack_size(limits.stack_bytes()).spawn(move || run(cli.command, &limits));
+    let result = match worker {
+        Ok(handle) => match handle.join() {
+            Ok(result) => result,
+            // The panic message was printed by the panic hook.
+            Err(_) => return ExitCode::from(101),
+        },
+        Err(error) => Err(anyhow::anyhow!("cannot start a thread with a {} byte stack: {error}", limits.stack_bytes())),
     };
     match result {
         Ok(code) => code,
@@ -55,5 +66,15 @@ fn main() -> ExitCode {
             }
             ExitCode::from(2)
         }
+    }
+}
+
+fn run(command: Command, limits: &Limits) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::Tree(command) => tree_cmd::run(command, limits),
+        Command::Pddl(command) => pddl_cmd::run(command, limits),
+        Command::Check(args) => check_cmd::run(&args, limits),
+        Command::Learn(args) => learn_cmd::run(&args, limits),
+        Command::Sim(args) => sim_cmd::run(&args, limits),
     }
 }

@@ -8,8 +8,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context as _, Result};
 use clap::Subcommand;
-use umbra_engine::LineCol;
-use umbra_engine::pddl::{self, Domain, GroundOptions, GroundTask, InitElement, PlanReport, Problem};
+use umbra_engine::pddl::{self, Domain, GroundTask, InitElement, PlanReport, Problem};
+use umbra_engine::{Limits, LineCol};
 
 use crate::files::read_text;
 
@@ -29,17 +29,14 @@ pub enum PddlCommand {
         /// Print the state the plan reaches.
         #[arg(long)]
         show_state: bool,
-        /// At most this many ground actions.
-        #[arg(long, default_value_t = GroundOptions::default().max_actions)]
-        max_actions: usize,
     },
 }
 
 /// Runs a `umbra pddl` subcommand.
-pub fn run(command: PddlCommand) -> Result<ExitCode> {
-    let PddlCommand::Check { domain, problem, plan, show_state, max_actions } = command;
+pub fn run(command: PddlCommand, limits: &Limits) -> Result<ExitCode> {
+    let PddlCommand::Check { domain, problem, plan, show_state } = command;
     let mut out = String::new();
-    let code = check(&domain, problem.as_deref(), plan.as_deref(), show_state, max_actions, &mut out)?;
+    let code = check(&domain, problem.as_deref(), plan.as_deref(), show_state, limits, &mut out)?;
     let mut stdout = std::io::stdout().lock();
     stdout.write_all(out.as_bytes()).context("cannot write to stdout")?;
     Ok(code)
@@ -50,29 +47,28 @@ fn check(
     problem_path: Option<&Path>,
     plan_path: Option<&Path>,
     show_state: bool,
-    max_actions: usize,
+    limits: &Limits,
     out: &mut String,
 ) -> Result<ExitCode> {
     let domain_name = domain_path.display().to_string();
-    let domain_text = read_text(domain_path)?;
+    let domain_text = read_text(domain_path, limits)?;
     let domain = pddl::parse_domain(&domain_text).map_err(|error| error.in_file(&domain_name))?;
     describe_domain(&domain, out);
     let Some(problem_path) = problem_path else {
         return Ok(ExitCode::SUCCESS);
     };
     let problem_name = problem_path.display().to_string();
-    let problem_text = read_text(problem_path)?;
+    let problem_text = read_text(problem_path, limits)?;
     let problem = pddl::parse_problem(&problem_text).map_err(|error| error.in_file(&problem_name))?;
     pddl::check_problem(&domain, &problem).map_err(|error| error.at(&problem_text).in_file(&problem_name))?;
     describe_problem(&problem, out);
-    let options = GroundOptions { max_actions, ..GroundOptions::default() };
-    let task = GroundTask::with_options(&domain, &problem, options).with_context(|| format!("{problem_name}: grounding failed"))?;
+    let task = GroundTask::with_limits(&domain, &problem, limits).with_context(|| format!("{problem_name}: grounding failed"))?;
     describe_grounding(&domain, &task, out);
     let Some(plan_path) = plan_path else {
         return Ok(ExitCode::SUCCESS);
     };
     let plan_name = plan_path.display().to_string();
-    let plan_text = read_text(plan_path)?;
+    let plan_text = read_text(plan_path, limits)?;
     let plan = pddl::parse_plan(&plan_text).map_err(|error| error.in_file(&plan_name))?;
     let report = pddl::validate_plan(&domain, &problem, &plan).with_context(|| format!("{problem_name}: cannot validate"))?;
     describe_report(&report, &plan_name, &plan_text, out);

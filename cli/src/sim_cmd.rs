@@ -19,11 +19,13 @@ use std::time::Instant;
 use anyhow::{Context as _, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use umbra_cells::cells::forging::{ForgingCell, generate_demonstrations};
-use umbra_cells::rerun_stream::{RerunStreamer, Sink, open};
+use umbra_cells::cells::forging::{ForgingCell, ForgingConfig};
 use umbra_cells::{CellError, Observer, RunOptions, SimulationReport, SimulationView, cell_entries, find_cell, parse_config};
+use umbra_engine::Limits;
+use umbra_rerun::{RerunStreamer, Sink, open};
 
-use crate::files::{load_tree, read_text, write_atomically};
+use crate::demos::write_forging_demonstrations;
+use crate::files::{read_text, read_tree};
 
 /// Arguments of `umbra sim`.
 // Command-line flags are independent switches, not a state machine.
@@ -84,7 +86,7 @@ pub enum ReportFormat {
 }
 
 /// Runs `umbra sim`.
-pub fn run(args: &SimArgs) -> Result<ExitCode> {
+pub fn run(args: &SimArgs, limits: &Limits) -> Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     if args.list {
         for entry in cell_entries() {
@@ -98,7 +100,7 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         writeln!(out, "{}", entry.default_config_json())?;
         return Ok(ExitCode::SUCCESS);
     }
-    let config_text = args.config.as_deref().map(read_text).transpose()?;
+    let config_text = args.config.as_deref().map(|path| read_text(path, limits)).transpose()?;
     if let Some(count) = args.demos {
         if name != "forging" {
             bail!("--demos is only for the forging cell");
@@ -106,21 +108,18 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         let dir = args.out.as_deref().context("--demos needs --out DIR")?;
         let config = match &config_text {
             Some(text) => parse_config::<ForgingCell>(text)?,
-            None => umbra_cells::cells::forging::ForgingConfig::default(),
+            None => ForgingConfig::default(),
         };
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        for demo in generate_demonstrations(count, args.seed, &config)? {
-            let path = dir.join(format!("{}.csv", demo.name));
-            write_atomically(&path, &demo.to_csv())?;
-            writeln!(out, "{} ({} samples)", path.display(), demo.samples.len())?;
+        for (path, samples) in write_forging_demonstrations(count, args.seed, &config, dir)? {
+            writeln!(out, "{} ({samples} samples)", path.display())?;
         }
         return Ok(ExitCode::SUCCESS);
     }
     let tree = match &args.tree {
-        Some(path) => Some(load_tree(path)?.document),
+        Some(path) => Some(read_tree(path, limits)?.document),
         None => None,
     };
-    let options = RunOptions { seed: args.seed, max_ticks: args.ticks, restart_on_finish: !args.no_restart };
+    let options = RunOptions { seed: args.seed, max_ticks: args.ticks, restart_on_finish: !args.no_restart, limits: *limits };
     let mut simulation = entry.build(config_text.as_deref(), tree, options)?;
     let sinks = sinks(args)?;
     let mut observers = Observers { streamers: Vec::new(), progress: progress_bar(simulation.view()) };
@@ -226,27 +225,4 @@ fn render_report(report: &SimulationReport, wall_secs: f64) -> String {
 
 fn format_value(value: f64) -> String {
     if value.fract() == 0.0 && value.abs() < 1e12 { format!("{value:.0}") } else { format!("{value:.3}") }
-}
-
-#[cfg(test)]
-mod tests {
-    #![allow(clippy::unwrap_used)]
-    use umbra_cells::cells::forging::{ForgingConfig, generate_demonstrations};
-
-    /// The forging cell writes demonstrations the node library reads (same format).
-    #[test]
-    fn forging_demonstrations_parse_with_the_node_library() {
-        let config = ForgingConfig { strokes: [20, 20], passes: [2, 2], ..ForgingConfig::default() };
-        let demos = generate_demonstrations(1, 5, &config).unwrap();
-        let csv = demos[0].to_csv();
-        let parsed = umbra_library::demo::parse_demonstration_csv(&demos[0].name, &csv).unwrap();
-        assert_eq!(parsed.len(), demos[0].samples.len());
-        assert_eq!(parsed.joint_names, ["rotate_rad"]);
-        assert_eq!(parsed.feature_names, ["billet_temp_c"]);
-        assert!(parsed.commands_mps.is_some());
-        let labels = parsed.labels.unwrap();
-        assert!(labels.iter().any(|l| l[0] != 0) && labels.iter().any(|l| l[2] != 0));
-        assert_eq!(parsed.metadata["passes"], "2");
-        assert_eq!(umbra_library::demo::parse_demonstration_csv("d", &csv).unwrap().ground_truth_moves(), demos[0].ground_truth_moves());
-    }
 }

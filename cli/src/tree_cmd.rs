@@ -9,9 +9,9 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Subcommand, ValueEnum};
 use umbra_engine::exec::script::Script;
 use umbra_engine::exec::{BehaviorRegistry, Executor};
-use umbra_engine::{KnowledgeBase, NodeId, Tree, TreeDocument};
+use umbra_engine::{KnowledgeBase, Limits, NodeId, Tree, TreeDocument};
 
-use crate::files::{load_kb, load_tree, read_text, save_tree};
+use crate::files::{load_kb, read_text, read_tree, write_tree};
 
 /// `umbra tree` subcommands.
 #[derive(Subcommand)]
@@ -64,32 +64,32 @@ pub enum RunFormat {
 }
 
 /// Runs a `tree` subcommand.
-pub fn run(command: TreeCommand) -> Result<ExitCode> {
+pub fn run(command: TreeCommand, limits: &Limits) -> Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     match command {
         TreeCommand::Convert { input, output } => {
             if input == output {
                 bail!("input and output are the same file ({}); refusing to overwrite it", input.display());
             }
-            let loaded = load_tree(&input)?;
+            let loaded = read_tree(&input, limits)?;
             report_warnings(&loaded.warnings);
-            save_tree(&loaded.document, &output)?;
+            write_tree(&loaded.document, &output, limits)?;
             writeln!(out, "wrote {} ({} trees, {} nodes)", output.display(), loaded.document.trees.len(), loaded.document.node_count())?;
         }
         TreeCommand::Show { file } => {
-            let loaded = load_tree(&file)?;
+            let loaded = read_tree(&file, limits)?;
             report_warnings(&loaded.warnings);
             out.write_all(render_document(&loaded.document).as_bytes())?;
         }
         TreeCommand::Run { file, kb, script, ticks, tree, format, show_kb } => {
-            let loaded = load_tree(&file)?;
+            let loaded = read_tree(&file, limits)?;
             report_warnings(&loaded.warnings);
             let mut kb = match kb {
-                Some(path) => load_kb(&path)?,
+                Some(path) => load_kb(&path, limits)?,
                 None => KnowledgeBase::new(),
             };
             let script = match script {
-                Some(path) => Script::from_json(&read_text(&path)?).with_context(|| format!("{}", path.display()))?,
+                Some(path) => Script::from_json(&read_text(&path, limits)?).with_context(|| format!("{}", path.display()))?,
                 None => Script::default(),
             };
             let document = &loaded.document;
@@ -98,7 +98,7 @@ pub fn run(command: TreeCommand) -> Result<ExitCode> {
                 .context("the document names no main tree; pass --tree NAME")?;
             let mut registry = BehaviorRegistry::new();
             script.install(&mut registry);
-            let mut executor = Executor::for_tree(document, &name, &[], &registry, &mut kb)?;
+            let mut executor = Executor::for_tree(document, &name, &[], &registry, &mut kb, limits)?;
             for tick in 1..=ticks {
                 script.apply_events(tick, &mut kb).with_context(|| format!("script event at tick {tick}"))?;
                 let status = executor.tick_kb(&mut kb);
@@ -149,7 +149,7 @@ pub fn render_document(document: &TreeDocument) -> String {
         }
         let _ = writeln!(text, "{heading}");
         if let Some(root) = tree.root() {
-            render_node(tree, root, "", true, &mut text);
+            render_node(tree, root, &mut text);
         } else {
             let _ = writeln!(text, "  (empty)");
         }
@@ -157,18 +157,24 @@ pub fn render_document(document: &TreeDocument) -> String {
     text
 }
 
-fn render_node(tree: &Tree, id: NodeId, prefix: &str, last: bool, text: &mut String) {
-    let Some(node) = tree.get(id) else { return };
-    let branch = if last { "└─ " } else { "├─ " };
-    let mut line = node.kind.summary();
-    if let Some(label) = node.label.as_ref().filter(|label| **label != line) {
-        line = format!("{label}: {line}");
-    }
-    let _ = writeln!(text, "{prefix}{branch}{line}  {id}");
-    let child_prefix = format!("{prefix}{}", if last { "   " } else { "│  " });
-    let children = node.children();
-    for (index, &child) in children.iter().enumerate() {
-        render_node(tree, child, &child_prefix, index + 1 == children.len(), text);
+/// One line per node, depth first, with box-drawing branches (an explicit stack: trees are as
+/// deep as the depth limit allows).
+fn render_node(tree: &Tree, root: NodeId, text: &mut String) {
+    // (node, the prefix of its line, is it the last child)
+    let mut stack: Vec<(NodeId, String, bool)> = vec![(root, String::new(), true)];
+    while let Some((id, prefix, last)) = stack.pop() {
+        let Some(node) = tree.get(id) else { continue };
+        let branch = if last { "└─ " } else { "├─ " };
+        let mut line = node.kind.summary();
+        if let Some(label) = node.label.as_ref().filter(|label| **label != line) {
+            line = format!("{label}: {line}");
+        }
+        let _ = writeln!(text, "{prefix}{branch}{line}  {id}");
+        let child_prefix = format!("{prefix}{}", if last { "   " } else { "│  " });
+        let children = node.children();
+        for (index, &child) in children.iter().enumerate().rev() {
+            stack.push((child, child_prefix.clone(), index + 1 == children.len()));
+        }
     }
 }
 

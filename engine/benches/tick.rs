@@ -14,8 +14,9 @@ use std::fmt::Write as _;
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use umbra_engine::Limits;
 use umbra_engine::exec::{BehaviorRegistry, Executor};
-use umbra_engine::format::btcpp::{ImportOptions, NoIncludes, import_xml};
+use umbra_engine::format::btcpp::{NoIncludes, import_xml};
 use umbra_engine::format::json::{from_json, to_json};
 use umbra_engine::tree::build::{NodeSpec, alternating_full_tree, condition, named_condition};
 use umbra_engine::{KnowledgeBase, TreeDocument};
@@ -93,19 +94,18 @@ fn reference_xml(depth: usize) -> String {
 
 fn bench_loads(c: &mut Criterion) {
     let xml = reference_xml(7);
-    let imported = import_xml(&xml, None, &mut NoIncludes, &ImportOptions::default()).unwrap().document;
+    let imported = import_xml(&xml, None, &mut NoIncludes, &Limits::default()).unwrap().document;
     assert_eq!(imported.node_count(), 21_845);
     let json = to_json(&imported);
     eprintln!("depth-7 reference: {} nodes, XML {} bytes, JSON {} bytes", imported.node_count(), xml.len(), json.len());
     let registry = registry();
     let mut group = c.benchmark_group("load_depth7");
     group.sample_size(20);
-    group
-        .bench_function("btcpp_xml", |b| b.iter(|| black_box(import_xml(&xml, None, &mut NoIncludes, &ImportOptions::default()).unwrap())));
+    group.bench_function("btcpp_xml", |b| b.iter(|| black_box(import_xml(&xml, None, &mut NoIncludes, &Limits::default()).unwrap())));
     group.bench_function("json", |b| b.iter(|| black_box(from_json(&json).unwrap())));
     group.bench_function("btcpp_xml_and_compile", |b| {
         b.iter(|| {
-            let document = import_xml(&xml, None, &mut NoIncludes, &ImportOptions::default()).unwrap().document;
+            let document = import_xml(&xml, None, &mut NoIncludes, &Limits::default()).unwrap().document;
             let mut kb = KnowledgeBase::new();
             black_box(Executor::new(&document, &registry, &mut kb).unwrap().instance_count())
         });

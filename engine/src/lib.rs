@@ -4,7 +4,8 @@
 //! executor with the PAUSED status of Human Action Nodes ([`exec`]), the knowledge base
 //! ([`kb`]), first-order-logic conditions ([`logic`]), STRIPS action models ([`model`]), PDDL
 //! domains, problems, grounding and plan validation ([`pddl`]) and the tree file formats
-//! ([`mod@format`]: canonical JSON and BehaviorTree.CPP v4 XML).
+//! ([`mod@format`]: canonical JSON and BehaviorTree.CPP v4 XML). Every resource budget — file
+//! sizes, tree depth, SubTree expansion, grounding, SAT clauses — is one table in [`limits`].
 //!
 //! This crate has no GUI, no threads and no file-system access, and compiles to
 //! `wasm32-unknown-unknown`; readers of included files are supplied by the caller.
@@ -13,6 +14,7 @@ pub mod analysis;
 pub mod exec;
 pub mod format;
 pub mod kb;
+pub mod limits;
 pub mod logic;
 pub mod model;
 pub mod pddl;
@@ -23,6 +25,7 @@ pub mod tree;
 
 pub use exec::INITIAL_PHASE;
 pub use kb::KnowledgeBase;
+pub use limits::{Limit, LimitExceeded, Limits};
 pub use model::ActionModel;
 pub use span::{LineCol, SourceError, SourceLocation, Span};
 pub use status::Status;

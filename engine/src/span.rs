@@ -5,7 +5,7 @@ use std::fmt;
 use thiserror::Error;
 
 /// A byte range into a source text.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
 pub struct Span {
     /// First byte.
     pub start: usize,
@@ -32,7 +32,7 @@ impl Span {
 }
 
 /// A 1-based line and column (in characters).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
 pub struct LineCol {
     /// 1-based line.
     pub line: usize,

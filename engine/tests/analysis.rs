@@ -120,7 +120,7 @@ fn holding_then_free_is_dead_only_with_the_inferred_mutex() {
     let (_, report) = analyze_tree(tree(), true);
     assert_eq!(codes(&report), [(Severity::Error, Code::UnsatisfiableGuard)], "{report:#?}");
     let diagnostic = &report.diagnostics[0];
-    assert_eq!(diagnostic.node.node.0, 2, "the second condition");
+    assert_eq!(diagnostic.node.as_ref().unwrap().node.0, 2, "the second condition");
     assert!(
         diagnostic.message.contains("condition (free) can never succeed here; so `place(p1, l2)` #3 can never be ticked"),
         "{}",
@@ -240,7 +240,7 @@ fn structural_rules() {
     document.trees.insert("Bad".into(), sequence([condition("(and (free)")]).build());
     document.main_tree = Some("Main".into());
     let report = analyze(&AnalysisInput::new(&document));
-    let found: BTreeSet<(String, Code)> = report.diagnostics.iter().map(|d| (d.node.tree.clone(), d.code)).collect();
+    let found: BTreeSet<(String, Code)> = report.diagnostics.iter().map(|d| (d.node.as_ref().unwrap().tree.clone(), d.code)).collect();
     let expected: BTreeSet<(String, Code)> = [
         ("Main", Code::Structure),
         ("Main", Code::UnresolvedSubtree),

@@ -19,7 +19,7 @@ fn asset(path: &str) -> String {
 fn check(domain: &str, spec: umbra_engine::tree::build::NodeSpec) -> Vec<(Severity, Code, String)> {
     let domain = parse_domain(&asset(&format!("domains/{domain}.pddl"))).unwrap();
     let problem = parse_problem(&asset(&format!("domains/{}_problem.pddl", domain.name))).unwrap();
-    let context = DomainContext::with_problem(&domain, &problem).unwrap();
+    let context = DomainContext::with_problem(std::sync::Arc::new(domain.clone()), &problem, &umbra_engine::Limits::default()).unwrap();
     let document = TreeDocument::single("T", spec.build());
     analyze(&context.input(&document)).diagnostics.into_iter().map(|d| (d.severity, d.code, d.message)).collect()
 }
@@ -28,7 +28,7 @@ fn check(domain: &str, spec: umbra_engine::tree::build::NodeSpec) -> Vec<(Severi
 fn lamp_h2_finds_gripper_and_location_mutexes() {
     let domain = parse_domain(&asset("domains/lamp.pddl")).unwrap();
     let problem = parse_problem(&asset("domains/lamp_problem.pddl")).unwrap();
-    let context = DomainContext::with_problem(&domain, &problem).unwrap();
+    let context = DomainContext::with_problem(std::sync::Arc::new(domain.clone()), &problem, &umbra_engine::Limits::default()).unwrap();
     let invariants = context.invariants().unwrap();
     let atom = |text: &str| umbra_engine::model::ModelAtom::parse(text).unwrap();
     assert!(invariants.are_mutex(&atom("(free)"), &atom("(holding p3)")));
@@ -107,7 +107,7 @@ fn screwing_parallel_human_actions_interfere() {
 fn explanations_name_the_invariant_source() {
     let domain = parse_domain(&asset("domains/lamp.pddl")).unwrap();
     let problem = parse_problem(&asset("domains/lamp_problem.pddl")).unwrap();
-    let context = DomainContext::with_problem(&domain, &problem).unwrap();
+    let context = DomainContext::with_problem(std::sync::Arc::new(domain.clone()), &problem, &umbra_engine::Limits::default()).unwrap();
     let document = TreeDocument::single("T", sequence([condition("(holding p1)"), condition("(at p1 l1)")]).build());
     let report = analyze(&context.input(&document));
     let sources: Vec<ExplanationSource> = report.diagnostics[0].explanation.iter().map(|e| e.source).collect();

@@ -30,7 +30,7 @@ fn contradictory_bounds_make_a_guard_dead() {
     let report = analyze_tree(sequence([condition("(> (fuel t1) 5)"), condition("(< (fuel t1) 3)"), action("drive", &["t1"])]));
     assert_eq!(codes(&report), [(Severity::Error, Code::UnsatisfiableGuard)], "{report:#?}");
     let diagnostic = &report.diagnostics[0];
-    assert_eq!(diagnostic.node.node.0, 2, "the second condition");
+    assert_eq!(diagnostic.node.as_ref().unwrap().node.0, 2, "the second condition");
     assert!(diagnostic.message.ends_with("so `drive(t1)` #3 can never be ticked"), "{}", diagnostic.message);
     let order: Vec<&str> =
         diagnostic.explanation.iter().filter(|e| e.source == ExplanationSource::NumericOrder).map(|e| e.text.as_str()).collect();
@@ -86,7 +86,7 @@ const FUEL_PROBLEM: &str = "(define (problem one) (:domain trucks) (:objects t1 
 fn a_numeric_effect_in_between_forgets_the_bound() {
     let domain = parse_domain(FUEL_DOMAIN).unwrap();
     let problem = parse_problem(FUEL_PROBLEM).unwrap();
-    let context = DomainContext::with_problem(&domain, &problem).unwrap();
+    let context = DomainContext::with_problem(std::sync::Arc::new(domain.clone()), &problem, &umbra_engine::Limits::default()).unwrap();
     let check = |spec: NodeSpec| {
         let document = TreeDocument::single("T", spec.build());
         analyze(&context.input(&document)).diagnostics.into_iter().map(|d| (d.severity, d.code, d.message)).collect::<Vec<_>>()
@@ -151,14 +151,14 @@ proptest! {
         let satisfiable = WITNESSES.iter().any(|&fuel| WITNESSES.iter().any(|&distance| holds(&both, fuel, distance)));
         let first_satisfiable = WITNESSES.iter().any(|&fuel| WITNESSES.iter().any(|&distance| holds(&parse_formula(&first).unwrap(), fuel, distance)));
         let report = analyze_tree(sequence([condition(&first), condition(&second)]));
-        let dead_second = report.diagnostics.iter().any(|d| d.code == Code::UnsatisfiableGuard && d.node.node.0 == 2);
-        let dead_first = report.diagnostics.iter().any(|d| d.code == Code::UnsatisfiableGuard && d.node.node.0 == 1);
+        let dead_second = report.diagnostics.iter().any(|d| d.code == Code::UnsatisfiableGuard && d.node.as_ref().unwrap().node.0 == 2);
+        let dead_first = report.diagnostics.iter().any(|d| d.code == Code::UnsatisfiableGuard && d.node.as_ref().unwrap().node.0 == 1);
         prop_assert_eq!(dead_first, !first_satisfiable, "{}", first);
         if first_satisfiable {
             prop_assert_eq!(dead_second, !satisfiable, "{} then {}: {:#?}", first, second, report);
             let refuted = parse_formula(&format!("(and {first} (not {second}))")).unwrap();
             let can_fail = WITNESSES.iter().any(|&fuel| WITNESSES.iter().any(|&distance| holds(&refuted, fuel, distance)));
-            let always_second = report.diagnostics.iter().any(|d| d.code == Code::TautologicalGuard && d.node.node.0 == 2);
+            let always_second = report.diagnostics.iter().any(|d| d.code == Code::TautologicalGuard && d.node.as_ref().unwrap().node.0 == 2);
             prop_assert_eq!(always_second, !can_fail, "{} then {}: {:#?}", first, second, report);
         }
     }
@@ -169,9 +169,9 @@ fn grounding_shares_points_between_formulas() {
     let mut atoms = AtomTable::default();
     let universe = Universe::default();
     let bindings = BTreeMap::new();
-    ground(&parse_formula("(> (fuel t1) 5)").unwrap(), &universe, &mut atoms, &bindings);
-    ground(&parse_formula("(<= 5 (fuel t1))").unwrap(), &universe, &mut atoms, &bindings);
-    ground(&parse_formula("(< (fuel t1) (fuel t2))").unwrap(), &universe, &mut atoms, &bindings);
+    ground(&parse_formula("(> (fuel t1) 5)").unwrap(), &universe, &mut atoms, &bindings, usize::MAX).unwrap();
+    ground(&parse_formula("(<= 5 (fuel t1))").unwrap(), &universe, &mut atoms, &bindings, usize::MAX).unwrap();
+    ground(&parse_formula("(< (fuel t1) (fuel t2))").unwrap(), &universe, &mut atoms, &bindings, usize::MAX).unwrap();
     let described: Vec<String> = (0..atoms.len() as u32).map(|var| atoms.describe(var)).collect();
     assert_eq!(described, ["(fuel t1) is defined", "(> (fuel t1) 5)", "(>= (fuel t1) 5)", "(< (fuel t1) (fuel t2))"]);
 }

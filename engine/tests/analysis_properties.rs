@@ -268,7 +268,7 @@ proptest! {
         let mut exact = Exact { tree, actions: &task.actions, seen: BTreeMap::new() };
         exact.run(tree.root().unwrap(), &reachable(&task));
         for diagnostic in &report.diagnostics {
-            let (reached, can_succeed, can_fail) = exact.seen.get(&diagnostic.node.node).copied().unwrap_or((false, false, false));
+            let (reached, can_succeed, can_fail) = exact.seen.get(&diagnostic.node.as_ref().unwrap().node).copied().unwrap_or((false, false, false));
             match diagnostic.code {
                 Code::UnsatisfiableGuard => prop_assert!(!can_succeed, "{} but a reachable state satisfies it", diagnostic.message),
                 Code::TautologicalGuard => prop_assert!(!can_fail, "{} but a reachable state falsifies it", diagnostic.message),

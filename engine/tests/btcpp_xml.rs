@@ -9,18 +9,21 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use proptest::prelude::*;
-use umbra_engine::format::btcpp::{ImportOptions, ImportWarning, Imported, IncludeLoader, NoIncludes, XmlError, export_xml, import_xml};
+use umbra_engine::format::btcpp::{ImportWarning, Imported, IncludeLoader, NoIncludes, XmlError, import_xml};
 use umbra_engine::tree::{FallbackMode, Include, LeafCall, NodeCategory, NodeModelDeclaration, PortDeclaration, Position, SequenceMode};
 use umbra_engine::{ActionModel, LineCol, Node, NodeId, NodeKind, Tree, TreeDocument};
+use umbra_engine::{Limit, Limits};
+
+#[path = "../../tests/support/shared_testdata.rs"]
+mod shared;
 
 fn testdata() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/testdata/btcpp"));
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("SKIPPED: BT.CPP testdata missing at {} — these tests did not run", dir.display());
-        None
-    }
+    shared::shared_testdata("btcpp")
+}
+
+/// Exports with the default limits (every document of these tests is within them).
+fn export(document: &TreeDocument) -> String {
+    umbra_engine::format::btcpp::export_xml(document, &Limits::default()).unwrap_or_else(|error| panic!("{error}"))
 }
 
 /// Reads includes from disk, relative to the including file's directory (`base` for the
@@ -69,20 +72,20 @@ fn xml_files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn import_path(path: &Path) -> Imported {
     let text = std::fs::read_to_string(path).unwrap();
     let name = path.canonicalize().unwrap().to_string_lossy().into_owned();
-    import_xml(&text, Some(&name), &mut FsLoader::for_file(&name), &ImportOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+    import_xml(&text, Some(&name), &mut FsLoader::for_file(&name), &Limits::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn import_str(text: &str) -> Result<Imported, XmlError> {
-    import_xml(text, Some("test.xml"), &mut NoIncludes, &ImportOptions::default())
+    import_xml(text, Some("test.xml"), &mut NoIncludes, &Limits::default())
 }
 
 /// Import → export → import gives an equal document; the second export is byte-identical.
 fn assert_round_trip(document: &TreeDocument, file: &str) -> String {
-    let first = export_xml(document);
-    let again = import_xml(&first, Some(file), &mut FsLoader::for_file(file), &ImportOptions::default())
+    let first = export(document);
+    let again = import_xml(&first, Some(file), &mut FsLoader::for_file(file), &Limits::default())
         .unwrap_or_else(|e| panic!("re-import failed: {e}\n{first}"));
     assert_eq!(&again.document, document, "re-imported document differs; export was:\n{first}");
-    let second = export_xml(&again.document);
+    let second = export(&again.document);
     assert_eq!(first, second, "second export differs");
     first
 }
@@ -116,7 +119,7 @@ fn every_testdata_file_imports_and_round_trips() {
         }
         assert!(!imported.document.trees.is_empty(), "{name}: no trees");
         let exported = assert_round_trip(&imported.document, &name);
-        let again = import_xml(&exported, Some(&name), &mut FsLoader::for_file(&name), &ImportOptions::default()).unwrap();
+        let again = import_xml(&exported, Some(&name), &mut FsLoader::for_file(&name), &Limits::default()).unwrap();
         assert!(again.warnings.iter().all(|w| !w.message.contains('&')), "{name}: {:?}", again.warnings);
     }
 }
@@ -136,7 +139,7 @@ fn included_trees_have_an_origin_and_export_writes_the_include() {
     let main = &document.trees["BehaviorTree"];
     assert_eq!(find_nodes(main, |n| matches!(&n.kind, NodeKind::SubTree { tree, .. } if tree == "CheckStatus")).len(), 1);
     assert_eq!(find_nodes(main, |n| n.kind == NodeKind::Action(LeafCall::new("OpenGripper", &[]))).len(), 1);
-    let exported = export_xml(document);
+    let exported = export(document);
     assert!(exported.contains("<include path=\"Check.xml\"/>"), "{exported}");
     assert!(exported.contains("<include path=\"subtrees/Talk.xml\"/>"), "{exported}");
     assert!(!exported.contains("ID=\"CheckStatus\">"), "{exported}");
@@ -155,7 +158,7 @@ fn included_trees_have_an_origin_and_export_writes_the_include() {
         }
         let main = document.main_tree.as_deref().unwrap();
         assert!(main.starts_with("ParentInclude"), "included main_tree_to_execute must be ignored: {main}");
-        let exported = export_xml(document);
+        let exported = export(document);
         assert!(exported.contains(&format!("<include path=\"{include}\"/>")), "{exported}");
         assert_eq!(exported.matches("<BehaviorTree ").count(), 1, "{exported}");
     }
@@ -200,7 +203,7 @@ fn timeout_without_msec_parameters_metadata_and_remaps() {
     assert!(corpus.warnings.iter().any(|w| w.message.contains("Timeout") && w.message.contains("msec")), "{:?}", corpus.warnings);
     let retry = find_nodes(tree, |n| matches!(n.kind, NodeKind::RetryUntilSuccess { .. }));
     assert_eq!(retry[0].kind, NodeKind::RetryUntilSuccess { attempts: Some(3) });
-    let exported = export_xml(&corpus.document);
+    let exported = export(&corpus.document);
     assert!(exported.contains("<Timeout name=\"timeout_node\" timeout_ms=\"1000\">"), "{exported}");
 
     let t11 = example("examples/t11_groot_howto.cpp.xml").unwrap();
@@ -213,7 +216,7 @@ fn timeout_without_msec_parameters_metadata_and_remaps() {
     let NodeKind::SubTree { tree, ports } = &autoremap[0].kind else { unreachable!() };
     assert_eq!(tree, "DoorClosed");
     assert_eq!(ports.get("_autoremap").map(String::as_str), Some("true"));
-    let exported = export_xml(&t11.document);
+    let exported = export(&t11.document);
     assert!(exported.contains("<Fallback name=\"tryOpen\" _onSuccess=\"door_open:=true\">"), "{exported}");
 
     let t06 = example("examples/t06_subtree_port_remapping.cpp.xml").unwrap();
@@ -235,7 +238,7 @@ fn timeout_without_msec_parameters_metadata_and_remaps() {
     let warning = t09.warnings.iter().find(|w| w.message.contains('&')).unwrap();
     assert_eq!(warning.message, "attribute `if`: unescaped `&` kept verbatim (BT.CPP/tinyxml2 accepts this; Umbra exports it escaped)");
     assert_eq!(warning.location, LineCol { line: 6, col: 36 });
-    assert!(export_xml(&t09.document).contains("if=\"A&gt;-B &amp;&amp; color != BLUE\""));
+    assert!(export(&t09.document).contains("if=\"A&gt;-B &amp;&amp; color != BLUE\""));
 }
 
 fn leaf(tree: &mut Tree, parent: NodeId, node: Node) -> NodeId {
@@ -335,10 +338,10 @@ fn tree_leaf(tree: &mut Tree, parent: NodeId, name: &str) {
 #[test]
 fn umbra_document_survives_export_and_import() {
     let document = umbra_document();
-    let exported = export_xml(&document);
-    let imported = import_xml(&exported, None, &mut NoIncludes, &ImportOptions::default()).unwrap_or_else(|e| panic!("{e}\n{exported}"));
+    let exported = export(&document);
+    let imported = import_xml(&exported, None, &mut NoIncludes, &Limits::default()).unwrap_or_else(|e| panic!("{e}\n{exported}"));
     assert_eq!(imported.document, document, "{exported}");
-    assert_eq!(export_xml(&imported.document), exported);
+    assert_eq!(export(&imported.document), exported);
     // Spot checks of the written form.
     assert!(exported.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<root BTCPP_format=\"4\" main_tree_to_execute=\"Main\""));
     assert!(exported.contains("<Sequence name=\"Phases &amp; &lt;goals&gt;\" _onHalted=\"halted:=true\" _description=\"Top &quot;level&quot;&#10;second line&#9;with tab\" _umbra_meta="), "{exported}");
@@ -388,16 +391,16 @@ fn doctype_and_size_limits() {
     assert_eq!(error.location, LineCol { line: 2, col: 1 });
     assert_eq!(error.file.as_deref(), Some("test.xml"));
 
-    let options = ImportOptions { max_bytes: 10, ..ImportOptions::default() };
-    let error = import_xml("<root></root>", Some("big.xml"), &mut NoIncludes, &options).unwrap_err();
-    assert_eq!(error, XmlError::TooLarge { file: Some("big.xml".to_owned()), bytes: 13, limit: 10 });
-    assert_eq!(error.to_string(), "big.xml: input of 13 bytes is larger than the limit of 10 bytes");
+    let limits = Limits { max_file_bytes: 10, ..Limits::default() };
+    let error = import_xml("<root></root>", Some("big.xml"), &mut NoIncludes, &limits).unwrap_err();
+    assert!(matches!(&error, XmlError::Limit(exceeded) if exceeded.limit == Limit::FileBytes && exceeded.found == 13), "{error:?}");
+    assert_eq!(error.to_string(), "big.xml has 13 bytes, more than the limit of 10 (max_file_bytes)");
 
     let deep =
         format!("<root><BehaviorTree ID=\"A\">{}{}</BehaviorTree></root>", "<Sequence>".repeat(100_000), "</Sequence>".repeat(100_000));
     let error = source_error(&deep);
-    assert!(error.expected.contains("nested at most 1024"), "{error}");
-    let shallow = ImportOptions { max_depth: 3, ..ImportOptions::default() };
+    assert!(error.expected.contains("nested at most 1026 deep: `<root>`, `<BehaviorTree>` and a tree of at most 1024 levels"), "{error}");
+    let shallow = Limits { max_tree_depth: 1, ..Limits::default() };
     let text = "<root><BehaviorTree ID=\"A\"><Inverter><AlwaysSuccess/></Inverter></BehaviorTree></root>";
     assert!(import_xml(text, None, &mut NoIncludes, &shallow).is_err());
 }
@@ -467,17 +470,17 @@ fn includes_cycles_and_loader_errors() {
     let self_including =
         "<root BTCPP_format=\"4\">\n  <include path=\"self.xml\"/>\n  <BehaviorTree ID=\"A\"><AlwaysSuccess/></BehaviorTree>\n</root>";
     let mut loader = MapLoader([("self.xml".to_owned(), self_including.to_owned())].into_iter().collect());
-    let error = import_xml(self_including, Some("self.xml"), &mut loader, &ImportOptions::default()).unwrap_err();
+    let error = import_xml(self_including, Some("self.xml"), &mut loader, &Limits::default()).unwrap_err();
     assert!(matches!(&error, XmlError::IncludeCycle { cycle, .. } if cycle == &["self.xml", "self.xml"]), "{error:?}");
     assert_eq!(error.to_string(), "self.xml:2:3: include cycle: self.xml → self.xml");
     // Without a name for the top-level text, the cycle is found one level down.
-    let error = import_xml(self_including, None, &mut loader, &ImportOptions::default()).unwrap_err();
+    let error = import_xml(self_including, None, &mut loader, &Limits::default()).unwrap_err();
     assert!(matches!(error, XmlError::IncludeCycle { .. }), "{error:?}");
 
     let a = "<root><include path=\"b.xml\"/><BehaviorTree ID=\"A\"><SubTree ID=\"B\"/></BehaviorTree></root>";
     let b = "<root><include path=\"a.xml\"/><BehaviorTree ID=\"B\"><AlwaysSuccess/></BehaviorTree></root>";
     let mut loader = MapLoader([("a.xml", a), ("b.xml", b)].into_iter().map(|(k, v)| (k.to_owned(), v.to_owned())).collect());
-    let error = import_xml(a, Some("a.xml"), &mut loader, &ImportOptions::default()).unwrap_err();
+    let error = import_xml(a, Some("a.xml"), &mut loader, &Limits::default()).unwrap_err();
     assert!(
         matches!(&error, XmlError::IncludeCycle { cycle, file, .. } if cycle == &["a.xml", "b.xml", "a.xml"] && file.as_deref() == Some("b.xml")),
         "{error:?}"
@@ -493,19 +496,19 @@ fn includes_cycles_and_loader_errors() {
     // Trees defined twice across files.
     let top = "<root><include path=\"b.xml\"/><BehaviorTree ID=\"B\"><AlwaysSuccess/></BehaviorTree></root>";
     let mut loader = MapLoader([("b.xml".to_owned(), b.replace("<include path=\"a.xml\"/>", ""))].into_iter().collect());
-    let error = import_xml(top, Some("top.xml"), &mut loader, &ImportOptions::default()).unwrap_err();
+    let error = import_xml(top, Some("top.xml"), &mut loader, &Limits::default()).unwrap_err();
     assert!(error.to_string().contains("`B` is already defined at top.xml:"), "{error}");
 
     // An error inside an included file names that file.
     let mut loader = MapLoader([("b.xml".to_owned(), "<root>\n<Oops>".to_owned())].into_iter().collect());
-    let error = import_xml(top, Some("top.xml"), &mut loader, &ImportOptions::default()).unwrap_err();
+    let error = import_xml(top, Some("top.xml"), &mut loader, &Limits::default()).unwrap_err();
     assert!(error.to_string().starts_with("b.xml:"), "{error}");
 
     // Depth limit.
     let chain: BTreeMap<String, String> =
         (0..5).map(|i| (format!("{i}.xml"), format!("<root><include path=\"{}.xml\"/></root>", i + 1))).collect();
-    let options = ImportOptions { max_include_depth: 3, ..ImportOptions::default() };
-    let error = import_xml("<root><include path=\"0.xml\"/></root>", None, &mut MapLoader(chain), &options).unwrap_err();
+    let limits = Limits { max_include_depth: 3, ..Limits::default() };
+    let error = import_xml("<root><include path=\"0.xml\"/></root>", None, &mut MapLoader(chain), &limits).unwrap_err();
     assert!(matches!(&error, XmlError::Include { message, .. } if message.contains("deeper than 3")), "{error:?}");
 
     // Nested includes: models merged, origin is the top-level include path, ros_pkg not loaded.
@@ -516,7 +519,7 @@ fn includes_cycles_and_loader_errors() {
         MapLoader([("child.xml", child), ("grandchild.xml", grandchild)].into_iter().map(|(k, v)| (k.to_owned(), v.to_owned())).collect());
     let top = "<root><include path=\"child.xml\"/><include ros_pkg=\"pkg\" path=\"x.xml\"/>\
         <BehaviorTree ID=\"T\"><Sequence><SubTree ID=\"C\"/><Sub/></Sequence></BehaviorTree></root>";
-    let imported = import_xml(top, Some("top.xml"), &mut loader, &ImportOptions::default()).unwrap();
+    let imported = import_xml(top, Some("top.xml"), &mut loader, &Limits::default()).unwrap();
     let document = &imported.document;
     assert_eq!(document.trees["G"].origin.as_deref(), Some("child.xml"));
     assert_eq!(document.trees["C"].origin.as_deref(), Some("child.xml"));
@@ -525,9 +528,9 @@ fn includes_cycles_and_loader_errors() {
     assert_eq!(root_node(&document.trees["G"]).kind, NodeKind::NamedCondition(LeafCall::new("Sub", &[])));
     assert_eq!(document.includes[1], Include { path: "x.xml".to_owned(), ros_pkg: Some("pkg".to_owned()) });
     assert!(imported.warnings.iter().any(|w| w.message.contains("ROS package")), "{:?}", imported.warnings);
-    let exported = export_xml(document);
+    let exported = export(document);
     assert!(exported.contains("<include path=\"x.xml\" ros_pkg=\"pkg\"/>"), "{exported}");
-    let again = import_xml(&exported, Some("top.xml"), &mut loader, &ImportOptions::default()).unwrap();
+    let again = import_xml(&exported, Some("top.xml"), &mut loader, &Limits::default()).unwrap();
     assert_eq!(&again.document, document);
 }
 
@@ -548,7 +551,7 @@ fn warnings_display_and_lenient_cases() {
     assert!(import_str("\u{feff}<?xml version=\"1.0\"?><root><BehaviorTree ID=\"A\"><X/></BehaviorTree></root>").is_ok());
     // Attributes of `<root>` and `<BehaviorTree>` that Umbra does not use are written back as such.
     let text = "<root BTCPP_format=\"4\" _description=\"d\"><BehaviorTree ID=\"A\" name=\"n\"><X/></BehaviorTree></root>";
-    let exported = export_xml(&import_str(text).unwrap().document);
+    let exported = export(&import_str(text).unwrap().document);
     assert!(exported.contains("<root BTCPP_format=\"4\" _description=\"d\">"), "{exported}");
     assert!(exported.contains("<BehaviorTree ID=\"A\" name=\"n\">"), "{exported}");
     let warning = ImportWarning { file: None, location: LineCol { line: 1, col: 2 }, message: "m".to_owned() };
@@ -595,7 +598,7 @@ fn warnings_display_and_lenient_cases() {
     assert_eq!(imported.document.main_tree.as_deref(), Some("A"));
     assert_eq!(imported.document.metadata["btcpp:BTCPP_format"], "3");
     assert_eq!(imported.document.metadata["btcpp:project"], "x");
-    assert!(export_xml(&imported.document).contains("<root BTCPP_format=\"3\" main_tree_to_execute=\"A\" project=\"x\">"));
+    assert!(export(&imported.document).contains("<root BTCPP_format=\"3\" main_tree_to_execute=\"A\" project=\"x\">"));
 }
 
 /// A full 4-ary tree of depth 8: 21,845 nodes.
@@ -629,7 +632,7 @@ fn large_file_imports_quickly() {
     assert_eq!(imported.document.node_count(), 21_845);
     eprintln!("imported 21,845 nodes ({} bytes) in {elapsed:?} (unoptimised test build)", text.len());
     assert!(elapsed.as_secs_f64() < 5.0, "import took {elapsed:?}");
-    let exported = export_xml(&imported.document);
+    let exported = export(&imported.document);
     assert_eq!(import_str(&exported).unwrap().document, imported.document);
 }
 
@@ -654,12 +657,12 @@ const VALID: &str = r#"<?xml version="1.0"?>
 
 /// Whatever imports must export and import back to the same document.
 fn check_no_panic(text: &str) {
-    if let Ok(imported) = import_xml(text, Some("fuzz.xml"), &mut NoIncludes, &ImportOptions::default()) {
-        let exported = export_xml(&imported.document);
-        let again = import_xml(&exported, Some("fuzz.xml"), &mut NoIncludes, &ImportOptions::default())
+    if let Ok(imported) = import_xml(text, Some("fuzz.xml"), &mut NoIncludes, &Limits::default()) {
+        let exported = export(&imported.document);
+        let again = import_xml(&exported, Some("fuzz.xml"), &mut NoIncludes, &Limits::default())
             .unwrap_or_else(|e| panic!("re-import failed: {e}\ninput:\n{text}\nexport:\n{exported}"));
         assert_eq!(again.document, imported.document, "input:\n{text}\nexport:\n{exported}");
-        assert_eq!(export_xml(&again.document), exported, "second export differs; input:\n{text}");
+        assert_eq!(export(&again.document), exported, "second export differs; input:\n{text}");
     }
 }
 
@@ -1034,10 +1037,10 @@ proptest! {
         for (id, (category, attributes)) in models {
             document.node_models.insert(id, NodeModelDeclaration { category: categories[category], attributes, ports: Vec::new() });
         }
-        let exported = export_xml(&document);
-        let imported = import_xml(&exported, None, &mut NoIncludes, &ImportOptions::default())
+        let exported = export(&document);
+        let imported = import_xml(&exported, None, &mut NoIncludes, &Limits::default())
             .unwrap_or_else(|e| panic!("{e}\n{exported}"));
         prop_assert_eq!(&imported.document, &document, "{}", exported);
-        prop_assert_eq!(export_xml(&imported.document), exported);
+        prop_assert_eq!(export(&imported.document), exported);
     }
 }

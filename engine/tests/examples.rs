@@ -5,9 +5,10 @@
 
 use std::path::PathBuf;
 
+use umbra_engine::Limits;
 use umbra_engine::exec::script::Script;
 use umbra_engine::exec::{BehaviorRegistry, Executor};
-use umbra_engine::format::btcpp::{ImportOptions, NoIncludes, import_xml};
+use umbra_engine::format::btcpp::{NoIncludes, import_xml};
 use umbra_engine::format::json::{from_json, to_json};
 use umbra_engine::kb::KnowledgeBaseFile;
 use umbra_engine::{KnowledgeBase, TreeDocument};
@@ -21,7 +22,7 @@ fn tree(name: &str) -> (TreeDocument, TreeDocument) {
     let json_text = asset(&format!("trees/{name}.json"));
     let json = from_json(&json_text).unwrap();
     assert_eq!(to_json(&json), json_text, "assets/trees/{name}.json is in canonical form");
-    let xml = import_xml(&asset(&format!("trees/{name}.xml")), None, &mut NoIncludes, &ImportOptions::default()).unwrap();
+    let xml = import_xml(&asset(&format!("trees/{name}.xml")), None, &mut NoIncludes, &Limits::default()).unwrap();
     assert!(xml.warnings.is_empty(), "{:?}", xml.warnings.iter().map(ToString::to_string).collect::<Vec<_>>());
     (json, xml.document)
 }

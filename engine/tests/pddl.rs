@@ -16,18 +16,14 @@ use std::path::{Path, PathBuf};
 
 use umbra_engine::pddl::{self, Domain, Problem};
 
-const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/testdata/pddl");
+#[path = "../../tests/support/shared_testdata.rs"]
+mod shared;
+
 const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/domains");
 
 /// The shared PDDL directory, or `None` (after a loud message) when it is absent.
 pub fn shared_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(SHARED);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("SKIPPED: shared PDDL test data not found at {SHARED}");
-        None
-    }
+    shared::shared_testdata("pddl")
 }
 
 /// The text of a file.

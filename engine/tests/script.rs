@@ -84,3 +84,16 @@ fn script_errors_name_the_entry() {
     };
     assert!(registry_error.contains("the script gives no pattern for condition `Unscripted`"), "{registry_error}");
 }
+
+/// Found by the fuzz targets' replay: the default script (no `--script` given to `umbra tree
+/// run`) had no pattern, and ticking any action panicked.
+#[test]
+fn the_default_script_is_the_empty_script() {
+    assert_eq!(Script::default(), Script::from_json("{}").unwrap());
+    let mut registry = BehaviorRegistry::new();
+    Script::default().install(&mut registry);
+    let mut kb = KnowledgeBase::new();
+    let document = TreeDocument::single("Main", sequence([action("a", &[]), action("b", &["x"])]).build());
+    let mut executor = Executor::new(&document, &registry, &mut kb).unwrap();
+    assert_eq!(executor.tick_kb(&mut kb), umbra_engine::Status::Success);
+}

@@ -67,7 +67,7 @@ fn forging_sequences() -> Option<(Vec<u8>, Vec<u8>)> {
     let symbols: Vec<Vec<String>> = files[..2]
         .iter()
         .map(|path| {
-            let demo = parse_demonstration_csv("bench", &std::fs::read_to_string(path).unwrap()).unwrap();
+            let demo = parse_demonstration_csv("bench", &std::fs::read_to_string(path).unwrap(), &umbra_engine::Limits::default()).unwrap();
             symbol_runs(&discretize(&demo, &HysteresisParams::default()), 3).into_iter().map(|run| run.symbol).collect()
         })
         .collect();

@@ -6,8 +6,8 @@
 
 #![allow(clippy::unwrap_used)]
 
-use umbra_engine::NodeKind;
 use umbra_engine::logic::parse_formula;
+use umbra_engine::{Limits, NodeKind};
 use umbra_library::demo::{AnyDemonstration, parse_any, write_state_action_csv};
 use umbra_library::library::check::check_library;
 use umbra_library::library::{EntryKind, LibraryError, LibraryFile};
@@ -20,7 +20,7 @@ fn macro_games(count: usize, steps: usize) -> Vec<AnyDemonstration> {
         .into_iter()
         .map(|mut game| {
             game.metadata.insert("domain".to_owned(), "macro".to_owned());
-            parse_any(&game.name.clone(), &write_state_action_csv(&game)).unwrap()
+            parse_any(&game.name.clone(), &write_state_action_csv(&game), &Limits::default()).unwrap()
         })
         .collect()
 }
@@ -34,7 +34,7 @@ fn fast_params() -> LearnParams {
 
 /// Saves and reloads the library, then runs the engine's checks on it.
 fn reload_and_check(outcome: &LearnOutcome, demos: usize) -> LibraryFile {
-    let library = LibraryFile::from_json(&outcome.library.to_json()).unwrap();
+    let library = LibraryFile::from_json(&outcome.library.to_json(), &Limits::default()).unwrap();
     assert_eq!(library, outcome.library, "the library survives a JSON round trip");
     assert_eq!(library.provenance.tool_version, env!("CARGO_PKG_VERSION"));
     assert_eq!(library.provenance.sources.len(), demos);
@@ -114,13 +114,15 @@ fn same_seed_same_library() {
 
 #[test]
 fn loader_errors_are_clear() {
-    let error = LibraryFile::from_json(r#"{"format": "umbra-tree", "format_version": 1}"#).unwrap_err();
+    let error = LibraryFile::from_json(r#"{"format": "umbra-tree", "format_version": 1}"#, &Limits::default()).unwrap_err();
     assert!(matches!(error, LibraryError::NotALibrary(ref f) if f == "umbra-tree"), "{error}");
-    let error = LibraryFile::from_json(r#"{"format": "umbra-library", "format_version": 99}"#).unwrap_err();
+    let error = LibraryFile::from_json(r#"{"format": "umbra-library", "format_version": 99}"#, &Limits::default()).unwrap_err();
     assert!(error.to_string().contains("format_version 99 is newer"), "{error}");
-    let error = LibraryFile::from_json("{\n  \"format\": \"umbra-library\",\n  \"format_version\": 1,\n  \"bogus\": 1\n}").unwrap_err();
+    let error =
+        LibraryFile::from_json("{\n  \"format\": \"umbra-library\",\n  \"format_version\": 1,\n  \"bogus\": 1\n}", &Limits::default())
+            .unwrap_err();
     assert!(error.to_string().contains("line"), "{error}");
-    let error = LibraryFile::from_json("not json").unwrap_err();
+    let error = LibraryFile::from_json("not json", &Limits::default()).unwrap_err();
     assert!(error.to_string().contains("line 1"), "{error}");
 }
 
@@ -129,11 +131,11 @@ fn a_broken_entry_is_reported_by_name() {
     let outcome = learn_library(&macro_games(6, 200), &tiny_params(), &mut |_| {}).unwrap();
     let mut value: serde_json::Value = serde_json::from_str(&outcome.library.to_json()).unwrap();
     value["entries"][0]["model"]["precondition"] = serde_json::Value::String("(>= (minerals)".to_owned());
-    let error = LibraryFile::from_json(&value.to_string()).unwrap_err();
+    let error = LibraryFile::from_json(&value.to_string(), &Limits::default()).unwrap_err();
     let name = outcome.library.entries[0].name.clone();
     assert!(matches!(&error, LibraryError::Entry { entry, .. } if *entry == name), "{error}");
     let mut value: serde_json::Value = serde_json::from_str(&outcome.library.to_json()).unwrap();
     value["entries"][0]["tree"]["main_tree"] = serde_json::Value::String("nope".to_owned());
-    let error = LibraryFile::from_json(&value.to_string()).unwrap_err();
+    let error = LibraryFile::from_json(&value.to_string(), &Limits::default()).unwrap_err();
     assert!(error.to_string().contains("entry tree"), "{error}");
 }

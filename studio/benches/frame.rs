@@ -20,9 +20,9 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use egui::{Pos2, RawInput, Rect, Vec2, vec2};
+use umbra_engine::analysis::{CheckWorld, analyze};
 use umbra_studio::StudioApp;
 use umbra_studio::actions::Action;
-use umbra_studio::diagnostics::{CheckContext, check_document};
 use umbra_studio::examples::generated_document;
 use umbra_studio::layout::{LayoutCache, LayoutParams, tidy_layout};
 
@@ -124,12 +124,9 @@ fn bench_diagnostics(c: &mut Criterion) {
     for nodes in SIZES {
         let app = StudioApp::with_document(generated_document(nodes));
         let document = app.editor.document().clone();
-        let leaves = app.run.leaves().clone();
+        let world = CheckWorld::new(app.limits).with_kb(app.run.initial_kb());
         group.bench_function(BenchmarkId::new("check", nodes), |b| {
-            b.iter(|| {
-                let context = CheckContext { leaves: &leaves, kb: app.run.initial_kb(), import_warnings: &[], domain: None, cell: None };
-                black_box(check_document(&document, &context).len())
-            });
+            b.iter(|| black_box(analyze(&world.input(&document, &[])).diagnostics.len()));
         });
     }
     group.finish();

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 use umbra_engine::TreeDocument;
 use umbra_engine::format::json::{from_json, to_json};
 
-use crate::editor::FileFormat;
 use crate::run::Scenario;
+use umbra_engine::format::TreeFormat;
 
 /// The storage key of the autosave.
 pub const AUTOSAVE_KEY: &str = "umbra_studio_autosave";
@@ -26,7 +26,7 @@ pub struct Autosave {
     /// The file it came from.
     pub file_name: Option<String>,
     /// That file's format.
-    pub file_format: FileFormat,
+    pub file_format: TreeFormat,
     /// `true` if it had changes that were not saved to the file.
     pub dirty: bool,
     /// The tree that was on the canvas.
@@ -79,7 +79,7 @@ impl Autosave {
     pub fn new(
         document: &TreeDocument,
         file_name: Option<String>,
-        file_format: FileFormat,
+        file_format: TreeFormat,
         dirty: bool,
         current_tree: String,
         dark_mode: bool,

@@ -5,11 +5,12 @@
 
 use std::fmt::Write as _;
 
+use umbra_engine::format::TreeFormat;
 use umbra_engine::tree::build::{action, condition, fallback, sequence};
 use umbra_engine::tree::{FallbackMode, SequenceMode};
 use umbra_engine::{Node, NodeId, NodeKind, Tree, TreeDocument};
 use umbra_studio::editor::ops::{self, Placement};
-use umbra_studio::editor::{Editor, FileFormat, History, clipboard};
+use umbra_studio::editor::{Editor, History, clipboard};
 use umbra_studio::persist::Autosave;
 
 /// The document's structure and node data, independent of node ids.
@@ -189,7 +190,7 @@ fn dirty_marker_follows_undo_and_save() {
     editor.undo().unwrap();
     assert!(!editor.is_dirty(), "back at the saved state");
     editor.redo().unwrap();
-    editor.mark_saved(Some("x.json".to_owned()), FileFormat::Json);
+    editor.mark_saved(Some("x.json".to_owned()), TreeFormat::Json);
     assert!(!editor.is_dirty());
     editor.undo().unwrap();
     assert!(editor.is_dirty(), "the saved state was the redone one");
@@ -250,7 +251,7 @@ fn autosave_round_trips_the_document_and_the_dirty_flag() {
     let root = child(&editor, &[]);
     ops::insert(&mut editor, ops::single_node(NodeKind::Inverter), Placement::AppendTo(root), "add").unwrap();
     let text =
-        Autosave::new(editor.document(), Some("cell.json".to_owned()), FileFormat::Json, editor.is_dirty(), "Main".to_owned(), false)
+        Autosave::new(editor.document(), Some("cell.json".to_owned()), TreeFormat::Json, editor.is_dirty(), "Main".to_owned(), false)
             .to_text();
     let (autosave, document) = Autosave::from_text(&text).unwrap();
     assert!(autosave.dirty);

@@ -9,6 +9,7 @@ mod common;
 
 use egui::{Key, Modifiers};
 use egui_kittest::kittest::Queryable as _;
+use umbra_engine::analysis::Code;
 use umbra_engine::{NodeId, NodeKind};
 use umbra_studio::StudioApp;
 
@@ -87,7 +88,7 @@ fn reorder_with_the_keyboard_and_by_dragging() {
 fn a_condition_with_a_syntax_error_shows_a_diagnostic() {
     let mut harness = common::harness(StudioApp::new());
     common::settle(&mut harness);
-    assert!(harness.state().diagnostics.is_empty(), "{:?}", harness.state().diagnostics);
+    assert!(harness.state().diagnostics.all().is_empty(), "{:?}", harness.state().diagnostics.all());
     harness.get_by_label("has(red) (Condition)").click();
     harness.run_ok();
     common::text_field(&harness, "(has red)").focus();
@@ -97,14 +98,15 @@ fn a_condition_with_a_syntax_error_shows_a_diagnostic() {
     common::settle(&mut harness);
     let app = harness.state();
     let condition = node_named(app, "has(red)");
-    let diagnostic = app.diagnostics.iter().find(|d| d.nodes == [condition]).unwrap();
-    assert!(diagnostic.message.starts_with("condition: expected"), "{}", diagnostic.message);
+    let diagnostic = app.diagnostics.all().iter().find(|d| d.node.as_ref().map(|n| n.node) == Some(condition)).unwrap();
+    assert_eq!(diagnostic.code, Code::ConditionSyntax);
+    assert!(diagnostic.message.starts_with("condition \"(has red) (and\": "), "{}", diagnostic.message);
     assert!(diagnostic.location.is_some(), "the diagnostic has a line:col");
-    assert!(harness.query_all_by_label_contains("condition: expected").next().is_some(), "listed in the diagnostics panel");
+    assert!(harness.query_all_by_label_contains("condition \"(has red) (and\"").next().is_some(), "listed in the diagnostics panel");
     // Fixing it clears the diagnostic.
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     common::settle(&mut harness);
-    assert!(harness.state().diagnostics.is_empty());
+    assert!(harness.state().diagnostics.all().is_empty());
 }
 
 /// Replaces the text of the file dialog's "File name" field.
@@ -212,8 +214,8 @@ fn running_the_tree_in_a_simulated_cell() {
     harness.get_by_label("📂 Reference tree").click();
     common::settle(&mut harness);
     assert_eq!(harness.state().editor.file_name.as_deref(), Some("conveyor.json"));
-    let errors = harness.state().diagnostics.iter().filter(|d| d.severity == umbra_studio::diagnostics::Severity::Error).count();
-    assert_eq!(errors, 0, "the reference tree compiles against the cell: {:?}", harness.state().diagnostics);
+    let errors = harness.state().diagnostics.counts().0;
+    assert_eq!(errors, 0, "the reference tree fits the cell: {:?}", harness.state().diagnostics.all());
 
     // Step it: statuses appear on the canvas, the KB is the cell's, the world reports metrics.
     for _ in 0..60 {
@@ -238,9 +240,9 @@ fn running_the_tree_in_a_simulated_cell() {
     harness.get_by_label("Action").click();
     common::settle(&mut harness);
     assert!(
-        harness.state().diagnostics.iter().any(|d| d.source == "cell"),
+        harness.state().diagnostics.all().iter().any(|d| d.code == Code::UnknownBehaviour && d.message.contains("the conveyor cell")),
         "the cell's behaviours check the tree: {:?}",
-        harness.state().diagnostics
+        harness.state().diagnostics.all()
     );
 }
 
@@ -287,7 +289,7 @@ fn a_learned_library_fills_the_palette_and_inserts_with_its_sub_patterns() {
     assert!(document.trees.contains_key("cell_p02"), "the referenced sub-pattern came along");
     assert_eq!(document.trees.len(), 2, "the pattern is inserted, its sub-pattern added as a tree");
     common::settle(&mut harness);
-    assert!(harness.state().diagnostics.iter().all(|d| !d.message.contains("cell_p02")), "{:?}", harness.state().diagnostics);
+    assert!(harness.state().diagnostics.all().iter().all(|d| !d.message.contains("cell_p02")), "{:?}", harness.state().diagnostics.all());
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     harness.run_ok();
     assert_eq!(harness.state().editor.document().trees.len(), 1, "one undo step removes both");
@@ -311,14 +313,14 @@ fn a_pddl_domain_fills_the_palette_and_binds_the_analysis() {
     assert_eq!(app.domain_name(), Some("cell.pddl"), "{:?}", app.log.last());
     let mut harness = common::harness(app);
     common::settle(&mut harness);
-    assert!(harness.state().diagnostics.is_empty(), "pick binds to the domain: {:?}", harness.state().diagnostics);
+    assert!(harness.state().diagnostics.all().is_empty(), "pick binds to the domain: {:?}", harness.state().diagnostics.all());
     // An action the domain does not know (and that has no model of its own) is reported.
     harness.get_by_label("handle red (Fallback)").click();
     harness.run_ok();
     harness.get_by_label("Action").click();
     common::settle(&mut harness);
-    let unknown: Vec<_> = harness.state().diagnostics.iter().filter(|d| d.source == "unknown-action").collect();
-    assert_eq!(unknown.len(), 1, "{:?}", harness.state().diagnostics);
+    let unknown: Vec<_> = harness.state().diagnostics.all().iter().filter(|d| d.code == Code::UnknownAction).collect();
+    assert_eq!(unknown.len(), 1, "{:?}", harness.state().diagnostics.all());
     assert!(unknown[0].message.contains("do_task"), "{}", unknown[0].message);
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     harness.run_ok();

@@ -64,7 +64,7 @@ fn diagnostics_shown() {
     common::settle(&mut harness);
     harness.remove_cursor();
     common::settle(&mut harness);
-    assert!(harness.state().diagnostics.len() >= 2, "{:?}", harness.state().diagnostics);
+    assert!(harness.state().diagnostics.all().len() >= 2, "{:?}", harness.state().diagnostics.all());
     common::snapshot(&mut harness, "diagnostics");
 }
 

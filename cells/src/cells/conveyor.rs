@@ -11,11 +11,11 @@
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, LeafContext};
+use umbra_engine::Status;
+use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext};
 use umbra_engine::kb::KnowledgeBase;
-use umbra_engine::{Status, TreeDocument};
 
-use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::geometry::{Route, step_towards};
 use crate::random::SimRng;
 use crate::scene::{Scene, colors};
@@ -112,7 +112,6 @@ pub struct Cube {
 pub struct ConveyorCell {
     config: ConveyorConfig,
     rng: SimRng,
-    step_index: u64,
     next_drop_secs: f64,
     dropped: u32,
     cubes: Vec<Cube>,
@@ -123,7 +122,8 @@ pub struct ConveyorCell {
     placed: u32,
     missed: u32,
     pick_failures: u32,
-    events: Vec<CellEvent>,
+    /// Simulated time and the world's events.
+    clock: SimClock,
 }
 
 impl ConveyorCell {
@@ -138,11 +138,11 @@ impl ConveyorCell {
     }
 
     fn now(&self) -> f64 {
-        self.step_index as f64 * self.config.tick_period_secs
+        self.clock.now_secs()
     }
 
     fn event(&mut self, level: EventLevel, message: String) {
-        self.events.push(CellEvent { sim_time_secs: self.now(), level, message });
+        self.clock.event(level, message);
     }
 
     fn reachable(&self, cube: &Cube) -> bool {
@@ -185,6 +185,7 @@ impl Cell for ConveyorCell {
             title: "Conveyor pick-and-place of coloured cubes into a 9×9 grid",
             thesis: "§2.3.1, Fig 2.3–2.5",
             default_max_ticks: 12_000,
+            reference_tree_json: include_str!("../../../assets/trees/cells/conveyor.json"),
         }
     }
 
@@ -204,7 +205,6 @@ impl Cell for ConveyorCell {
         let world = Self {
             config: config.clone(),
             rng,
-            step_index: 0,
             next_drop_secs: first,
             dropped: 0,
             cubes: Vec::new(),
@@ -215,9 +215,20 @@ impl Cell for ConveyorCell {
             placed: 0,
             missed: 0,
             pick_failures: 0,
-            events: Vec::new(),
+            clock: SimClock::new(config.tick_period_secs),
         };
         Ok((world, kb))
+    }
+
+    fn behaviours() -> BehaviourCatalogue {
+        BehaviourCatalogue::new("the conveyor cell")
+            .with(
+                BehaviourKind::Action,
+                "pick",
+                &["colour"],
+                "picks the nearest reachable cube of a colour (red, green or blue) from the belt",
+            )
+            .with(BehaviourKind::Action, "place", &[], "places the held cube in the next free grid cell")
     }
 
     fn registry() -> BehaviorRegistry<Self> {
@@ -238,20 +249,16 @@ impl Cell for ConveyorCell {
         registry
     }
 
-    fn reference_tree() -> Result<TreeDocument, CellError> {
-        load_reference_tree("conveyor", include_str!("../../../assets/trees/cells/conveyor.json"))
+    fn clock(&self) -> &SimClock {
+        &self.clock
     }
 
-    fn tick_period_secs(&self) -> f64 {
-        self.config.tick_period_secs
-    }
-
-    fn sim_time_secs(&self) -> f64 {
-        self.now()
+    fn clock_mut(&mut self) -> &mut SimClock {
+        &mut self.clock
     }
 
     fn step(&mut self, kb: &mut KnowledgeBase) {
-        self.step_index += 1;
+        self.clock.advance();
         let dt = self.config.tick_period_secs;
         let now = self.now();
         if self.dropped < self.config.cube_count && now >= self.next_drop_secs {
@@ -299,10 +306,6 @@ impl Cell for ConveyorCell {
             Metric::new("pick_failures", f64::from(self.pick_failures)),
             Metric::new("throughput_per_min", if minutes > 0.0 { f64::from(self.placed) / minutes } else { 0.0 }),
         ]
-    }
-
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
-        out.append(&mut self.events);
     }
 
     fn static_scene(&self, scene: &mut Scene) {

@@ -14,11 +14,11 @@
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, LeafContext};
+use umbra_engine::Status;
+use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext};
 use umbra_engine::kb::KnowledgeBase;
-use umbra_engine::{Status, TreeDocument};
 
-use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::geometry::{Route, translation_pose};
 use crate::scene::{Scene, colors};
 
@@ -84,7 +84,6 @@ impl Default for LampConfig {
 #[derive(Clone, Debug)]
 pub struct LampCell {
     config: LampConfig,
-    step_index: u64,
     tcp: Point3<f64>,
     parts: [Point3<f64>; 4],
     locations: [Point3<f64>; 4],
@@ -93,12 +92,13 @@ pub struct LampCell {
     on_fixture: [bool; 4],
     pending_kb_updates: Vec<usize>,
     travel_m: f64,
-    events: Vec<CellEvent>,
+    /// Simulated time and the world's events.
+    clock: SimClock,
 }
 
 impl LampCell {
     fn now(&self) -> f64 {
-        self.step_index as f64 * self.config.tick_period_secs
+        self.clock.now_secs()
     }
 
     /// The part positions (ground truth).
@@ -121,7 +121,7 @@ impl LampCell {
         }
         self.parts[index] = position;
         self.pending_kb_updates.push(index);
-        self.events.push(CellEvent { sim_time_secs: self.now(), level: EventLevel::Warning, message: format!("{part} moved to {to}") });
+        self.clock.event(EventLevel::Warning, format!("{part} moved to {to}"));
         Ok(())
     }
 
@@ -156,6 +156,7 @@ impl Cell for LampCell {
             title: "Desk-lamp assembly: parts P1–P4 from l1–l4 to the fixture",
             thesis: "§6.2.5, Fig 6.2, Table 6.1",
             default_max_ticks: 10_000,
+            reference_tree_json: include_str!("../../../assets/trees/cells/lamp.json"),
         }
     }
 
@@ -184,7 +185,6 @@ impl Cell for LampCell {
         kb.assert_atom("free", &[]);
         let world = Self {
             config: config.clone(),
-            step_index: 0,
             tcp: Point3::new(0.5, 0.0, config.transit_z_m),
             parts,
             locations,
@@ -193,9 +193,15 @@ impl Cell for LampCell {
             on_fixture: [false; 4],
             pending_kb_updates: Vec::new(),
             travel_m: 0.0,
-            events: Vec::new(),
+            clock: SimClock::new(config.tick_period_secs),
         };
         Ok((world, kb))
+    }
+
+    fn behaviours() -> BehaviourCatalogue {
+        BehaviourCatalogue::new("the lamp cell")
+            .with(BehaviourKind::Action, "pick", &["part", "location"], "picks part p1–p4 at location l1–l4 or the fixture")
+            .with(BehaviourKind::Action, "place", &["part", "location"], "places the held part at l1–l4 or on the fixture")
     }
 
     fn registry() -> BehaviorRegistry<Self> {
@@ -216,29 +222,21 @@ impl Cell for LampCell {
         registry
     }
 
-    fn reference_tree() -> Result<TreeDocument, CellError> {
-        load_reference_tree("lamp", include_str!("../../../assets/trees/cells/lamp.json"))
+    fn clock(&self) -> &SimClock {
+        &self.clock
     }
 
-    fn tick_period_secs(&self) -> f64 {
-        self.config.tick_period_secs
-    }
-
-    fn sim_time_secs(&self) -> f64 {
-        self.now()
+    fn clock_mut(&mut self) -> &mut SimClock {
+        &mut self.clock
     }
 
     fn step(&mut self, kb: &mut KnowledgeBase) {
-        self.step_index += 1;
+        self.clock.advance();
         let (now, dt) = (self.now(), self.config.tick_period_secs);
         let due: Vec<PartMove> = self.config.moves.iter().filter(|m| m.at_secs <= now && m.at_secs > now - dt).cloned().collect();
         for scheduled in due {
             if let Err(message) = self.move_part(&scheduled.part, Point3::from(scheduled.to_m)) {
-                self.events.push(CellEvent {
-                    sim_time_secs: now,
-                    level: EventLevel::Warning,
-                    message: format!("scheduled move skipped: {message}"),
-                });
+                self.clock.event(EventLevel::Warning, format!("scheduled move skipped: {message}"));
             }
         }
         self.perceive(kb);
@@ -254,10 +252,6 @@ impl Cell for LampCell {
             Metric::new("travel_m", self.travel_m),
             Metric::new("assembly_time_s", self.now()),
         ]
-    }
-
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
-        out.append(&mut self.events);
     }
 
     fn static_scene(&self, scene: &mut Scene) {

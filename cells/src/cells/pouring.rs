@@ -16,11 +16,10 @@
 
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::TreeDocument;
-use umbra_engine::exec::{BehaviorRegistry, LeafContext, SharedControlFunction};
+use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext, SharedControlFunction};
 use umbra_engine::kb::KnowledgeBase;
 
-use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::random::SimRng;
 use crate::scene::{Scene, colors};
 
@@ -110,7 +109,6 @@ pub enum JoystickMode {
 pub struct PouringCell {
     config: PouringConfig,
     rng: SimRng,
-    step_index: u64,
     world_from_bottle: Isometry3<f64>,
     command: OperatorCommand,
     mode: JoystickMode,
@@ -128,12 +126,13 @@ pub struct PouringCell {
     max_tilt_deg: f64,
     trail: Vec<Point3<f64>>,
     finished: bool,
-    events: Vec<CellEvent>,
+    /// Simulated time and the world's events.
+    clock: SimClock,
 }
 
 impl PouringCell {
     fn now(&self) -> f64 {
-        self.step_index as f64 * self.config.tick_period_secs
+        self.clock.now_secs()
     }
 
     /// The cup's rim centre, l_c.
@@ -298,6 +297,7 @@ impl Cell for PouringCell {
             title: "Pouring teleoperation with a PHAST shared-control tree",
             thesis: "§6.4.7, Fig 6.13",
             default_max_ticks: 3_000,
+            reference_tree_json: include_str!("../../../assets/trees/cells/pouring_phast.json"),
         }
     }
 
@@ -314,7 +314,6 @@ impl Cell for PouringCell {
         let world = Self {
             config: config.clone(),
             rng,
-            step_index: 0,
             world_from_bottle: crate::geometry::translation_pose(Point3::from(config.bottle_start_m)),
             command: OperatorCommand::default(),
             mode: JoystickMode::Translate,
@@ -332,11 +331,18 @@ impl Cell for PouringCell {
             max_tilt_deg: 0.0,
             trail: Vec::new(),
             finished: false,
-            events: Vec::new(),
+            clock: SimClock::new(config.tick_period_secs),
         };
         kb.set_pose("pose", &["cup"], crate::geometry::translation_pose(world.cup_rim()));
         world.perceive(&mut kb);
         Ok((world, kb))
+    }
+
+    fn behaviours() -> BehaviourCatalogue {
+        BehaviourCatalogue::new("the pouring cell")
+            .with(BehaviourKind::SharedControl, "direct", &[], "passes the operator's command through")
+            .with(BehaviourKind::SharedControl, "project_to", &["target"], "projects the command onto the line towards the target (`cup`)")
+            .with(BehaviourKind::SharedControl, "rotate_around", &["pivot"], "turns the bottle about a pivot (`base` or `neck`)")
     }
 
     fn registry() -> BehaviorRegistry<Self> {
@@ -354,31 +360,24 @@ impl Cell for PouringCell {
         registry
     }
 
-    fn reference_tree() -> Result<TreeDocument, CellError> {
-        load_reference_tree("pouring", include_str!("../../../assets/trees/cells/pouring_phast.json"))
+    fn clock(&self) -> &SimClock {
+        &self.clock
     }
 
-    fn tick_period_secs(&self) -> f64 {
-        self.config.tick_period_secs
-    }
-
-    fn sim_time_secs(&self) -> f64 {
-        self.now()
+    fn clock_mut(&mut self) -> &mut SimClock {
+        &mut self.clock
     }
 
     fn step(&mut self, kb: &mut KnowledgeBase) {
-        self.step_index += 1;
+        self.clock.advance();
         self.pour();
         self.max_tilt_deg = self.max_tilt_deg.max(self.tilt_deg());
         if !self.finished && (self.poured_l >= self.config.target_l || self.bottle_l <= 1e-9) {
             self.finished = true;
-            self.events.push(CellEvent {
-                sim_time_secs: self.now(),
-                level: EventLevel::Info,
-                message: format!("poured {:.3} l", self.poured_l),
-            });
+            let message = format!("poured {:.3} l", self.poured_l);
+            self.clock.event(EventLevel::Info, message);
         }
-        if self.step_index.is_multiple_of(5) {
+        if self.clock.steps().is_multiple_of(5) {
             self.trail.push(self.bottle_neck());
         }
         self.operate();
@@ -398,10 +397,6 @@ impl Cell for PouringCell {
             Metric::new("mode_switches", f64::from(self.mode_switches)),
             Metric::new("time_s", self.now()),
         ]
-    }
-
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
-        out.append(&mut self.events);
     }
 
     fn static_scene(&self, scene: &mut Scene) {

@@ -15,15 +15,15 @@ use std::collections::BTreeMap;
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, LeafContext};
+use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext};
 use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::logic::{CompiledFormula, parse_formula};
 use umbra_engine::model::ModelAtom;
 use umbra_engine::pddl::{self, Domain};
 use umbra_engine::tree::LeafCall;
-use umbra_engine::{ActionModel, Status, TreeDocument};
+use umbra_engine::{ActionModel, Status};
 
-use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::geometry::Route;
 use crate::random::SimRng;
 use crate::runner::expectation_formula;
@@ -87,7 +87,6 @@ pub struct ScrewingCell {
     config: ScrewingConfig,
     domain: Domain,
     rng: SimRng,
-    step_index: u64,
     tcp: Point3<f64>,
     holes: [Point3<f64>; 6],
     in_place: [bool; 6],
@@ -101,7 +100,8 @@ pub struct ScrewingCell {
     tool_owner: Option<usize>,
     robot_busy_secs: f64,
     human_busy_secs: f64,
-    events: Vec<CellEvent>,
+    /// Simulated time and the world's events.
+    clock: SimClock,
 }
 
 /// The ground STRIPS model of `call` from the screwing domain.
@@ -134,11 +134,11 @@ fn screw_index(name: &str) -> Option<usize> {
 
 impl ScrewingCell {
     fn now(&self) -> f64 {
-        self.step_index as f64 * self.config.tick_period_secs
+        self.clock.now_secs()
     }
 
     fn event(&mut self, message: String) {
-        self.events.push(CellEvent { sim_time_secs: self.now(), level: EventLevel::Info, message });
+        self.clock.event(EventLevel::Info, message);
     }
 
     /// Asks the human to do `task` (once: repeated requests are ignored).
@@ -210,6 +210,7 @@ impl Cell for ScrewingCell {
             title: "Human–robot screwing of a lamp and a gearbox (HAN, PAUSED)",
             thesis: "§6.3.5, Fig 6.8–6.10, Table 6.2",
             default_max_ticks: 6_000,
+            reference_tree_json: include_str!("../../../assets/trees/cells/screwing_parallel.json"),
         }
     }
 
@@ -230,7 +231,6 @@ impl Cell for ScrewingCell {
             config: config.clone(),
             domain,
             rng: SimRng::new(seed, "screwing/human"),
-            step_index: 0,
             tcp: Point3::new(0.3, 0.0, 0.3),
             holes,
             in_place: [false; 6],
@@ -244,9 +244,16 @@ impl Cell for ScrewingCell {
             tool_owner: None,
             robot_busy_secs: 0.0,
             human_busy_secs: 0.0,
-            events: Vec::new(),
+            clock: SimClock::new(config.tick_period_secs),
         };
         Ok((world, kb))
+    }
+
+    fn behaviours() -> BehaviourCatalogue {
+        BehaviourCatalogue::new("the screwing cell")
+            .with(BehaviourKind::Action, "fasten", &["screw"], "the robot fastens a placed screw")
+            .with(BehaviourKind::HumanAction, "place-screws", &["screw1", "screw2", "screw3"], "the human places three screws")
+            .with(BehaviourKind::HumanAction, "remove-lamp", &[], "the human removes the finished lamp")
     }
 
     fn registry() -> BehaviorRegistry<Self> {
@@ -273,20 +280,16 @@ impl Cell for ScrewingCell {
         registry
     }
 
-    fn reference_tree() -> Result<TreeDocument, CellError> {
-        load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_parallel.json"))
+    fn clock(&self) -> &SimClock {
+        &self.clock
     }
 
-    fn tick_period_secs(&self) -> f64 {
-        self.config.tick_period_secs
-    }
-
-    fn sim_time_secs(&self) -> f64 {
-        self.now()
+    fn clock_mut(&mut self) -> &mut SimClock {
+        &mut self.clock
     }
 
     fn step(&mut self, kb: &mut KnowledgeBase) {
-        self.step_index += 1;
+        self.clock.advance();
         let dt = self.config.tick_period_secs;
         self.human_step(dt);
         let now = self.now();
@@ -316,10 +319,6 @@ impl Cell for ScrewingCell {
             Metric::new("robot_idle_s", (makespan - self.robot_busy_secs).max(0.0)),
             Metric::new("human_busy_s", self.human_busy_secs),
         ]
-    }
-
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
-        out.append(&mut self.events);
     }
 
     fn static_scene(&self, scene: &mut Scene) {

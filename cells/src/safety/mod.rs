@@ -186,6 +186,17 @@ impl BarrierLibrary {
         self.specs.iter().find(|spec| spec.name == name)
     }
 
+    /// Adds the library's barrier functions to a behaviour catalogue (every parameter has a
+    /// default, so each takes zero to all of its parameters).
+    #[must_use]
+    pub fn catalogue(&self, mut catalogue: umbra_engine::exec::BehaviourCatalogue) -> umbra_engine::exec::BehaviourCatalogue {
+        for spec in self.specs {
+            let parameters: Vec<&str> = spec.parameters.iter().map(|parameter| parameter.name).collect();
+            catalogue = catalogue.with_optional(umbra_engine::exec::BehaviourKind::Barrier, spec.name, &parameters, 0, spec.summary);
+        }
+        catalogue
+    }
+
     /// BehaviorTree.CPP-style node declarations (ports with defaults and documentation), for
     /// palettes and `<TreeNodesModel>` export.
     pub fn node_models(&self) -> BTreeMap<String, NodeModelDeclaration> {

@@ -3,6 +3,7 @@
 //! the STRIPS relaxation that invariants are inferred from.
 
 use std::collections::BTreeSet;
+use std::sync::Arc;
 
 use super::invariants::{StripsAction, StripsTask};
 use super::models::{ActionCatalog, ModelOrigin, NodeModel, conjunctive_literals};
@@ -13,14 +14,14 @@ use crate::pddl::{Domain, GroundAction, GroundEffect, GroundError, GroundTask, T
 use crate::tree::LeafCall;
 
 /// An [`ActionCatalog`] over a PDDL domain and the objects of a problem (or KB).
-pub struct DomainCatalog<'a> {
-    domain: &'a Domain,
+pub struct DomainCatalog {
+    domain: Arc<Domain>,
     objects: TypedObjects,
 }
 
-impl<'a> DomainCatalog<'a> {
+impl DomainCatalog {
     /// A catalog for `domain` whose actions are grounded over `objects`.
-    pub fn new(domain: &'a Domain, objects: TypedObjects) -> Self {
+    pub fn new(domain: Arc<Domain>, objects: TypedObjects) -> Self {
         Self { domain, objects }
     }
 
@@ -30,10 +31,10 @@ impl<'a> DomainCatalog<'a> {
     }
 }
 
-impl ActionCatalog for DomainCatalog<'_> {
+impl ActionCatalog for DomainCatalog {
     fn model(&self, call: &LeafCall) -> Result<Option<NodeModel>, String> {
         let args: Vec<&str> = call.args.iter().map(String::as_str).collect();
-        match ground_action(self.domain, &self.objects, &call.name, &args) {
+        match ground_action(&self.domain, &self.objects, &call.name, &args) {
             Ok(action) => Ok(Some(model_of_ground_action(&action))),
             Err(GroundError::UnknownAction { .. }) => Ok(None),
             Err(error) => Err(error.to_string()),
@@ -145,17 +146,18 @@ impl Universe {
 /// knowledge base): the catalog, the ground task, the invariants, the initial KB, the universe
 /// and the goal. Build once per domain/problem; [`DomainContext::input`] makes the analysis
 /// input for any document.
-pub struct DomainContext<'a> {
-    catalog: DomainCatalog<'a>,
+pub struct DomainContext {
+    catalog: DomainCatalog,
     task: Option<GroundTask>,
     invariants: Option<super::invariants::InferredInvariants>,
     kb: Option<crate::KnowledgeBase>,
 }
 
-impl<'a> DomainContext<'a> {
-    /// From a domain and a PDDL problem: grounds it and infers invariants by h².
-    pub fn with_problem(domain: &'a Domain, problem: &crate::pddl::Problem) -> Result<Self, GroundError> {
-        let task = GroundTask::new(domain, problem)?;
+impl DomainContext {
+    /// From a domain and a PDDL problem: grounds it (within `limits`) and infers invariants by
+    /// h².
+    pub fn with_problem(domain: Arc<Domain>, problem: &crate::pddl::Problem, limits: &crate::Limits) -> Result<Self, GroundError> {
+        let task = GroundTask::with_limits(&domain, problem, limits)?;
         let mut strips = strips_relaxation(&task);
         strips.vocabulary = domain.predicates.iter().map(|p| p.name.clone()).collect();
         let invariants = super::invariants::infer_invariants(&strips);
@@ -166,7 +168,7 @@ impl<'a> DomainContext<'a> {
 
     /// From a domain and (optionally) a knowledge base as the initial state: no grounding, so no
     /// inferred invariants.
-    pub fn with_kb(domain: &'a Domain, kb: Option<crate::KnowledgeBase>) -> Self {
+    pub fn with_kb(domain: Arc<Domain>, kb: Option<crate::KnowledgeBase>) -> Self {
         let objects = kb.as_ref().map(TypedObjects::from_kb).unwrap_or_default();
         Self { catalog: DomainCatalog::new(domain, objects), task: None, invariants: None, kb }
     }

@@ -280,7 +280,7 @@ impl Walker<'_, '_> {
         match &node.kind {
             NodeKind::Condition { formula } => {
                 let parsed = parse_formula(formula).ok()?;
-                Some(self.state.ground(&parsed, &BTreeMap::new()))
+                Some(self.state.ground(&parsed, &BTreeMap::new(), reference))
             }
             NodeKind::NamedCondition(call) | NodeKind::Cbf(call) => {
                 let text = if matches!(node.kind, NodeKind::Cbf(_)) { format!("CBF {call} ≥ 0") } else { call.to_string() };
@@ -399,7 +399,7 @@ impl Walker<'_, '_> {
     pub(super) fn check_preconditions(&mut self, reference: &NodeRef, model: &NodeModel, context: &Context) -> Reach {
         let mut parts: Vec<Prop> = model.model.pre.iter().map(|literal| self.state.literal(literal)).collect();
         if let Some(formula) = &model.precondition {
-            parts.push(self.state.ground(formula, &BTreeMap::new()));
+            parts.push(self.state.ground(formula, &BTreeMap::new(), reference));
         }
         let pre = Prop::and(parts);
         let query =

@@ -39,13 +39,18 @@ pub mod sat;
 mod structure;
 mod symbolic;
 mod walk;
+mod world;
 
 pub use models::{ActionCatalog, FallbackStrategy, NoCatalog, NodeModel};
 pub use report::{
-    Code, Diagnostic, Explanation, ExplanationSource, NodeLocations, NodeRef, Report, Severity, describe_node, describe_path,
+    Code, Diagnostic, Explanation, ExplanationSource, NodeLocations, NodeRef, Report, Severity, TextLocation, describe_node, describe_path,
 };
+pub use world::CheckWorld;
 
+use crate::exec::BehaviourCatalogue;
+use crate::format::btcpp::ImportWarning;
 use crate::kb::KnowledgeBase;
+use crate::limits::Limits;
 use crate::logic::Formula;
 use crate::tree::TreeDocument;
 use invariants::InferredInvariants;
@@ -71,6 +76,17 @@ pub struct AnalysisInput<'a> {
     pub declared_invariants: Vec<(Formula, String)>,
     /// The goal the root promises (conflict (d)), e.g. a PDDL problem's goal.
     pub goal: Option<&'a Formula>,
+    /// The budgets: a tree deeper than [`Limits::max_tree_depth`] or with more than
+    /// [`Limits::max_subtree_instances`] instances is not walked; formulas over
+    /// [`Limits::max_ground_atoms`] and encodings over [`Limits::max_sat_clauses`] are left out.
+    /// Each is reported as [`Code::LimitExceeded`].
+    pub limits: Limits,
+    /// The behaviours of the runtime the tree will run in (a simulated cell's catalogue), if
+    /// known: leaves it does not provide, or with the wrong number of arguments, are errors.
+    pub behaviours: Option<&'a BehaviourCatalogue>,
+    /// Warnings of the BT.CPP import the document came from; reported with their file
+    /// positions ([`Code::ImportWarning`]).
+    pub import_warnings: &'a [ImportWarning],
 }
 
 impl<'a> AnalysisInput<'a> {
@@ -85,6 +101,9 @@ impl<'a> AnalysisInput<'a> {
             inferred_invariants: None,
             declared_invariants: Vec::new(),
             goal: None,
+            limits: Limits::default(),
+            behaviours: None,
+            import_warnings: &[],
         }
     }
 }
@@ -113,8 +132,10 @@ pub fn declared_invariants(document: &TreeDocument) -> (Vec<(Formula, String)>, 
     (invariants, problems)
 }
 
-/// Runs every check and returns the diagnostics, errors first. Invariants declared in the
-/// document's metadata are added to `input.declared_invariants`.
+/// Runs every check and returns the diagnostics, errors first: the one document check of every
+/// front end (the `umbra check` command, the studio's diagnostics, the store's publish
+/// validation). Invariants declared in the document's metadata are added to
+/// `input.declared_invariants`.
 pub fn analyze(input: &AnalysisInput<'_>) -> Report {
     let (declared, mut diagnostics) = declared_invariants(input.document);
     let owned;
@@ -132,14 +153,21 @@ pub fn analyze(input: &AnalysisInput<'_>) -> Report {
             inferred_invariants: input.inferred_invariants,
             declared_invariants: all,
             goal: input.goal,
+            limits: input.limits,
+            behaviours: input.behaviours,
+            import_warnings: input.import_warnings,
         };
         &owned
     };
     diagnostics.extend(structure::check(input));
     diagnostics.extend(walk::run(input));
+    for warning in input.import_warnings {
+        let location = TextLocation { file: warning.file.clone(), at: warning.location, span: None };
+        diagnostics.push(Diagnostic::in_file(Severity::Warning, Code::ImportWarning, warning.message.clone(), location));
+    }
     // A subtree instance walked from two places may report the same finding twice.
     let mut seen = std::collections::BTreeSet::new();
     diagnostics.retain(|d: &Diagnostic| seen.insert((d.code, d.node.clone(), d.message.clone())));
-    diagnostics.sort_by(|a, b| (a.severity, &a.node.tree, &a.path, a.code).cmp(&(b.severity, &b.node.tree, &b.path, b.code)));
+    diagnostics.sort_by(|a, b| (a.severity, a.tree(), &a.path, a.code).cmp(&(b.severity, b.tree(), &b.path, b.code)));
     Report { diagnostics }
 }

@@ -281,15 +281,28 @@ impl Universe {
 /// `bindings`; comparisons of a quantity with a constant become bound points
 /// ([`super::numeric`]); unbound variables, unknown types and other numeric tests become
 /// opaque variables (an over-approximation: a result of "unsatisfiable" stays sound).
-pub fn ground(formula: &Formula, universe: &Universe, atoms: &mut AtomTable, bindings: &BTreeMap<String, String>) -> Prop {
-    let mut grounder = Grounder { universe, atoms, bindings: bindings.clone() };
-    grounder.formula(formula)
+///
+/// At most `max_atoms` atom occurrences are produced (quantifiers over many objects multiply
+/// them); beyond that grounding stops and `Err` gives the count reached.
+pub fn ground(
+    formula: &Formula,
+    universe: &Universe,
+    atoms: &mut AtomTable,
+    bindings: &BTreeMap<String, String>,
+    max_atoms: usize,
+) -> Result<Prop, u64> {
+    let mut grounder = Grounder { universe, atoms, bindings: bindings.clone(), produced: 0, max_atoms };
+    let prop = grounder.formula(formula);
+    if grounder.produced > max_atoms { Err(grounder.produced as u64) } else { Ok(prop) }
 }
 
 struct Grounder<'a> {
     universe: &'a Universe,
     atoms: &'a mut AtomTable,
     bindings: BTreeMap<String, String>,
+    /// Atom occurrences produced so far; once over `max_atoms` nothing more is expanded.
+    produced: usize,
+    max_atoms: usize,
 }
 
 impl Grounder<'_> {
@@ -297,7 +310,16 @@ impl Grounder<'_> {
         if term.is_variable() { self.bindings.get(&term.name).cloned() } else { Some(term.name.clone()) }
     }
 
+    /// Counts one atom occurrence; `false` once the budget is spent.
+    fn spend(&mut self) -> bool {
+        self.produced = self.produced.saturating_add(1);
+        self.produced <= self.max_atoms
+    }
+
     fn formula(&mut self, formula: &Formula) -> Prop {
+        if self.produced > self.max_atoms {
+            return Prop::True;
+        }
         match &formula.kind {
             FormulaKind::And(items) => Prop::and(items.iter().map(|item| self.formula(item)).collect()),
             FormulaKind::Or(items) => Prop::or(items.iter().map(|item| self.formula(item)).collect()),
@@ -309,6 +331,7 @@ impl Grounder<'_> {
             }
             FormulaKind::Forall(variables, body) => self.quantifier(true, variables, body),
             FormulaKind::Exists(variables, body) => self.quantifier(false, variables, body),
+            FormulaKind::Atom(_) | FormulaKind::Equal(..) | FormulaKind::Compare(..) if !self.spend() => Prop::True,
             FormulaKind::Atom(atom) => {
                 let args: Option<Vec<String>> = atom.args.iter().map(|term| self.term(term)).collect();
                 match args {
@@ -394,6 +417,9 @@ impl Grounder<'_> {
         let previous = self.bindings.get(&first.name).cloned();
         let mut parts = Vec::with_capacity(objects.len());
         for object in objects {
+            if self.produced > self.max_atoms {
+                break;
+            }
             self.bindings.insert(first.name.clone(), object);
             parts.push(self.quantifier(universal, rest, body));
         }

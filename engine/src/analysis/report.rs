@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::span::SourceLocation;
+use crate::span::{LineCol, SourceLocation, Span};
 use crate::tree::{NodeId, TreeDocument};
 
 /// How bad a diagnostic is.
@@ -80,6 +80,23 @@ pub enum Code {
     MissingModel,
     /// Alg 6: no child of a real-time fallback is applicable in the initial state.
     NoApplicableChild,
+    /// An input is over a resource limit ([`crate::limits`]); the checks that needed it were
+    /// skipped.
+    LimitExceeded,
+    /// A leaf names no behaviour of the runtime's catalogue.
+    UnknownBehaviour,
+    /// A leaf gives a different number of arguments than its behaviour takes.
+    BehaviourArity,
+    /// A Human Action Node with neither a behaviour nor a model with effects to wait for.
+    HumanActionModel,
+    /// A δ node waits for a phase the executed tree does not have (§6.4.4).
+    DeltaPhase,
+    /// A condition uses a variable no quantifier binds.
+    UnboundVariable,
+    /// A quantifier ranges over a type the knowledge base does not declare.
+    UnknownType,
+    /// The BehaviorTree.CPP importer accepted something the user should know about.
+    ImportWarning,
 }
 
 impl Code {
@@ -108,6 +125,14 @@ impl Code {
             Self::UndoesPromisedEffect => "undoes-promised-effect",
             Self::MissingModel => "missing-model",
             Self::NoApplicableChild => "no-applicable-child",
+            Self::LimitExceeded => "limit-exceeded",
+            Self::UnknownBehaviour => "unknown-behaviour",
+            Self::BehaviourArity => "behaviour-arity",
+            Self::HumanActionModel => "human-action-model",
+            Self::DeltaPhase => "delta-phase",
+            Self::UnboundVariable => "unbound-variable",
+            Self::UnknownType => "unknown-type",
+            Self::ImportWarning => "import-warning",
         }
     }
 
@@ -136,6 +161,14 @@ impl Code {
             Self::UndoesPromisedEffect => "An action undoes an effect that the parent's model promises.",
             Self::MissingModel => "A parallel node or DSN has no designer-given model but inference needs one.",
             Self::NoApplicableChild => "No child of a real-time fallback is applicable in the initial state.",
+            Self::LimitExceeded => "An input is over a resource limit; the checks that needed it were skipped.",
+            Self::UnknownBehaviour => "A leaf names no behaviour of the runtime it is checked against.",
+            Self::BehaviourArity => "A leaf gives a different number of arguments than its behaviour takes.",
+            Self::HumanActionModel => "A Human Action Node has neither a behaviour nor a model with effects to wait for.",
+            Self::DeltaPhase => "A δ node waits for a phase the executed tree does not have.",
+            Self::UnboundVariable => "A condition uses a variable that no quantifier binds.",
+            Self::UnknownType => "A quantifier ranges over a type the knowledge base does not declare.",
+            Self::ImportWarning => "The BehaviorTree.CPP importer accepted something worth knowing.",
         }
     }
 }
@@ -182,6 +215,20 @@ pub struct Explanation {
     pub source: ExplanationSource,
 }
 
+/// Where in a text a diagnostic points, when it is about text rather than (only) a node: a
+/// position in a file (an import warning) or inside the node's own text (its formula).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct TextLocation {
+    /// The file; `None` for the node's own text.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Line and column.
+    pub at: LineCol,
+    /// The byte range in that text, when known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub span: Option<Span>,
+}
+
 /// One finding.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Diagnostic {
@@ -191,8 +238,12 @@ pub struct Diagnostic {
     pub code: Code,
     /// What is wrong, in a sentence.
     pub message: String,
-    /// The node it is about.
-    pub node: NodeRef,
+    /// The node it is about (`None` for findings about a file, such as import warnings).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub node: Option<NodeRef>,
+    /// Where in a text, when the finding is about text.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub location: Option<TextLocation>,
     /// Other nodes involved (the sibling that deleted a literal, the parent, …).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub related: Vec<NodeRef>,
@@ -213,7 +264,52 @@ impl Diagnostic {
     /// A finding about `node` at `path`, with no related nodes, dead branches, literal or
     /// explanation yet (the checks fill those in where they have them).
     pub fn new(severity: Severity, code: Code, message: String, node: NodeRef, path: Vec<NodeRef>) -> Self {
-        Self { severity, code, message, node, related: Vec::new(), dead: Vec::new(), path, literal: None, explanation: Vec::new() }
+        Self {
+            severity,
+            code,
+            message,
+            node: Some(node),
+            location: None,
+            related: Vec::new(),
+            dead: Vec::new(),
+            path,
+            literal: None,
+            explanation: Vec::new(),
+        }
+    }
+
+    /// A finding about a place in a file, not about a node.
+    pub fn in_file(severity: Severity, code: Code, message: String, location: TextLocation) -> Self {
+        Self {
+            severity,
+            code,
+            message,
+            node: None,
+            location: Some(location),
+            related: Vec::new(),
+            dead: Vec::new(),
+            path: Vec::new(),
+            literal: None,
+            explanation: Vec::new(),
+        }
+    }
+
+    /// The tree the finding is about, if it is about a node.
+    pub fn tree(&self) -> Option<&str> {
+        self.node.as_ref().map(|node| node.tree.as_str())
+    }
+
+    /// Every node of the finding's tree it involves, itself first: related nodes and dead
+    /// branches (what an editor marks).
+    pub fn nodes_in_tree(&self) -> Vec<NodeId> {
+        let Some(node) = &self.node else { return Vec::new() };
+        let mut nodes = vec![node.node];
+        for other in self.related.iter().chain(&self.dead) {
+            if other.tree == node.tree && !nodes.contains(&other.node) {
+                nodes.push(other.node);
+            }
+        }
+        nodes
     }
 }
 
@@ -242,18 +338,22 @@ impl Report {
     pub fn to_text(&self, document: &TreeDocument, file: Option<&str>, locations: &NodeLocations) -> String {
         let mut out = String::new();
         for diagnostic in &self.diagnostics {
-            let location = match locations.get(&diagnostic.node) {
-                Some(SourceLocation { file: Some(node_file), at }) => format!("{node_file}:{at}: "),
-                Some(SourceLocation { file: None, at }) => format!("{}:{at}: ", file.unwrap_or("<document>")),
-                None => file.map(|file| format!("{file}: ")).unwrap_or_default(),
+            let node_location = diagnostic.node.as_ref().and_then(|node| locations.get(node));
+            let location = match (node_location, &diagnostic.location) {
+                (_, Some(TextLocation { file: Some(text_file), at, .. })) => format!("{text_file}:{at}: "),
+                (Some(SourceLocation { file: Some(node_file), at }), _) => format!("{node_file}:{at}: "),
+                (Some(SourceLocation { file: None, at }), _) => format!("{}:{at}: ", file.unwrap_or("<document>")),
+                (None, _) => file.map(|file| format!("{file}: ")).unwrap_or_default(),
             };
             let _ = writeln!(out, "{location}{}[{}]: {}", diagnostic.severity.as_str(), diagnostic.code.as_str(), diagnostic.message);
-            let _ = writeln!(out, "  at {}", describe_path(document, &diagnostic.path));
+            if !diagnostic.path.is_empty() {
+                let _ = writeln!(out, "  at {}", describe_path(document, &diagnostic.path));
+            }
             for reason in &diagnostic.explanation {
                 let at = reason
                     .node
                     .as_ref()
-                    .filter(|node| **node != diagnostic.node)
+                    .filter(|node| Some(*node) != diagnostic.node.as_ref())
                     .map(|node| format!(" ({})", describe_node(document, node)))
                     .unwrap_or_default();
                 let _ = writeln!(out, "  because {}{at}", reason.text);
@@ -301,18 +401,21 @@ impl Report {
             .diagnostics
             .iter()
             .map(|diagnostic| {
-                let mut location = serde_json::json!({
-                    "logicalLocations": [{
-                        "fullyQualifiedName": format!("{}/{}", diagnostic.node.tree, diagnostic.node.node),
-                        "name": describe_node(document, &diagnostic.node),
+                let mut location = serde_json::json!({});
+                if let Some(node) = &diagnostic.node {
+                    location["logicalLocations"] = serde_json::json!([{
+                        "fullyQualifiedName": format!("{}/{}", node.tree, node.node),
+                        "name": describe_node(document, node),
                         "kind": "object",
-                    }],
-                });
-                let known = locations.get(&diagnostic.node);
-                let uri = known.and_then(|l| l.file.as_deref()).or(file);
+                    }]);
+                }
+                let known = diagnostic.node.as_ref().and_then(|node| locations.get(node));
+                let in_file = diagnostic.location.as_ref().filter(|location| location.file.is_some());
+                let uri = in_file.and_then(|l| l.file.as_deref()).or_else(|| known.and_then(|l| l.file.as_deref())).or(file);
                 if let Some(uri) = uri {
                     let mut physical = serde_json::json!({ "artifactLocation": { "uri": uri } });
-                    if let Some(SourceLocation { at, .. }) = known {
+                    let at = in_file.map(|location| location.at).or_else(|| known.map(|location| location.at));
+                    if let Some(at) = at {
                         physical["region"] = serde_json::json!({ "startLine": at.line, "startColumn": at.col });
                     }
                     location["physicalLocation"] = physical;

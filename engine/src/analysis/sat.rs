@@ -39,6 +39,7 @@ pub struct SatSolver {
     /// Selector literal of each group.
     selectors: Vec<Lit>,
     clause: Vec<Lit>,
+    clauses: usize,
 }
 
 impl Default for SatSolver {
@@ -50,7 +51,7 @@ impl Default for SatSolver {
 impl SatSolver {
     /// An empty solver.
     pub fn new() -> Self {
-        Self { solver: BasicSolver::default(), state_vars: Vec::new(), selectors: Vec::new(), clause: Vec::new() }
+        Self { solver: BasicSolver::default(), state_vars: Vec::new(), selectors: Vec::new(), clause: Vec::new(), clauses: 0 }
     }
 
     fn state(&mut self, var: Var) -> Lit {
@@ -72,7 +73,13 @@ impl SatSolver {
         Lit::new(self.solver.new_var_default(), true)
     }
 
+    /// Clauses added so far (the size the analysis budgets with `max_sat_clauses`).
+    pub fn clause_count(&self) -> usize {
+        self.clauses
+    }
+
     fn add(&mut self, lits: &[Lit]) {
+        self.clauses += 1;
         self.clause.clear();
         self.clause.extend_from_slice(lits);
         // `false` only means the permanent clauses are already unsatisfiable; queries then

@@ -1,12 +1,21 @@
-//! Structural rules (issue item 7) and domain binding checks (item 3), per tree of the document.
+//! Per-tree checks that need no symbolic execution: structure (arity, SubTrees, DSN nesting,
+//! PHAST shape, δ phases), conditions (syntax, unbound variables, quantified types), binding
+//! to a PDDL domain, and the leaves against the runtime's behaviour catalogue.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 use super::AnalysisInput;
-use super::report::{Code, Diagnostic, NodeRef, Severity};
+use super::report::{Code, Diagnostic, NodeRef, Severity, TextLocation};
 use crate::INITIAL_PHASE;
+use crate::exec::{BehaviourKind, CatalogueMismatch};
 use crate::logic::parse_formula;
-use crate::tree::{NodeClass, NodeId, NodeKind, Tree, TreeDocument};
+use crate::model::ActionModel;
+use crate::tree::{LeafCall, NodeClass, NodeId, NodeKind, Tree, TreeDocument};
+
+/// `n` before a vowel sound: "an action", "a condition".
+fn article(noun: &str) -> &'static str {
+    if noun.starts_with(['a', 'e', 'i', 'o', 'u']) { "n" } else { "" }
+}
 
 /// Tree metadata marking a PHAST tree (§6.4.2).
 pub const PHAST_METADATA_KEY: &str = "umbra:phast";
@@ -14,16 +23,49 @@ pub const PHAST_METADATA_KEY: &str = "umbra:phast";
 struct Checker<'i, 'a> {
     input: &'i AnalysisInput<'a>,
     diagnostics: Vec<Diagnostic>,
+    /// The labels of the executed root's children (the phases δ nodes may wait for), per tree.
+    phases: BTreeMap<String, BTreeSet<String>>,
 }
 
 /// Runs the structural and binding checks on every tree of the document.
 pub(super) fn check(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
-    let mut checker = Checker { input, diagnostics: Vec::new() };
+    let phases = executed_phases(input);
+    let mut checker = Checker { input, diagnostics: Vec::new(), phases };
     for (name, tree) in &input.document.trees {
         checker.tree(name, tree);
     }
     checker.recursion();
     checker.diagnostics
+}
+
+/// For every tree: the labels of the children of the root of the tree that executes it (the
+/// main tree for the trees it reaches, else the tree itself) — what a δ node may wait for.
+fn executed_phases(input: &AnalysisInput<'_>) -> BTreeMap<String, BTreeSet<String>> {
+    let document = input.document;
+    let labels = |tree: &Tree| -> BTreeSet<String> {
+        tree.root().map(|root| tree.children(root).iter().filter_map(|&id| tree.get(id)?.label.clone()).collect()).unwrap_or_default()
+    };
+    let mut phases: BTreeMap<String, BTreeSet<String>> = document.trees.iter().map(|(name, tree)| (name.clone(), labels(tree))).collect();
+    if let Some(main) = document.main_tree_name()
+        && let Some(main_tree) = document.tree(main)
+    {
+        let main_phases = labels(main_tree);
+        let mut reached = BTreeSet::from([main.to_owned()]);
+        let mut pending = vec![main_tree];
+        while let Some(tree) = pending.pop() {
+            for (_, referenced) in tree.subtree_references() {
+                if reached.insert(referenced.to_owned())
+                    && let Some(next) = document.tree(referenced)
+                {
+                    pending.push(next);
+                }
+            }
+        }
+        for name in reached {
+            phases.insert(name, main_phases.clone());
+        }
+    }
+    phases
 }
 
 impl Checker<'_, '_> {
@@ -38,6 +80,7 @@ impl Checker<'_, '_> {
     }
 
     fn tree(&mut self, name: &str, tree: &Tree) {
+        let is_phast = tree.metadata.get(PHAST_METADATA_KEY).is_some_and(|value| value == "true");
         for problem in tree.structure_problems() {
             self.push(Severity::Error, Code::Structure, name, tree, problem.node, problem.message);
         }
@@ -54,6 +97,17 @@ impl Checker<'_, '_> {
                         format!("SubTree `{referenced}` names no tree of the document or its libraries"),
                     );
                 }
+                NodeKind::SubTree { tree: referenced, .. } if self.lookup(referenced).is_some_and(Tree::is_empty) => {
+                    self.push(
+                        Severity::Error,
+                        Code::UnresolvedSubtree,
+                        name,
+                        tree,
+                        id,
+                        format!("SubTree `{referenced}` names an empty tree"),
+                    );
+                }
+                NodeKind::Delta { phase } if !is_phast => self.delta_phase(name, tree, id, phase),
                 NodeKind::Condition { formula } => self.condition(name, tree, id, formula),
                 NodeKind::Action(call) | NodeKind::HumanAction(call) => match self.input.catalog.model(call) {
                     Err(message) => {
@@ -87,9 +141,67 @@ impl Checker<'_, '_> {
                 NodeKind::DynamicSequence => self.dsn_nesting(name, tree, id),
                 _ => {}
             }
+            if let Some((kind, call)) = BehaviourKind::of(&node.kind) {
+                self.behaviour(name, tree, id, kind, call, node.model.as_ref());
+            }
         }
-        if tree.metadata.get(PHAST_METADATA_KEY).is_some_and(|value| value == "true") {
+        if is_phast {
             self.phast(name, tree);
+        }
+    }
+
+    fn lookup(&self, name: &str) -> Option<&Tree> {
+        self.input.document.tree(name).or_else(|| self.input.libraries.iter().find_map(|library| library.tree(name)))
+    }
+
+    /// δ_p(λ) waits for the root child labelled p of the executed tree (§6.4.4).
+    fn delta_phase(&mut self, name: &str, tree: &Tree, id: NodeId, phase: &str) {
+        let known = self.phases.get(name).is_some_and(|phases| phases.contains(phase));
+        if phase != INITIAL_PHASE && !known {
+            let message = format!("δ phase `{phase}` is neither `{INITIAL_PHASE}` nor the label of a child of the executed tree's root");
+            self.push(Severity::Error, Code::DeltaPhase, name, tree, id, message);
+        }
+    }
+
+    /// A leaf against the runtime's catalogue; a Human Action Node without a behaviour needs a
+    /// model with the effects to wait for (eq 6.8).
+    fn behaviour(&mut self, name: &str, tree: &Tree, id: NodeId, kind: BehaviourKind, call: &LeafCall, model: Option<&ActionModel>) {
+        // A model with effects: the node's own, else its bound domain action's (the cells'
+        // runner waits for those too).
+        let has_effects = |model: &ActionModel| !model.add.is_empty() || !model.del.is_empty();
+        let waits_for_effects = match model {
+            Some(model) => has_effects(model),
+            None => self.input.catalog.model(call).ok().flatten().is_some_and(|bound| has_effects(&bound.model)),
+        };
+        let Some(catalogue) = self.input.behaviours else {
+            if kind == BehaviourKind::HumanAction && !waits_for_effects {
+                let message = format!(
+                    "human action `{}` has no model with effects to wait for: only a runtime with a `{}` behaviour can run it",
+                    call.name, call.name
+                );
+                self.push(Severity::Warning, Code::HumanActionModel, name, tree, id, message);
+            }
+            return;
+        };
+        match catalogue.check(kind, call) {
+            Ok(()) => {}
+            Err(CatalogueMismatch::Unknown(_)) if kind == BehaviourKind::HumanAction && waits_for_effects => {}
+            Err(CatalogueMismatch::Unknown(_)) if kind == BehaviourKind::HumanAction => {
+                let message = format!(
+                    "human action `{}` is not a behaviour of {} and has no model with effects to wait for",
+                    call.name, catalogue.provider
+                );
+                self.push(Severity::Error, Code::HumanActionModel, name, tree, id, message);
+            }
+            Err(mismatch @ CatalogueMismatch::Unknown(_)) => {
+                let message =
+                    format!("`{}` is not a{} {} of {}; {mismatch}", call.name, article(kind.noun()), kind.noun(), catalogue.provider);
+                self.push(Severity::Error, Code::UnknownBehaviour, name, tree, id, message);
+            }
+            Err(mismatch @ CatalogueMismatch::Arity(_)) => {
+                let message = format!("`{}` is given {} argument(s), but {mismatch}", call.name, call.args.len());
+                self.push(Severity::Error, Code::BehaviourArity, name, tree, id, message);
+            }
         }
     }
 
@@ -97,10 +209,32 @@ impl Checker<'_, '_> {
         let parsed = match parse_formula(formula) {
             Ok(parsed) => parsed,
             Err(error) => {
-                self.push(Severity::Error, Code::ConditionSyntax, name, tree, id, format!("condition {formula:?}: {error}"));
+                let index = self.push(Severity::Error, Code::ConditionSyntax, name, tree, id, format!("condition {formula:?}: {error}"));
+                self.diagnostics[index].location = Some(TextLocation { file: None, at: error.location, span: Some(error.span) });
                 return;
             }
         };
+        for variable in parsed.unbound_variables() {
+            let message = format!("condition {formula:?}: `{}` is not bound by a `forall` or `exists`", variable.name);
+            let index = self.push(Severity::Error, Code::UnboundVariable, name, tree, id, message);
+            let at = crate::LineCol::of_offset(formula, variable.span.start);
+            self.diagnostics[index].location = Some(TextLocation { file: None, at, span: Some(variable.span) });
+        }
+        // The executor compiles quantifiers against the knowledge base's types.
+        if let Some(kb) = self.input.initial_state {
+            let mut reported = BTreeSet::new();
+            for (ty, variable) in parsed.quantified_types() {
+                if kb.type_symbol(ty).is_err() && reported.insert(ty) {
+                    let message = format!(
+                        "condition {formula:?}: `{}` ranges over `{ty}`, a type the knowledge base does not declare",
+                        variable.name
+                    );
+                    let index = self.push(Severity::Error, Code::UnknownType, name, tree, id, message);
+                    let at = crate::LineCol::of_offset(formula, variable.span.start);
+                    self.diagnostics[index].location = Some(TextLocation { file: None, at, span: Some(variable.span) });
+                }
+            }
+        }
         if !self.input.catalog.has_actions() {
             return;
         }
@@ -237,39 +371,165 @@ impl Checker<'_, '_> {
         }
     }
 
-    /// SubTree cycles across the document and its libraries.
+    /// SubTree cycles across the document and its libraries: every tree of the document that
+    /// lies on a cycle is reported at its SubTree node that starts the shortest way back, with
+    /// that cycle. Linear in the references apart from the shortest-way searches, which run only
+    /// inside the strongly connected components (at most [`CYCLE_PATHS_PER_COMPONENT`] each).
     fn recursion(&mut self) {
         let document: &TreeDocument = self.input.document;
+        let graph = ReferenceGraph::new(document, &self.input.libraries);
+        let components = graph.cyclic_components();
+        let mut reported_in: Vec<usize> = vec![0; components.len()];
         for (name, tree) in &document.trees {
-            let mut stack = vec![name.clone()];
-            if let Some((node, cycle)) = self.find_cycle(tree, &mut stack) {
-                self.push(
-                    Severity::Error,
-                    Code::RecursiveSubtree,
-                    name,
-                    tree,
-                    node,
-                    format!("SubTrees reference each other in a cycle: {cycle}"),
-                );
-            }
+            let Some(&index) = graph.index.get(name.as_str()) else { continue };
+            let Some(component) = components.iter().position(|members| members.contains(&index)) else { continue };
+            let Some(&(first_node, _)) = graph.edges[index].first() else { continue };
+            reported_in[component] += 1;
+            let found = if reported_in[component] <= CYCLE_PATHS_PER_COMPONENT {
+                graph.shortest_cycle(index, &components[component])
+            } else {
+                None
+            };
+            let (node, message) = match found {
+                Some((node, cycle)) => {
+                    let names: Vec<&str> = cycle.iter().map(|&tree| graph.names[tree]).collect();
+                    (node, format!("SubTrees reference each other in a cycle: {}", names.join(" → ")))
+                }
+                None => (first_node, format!("SubTrees reference each other in a cycle of {} trees", components[component].len())),
+            };
+            self.push(Severity::Error, Code::RecursiveSubtree, name, tree, node, message);
         }
     }
+}
 
-    fn find_cycle(&self, tree: &Tree, stack: &mut Vec<String>) -> Option<(NodeId, String)> {
-        for (node, referenced) in tree.subtree_references() {
-            if stack.first().is_some_and(|first| first == referenced) {
-                return Some((node, format!("{} → {referenced}", stack.join(" → "))));
+/// How many trees of one SubTree cycle get the cycle spelled out (the others are reported
+/// without it, so a ring of many trees stays linear to check).
+const CYCLE_PATHS_PER_COMPONENT: usize = 256;
+
+/// Trees as nodes, SubTree references as edges (in depth-first order of each tree).
+struct ReferenceGraph<'a> {
+    names: Vec<&'a str>,
+    index: BTreeMap<&'a str, usize>,
+    /// Per tree: (SubTree node, referenced tree).
+    edges: Vec<Vec<(NodeId, usize)>>,
+}
+
+impl<'a> ReferenceGraph<'a> {
+    fn new(document: &'a TreeDocument, libraries: &[&'a TreeDocument]) -> Self {
+        let lookup = |name: &str| document.tree(name).or_else(|| libraries.iter().find_map(|library| library.tree(name)));
+        let mut graph = Self { names: Vec::new(), index: BTreeMap::new(), edges: Vec::new() };
+        let mut pending: Vec<(&'a str, &'a Tree)> = document.trees.iter().map(|(name, tree)| (name.as_str(), tree)).collect();
+        for (name, _) in &pending {
+            graph.intern(name);
+        }
+        while let Some((name, tree)) = pending.pop() {
+            let from = graph.index[name];
+            for (node, referenced) in tree.subtree_references() {
+                let Some(target) = lookup(referenced) else { continue };
+                let known = graph.index.contains_key(referenced);
+                let to = graph.intern(referenced);
+                if !known {
+                    pending.push((referenced, target));
+                }
+                graph.edges[from].push((node, to));
             }
-            if stack.iter().any(|name| name == referenced) || stack.len() > 64 {
+        }
+        graph
+    }
+
+    fn intern(&mut self, name: &'a str) -> usize {
+        if let Some(&index) = self.index.get(name) {
+            return index;
+        }
+        self.names.push(name);
+        self.edges.push(Vec::new());
+        self.index.insert(name, self.names.len() - 1);
+        self.names.len() - 1
+    }
+
+    /// The strongly connected components that contain a cycle (Tarjan's algorithm, with an
+    /// explicit stack), each as a sorted list of trees.
+    fn cyclic_components(&self) -> Vec<Vec<usize>> {
+        const UNSEEN: usize = usize::MAX;
+        let count = self.names.len();
+        let (mut order, mut low, mut on_stack) = (vec![UNSEEN; count], vec![0; count], vec![false; count]);
+        let (mut next, mut stack, mut components) = (0, Vec::new(), Vec::new());
+        for start in 0..count {
+            if order[start] != UNSEEN {
                 continue;
             }
-            let next = self.input.document.tree(referenced).or_else(|| self.input.libraries.iter().find_map(|l| l.tree(referenced)));
-            if let Some(next) = next {
-                stack.push(referenced.to_owned());
-                let found = self.find_cycle(next, stack).map(|(_, cycle)| (node, cycle));
-                stack.pop();
-                if found.is_some() {
-                    return found;
+            let mut calls: Vec<(usize, usize)> = vec![(start, 0)];
+            order[start] = next;
+            low[start] = next;
+            next += 1;
+            stack.push(start);
+            on_stack[start] = true;
+            while let Some(&(tree, edge)) = calls.last() {
+                if let Some(&(_, to)) = self.edges[tree].get(edge) {
+                    if let Some(top) = calls.last_mut() {
+                        top.1 += 1;
+                    }
+                    if order[to] == UNSEEN {
+                        order[to] = next;
+                        low[to] = next;
+                        next += 1;
+                        stack.push(to);
+                        on_stack[to] = true;
+                        calls.push((to, 0));
+                    } else if on_stack[to] {
+                        low[tree] = low[tree].min(order[to]);
+                    }
+                    continue;
+                }
+                calls.pop();
+                if let Some(&(parent, _)) = calls.last() {
+                    low[parent] = low[parent].min(low[tree]);
+                }
+                if low[tree] == order[tree] {
+                    let mut members = Vec::new();
+                    while let Some(member) = stack.pop() {
+                        on_stack[member] = false;
+                        members.push(member);
+                        if member == tree {
+                            break;
+                        }
+                    }
+                    let self_loop = self.edges[tree].iter().any(|&(_, to)| to == tree);
+                    if members.len() > 1 || self_loop {
+                        members.sort_unstable();
+                        components.push(members);
+                    }
+                }
+            }
+        }
+        components
+    }
+
+    /// The shortest way from `start` back to itself inside `component` (breadth first), as the
+    /// SubTree node of `start` it begins with and the trees passed, `start` first and last.
+    fn shortest_cycle(&self, start: usize, component: &[usize]) -> Option<(NodeId, Vec<usize>)> {
+        let mut came_from: BTreeMap<usize, (usize, NodeId)> = BTreeMap::new();
+        let mut queue = std::collections::VecDeque::from([start]);
+        while let Some(tree) = queue.pop_front() {
+            for &(node, to) in &self.edges[tree] {
+                if component.binary_search(&to).is_err() {
+                    continue;
+                }
+                if to == start {
+                    let mut path = vec![start, tree];
+                    let mut first = node;
+                    let mut current = tree;
+                    while let Some(&(previous, via)) = came_from.get(&current) {
+                        path.push(previous);
+                        first = via;
+                        current = previous;
+                    }
+                    path.reverse();
+                    return Some((first, path));
+                }
+                if to != start && !came_from.contains_key(&to) {
+                    came_from.insert(to, (tree, node));
+                    queue.push_back(to);
                 }
             }
         }

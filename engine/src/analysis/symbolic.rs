@@ -12,6 +12,7 @@ use super::invariants::InferredInvariants;
 use super::prop::{AtomTable, Prop, StateKey, Universe, Var, ground};
 use super::report::{Explanation, ExplanationSource, NodeRef};
 use super::sat::{Answer, Group, SatSolver};
+use crate::limits::{Limit, LimitExceeded, Limits};
 use crate::logic::Formula;
 use crate::model::{Literal, ModelAtom};
 
@@ -97,7 +98,19 @@ pub struct SymbolicState<'a> {
     invariant_groups: Vec<(Group, Explanation)>,
     synced_atoms: usize,
     group_owner: BTreeMap<Group, Owner>,
+    /// [`Limits::max_ground_atoms`] and [`Limits::max_sat_clauses`].
+    max_ground_atoms: usize,
+    max_sat_clauses: usize,
+    /// Set once the encoding is over [`Limits::max_sat_clauses`]: nothing more is encoded and
+    /// every query answers "satisfiable" (nothing is reported on what was not checked).
+    exhausted: bool,
+    /// Budgets hit, with the node concerned (`None`: a declared invariant).
+    limit_notes: Vec<(Option<NodeRef>, LimitExceeded)>,
 }
+
+/// The group of constraints that were not encoded because the budget was spent (never assumed:
+/// queries answer before reaching the solver).
+const UNENCODED: Group = Group(u32::MAX);
 
 #[derive(Clone, Copy, Debug)]
 enum Owner {
@@ -106,8 +119,9 @@ enum Owner {
 }
 
 impl<'a> SymbolicState<'a> {
-    /// A state over `universe` with inferred and declared invariants.
-    pub fn new(universe: Universe, inferred: Option<&'a InferredInvariants>, declared: &[(Formula, String)]) -> Self {
+    /// A state over `universe` with inferred and declared invariants, within the grounding and
+    /// SAT budgets of `limits`.
+    pub fn new(universe: Universe, inferred: Option<&'a InferredInvariants>, declared: &[(Formula, String)], limits: &Limits) -> Self {
         let mut state = Self {
             universe,
             atoms: AtomTable::default(),
@@ -117,10 +131,14 @@ impl<'a> SymbolicState<'a> {
             invariant_groups: Vec::new(),
             synced_atoms: 0,
             group_owner: BTreeMap::new(),
+            max_ground_atoms: limits.max_ground_atoms,
+            max_sat_clauses: limits.max_sat_clauses,
+            exhausted: false,
+            limit_notes: Vec::new(),
         };
         for (formula, text) in declared {
-            let prop = ground(formula, &state.universe, &mut state.atoms, &BTreeMap::new());
-            let group = state.solver.add_group(&prop);
+            let Some(prop) = state.ground_within_budget(formula, &BTreeMap::new(), None, text) else { continue };
+            let group = state.add_group(&prop);
             let index = state.invariant_groups.len();
             state
                 .invariant_groups
@@ -131,11 +149,67 @@ impl<'a> SymbolicState<'a> {
         state
     }
 
-    /// Grounds a formula (free variables from `bindings`).
-    pub fn ground(&mut self, formula: &Formula, bindings: &BTreeMap<String, String>) -> Prop {
-        let prop = ground(formula, &self.universe, &mut self.atoms, bindings);
+    /// Grounds a formula of node `origin` (free variables from `bindings`). A formula over
+    /// [`Limits::max_ground_atoms`] becomes one opaque test (an over-approximation: nothing is
+    /// concluded from it) and is reported.
+    pub fn ground(&mut self, formula: &Formula, bindings: &BTreeMap<String, String>, origin: &NodeRef) -> Prop {
+        let text = formula.to_string();
+        let prop = match self.ground_within_budget(formula, bindings, Some(origin), &text) {
+            Some(prop) => prop,
+            None => Prop::Var(self.atoms.opaque(text, vec![ModelAtom { predicate: ANY_STATE.to_owned(), args: Vec::new() }])),
+        };
         self.sync_invariants();
         prop
+    }
+
+    fn ground_within_budget(
+        &mut self,
+        formula: &Formula,
+        bindings: &BTreeMap<String, String>,
+        origin: Option<&NodeRef>,
+        text: &str,
+    ) -> Option<Prop> {
+        match ground(formula, &self.universe, &mut self.atoms, bindings, self.max_ground_atoms) {
+            Ok(prop) => Some(prop),
+            Err(found) => {
+                let shown: String = text.chars().take(80).collect();
+                let exceeded = LimitExceeded {
+                    limit: Limit::GroundAtoms,
+                    what: format!("the formula {shown} grounded over the objects"),
+                    found,
+                    maximum: self.max_ground_atoms as u64,
+                    chain: Vec::new(),
+                };
+                self.limit_notes.push((origin.cloned(), exceeded));
+                None
+            }
+        }
+    }
+
+    /// The budgets hit so far, as diagnostics (`None` node: not about a node).
+    pub fn take_limit_notes(&mut self) -> Vec<(Option<NodeRef>, LimitExceeded)> {
+        std::mem::take(&mut self.limit_notes)
+    }
+
+    /// Encodes `prop` as a group, unless the clause budget is spent.
+    fn add_group(&mut self, prop: &Prop) -> Group {
+        if self.exhausted {
+            return UNENCODED;
+        }
+        let group = self.solver.add_group(prop);
+        let clauses = self.solver.clause_count();
+        if clauses > self.max_sat_clauses {
+            self.exhausted = true;
+            let exceeded = LimitExceeded {
+                limit: Limit::SatClauses,
+                what: "the SAT encoding of the guard checks".to_owned(),
+                found: clauses as u64,
+                maximum: self.max_sat_clauses as u64,
+                chain: Vec::new(),
+            };
+            self.limit_notes.push((None, exceeded));
+        }
+        group
     }
 
     /// The variable of a ground atom.
@@ -161,8 +235,15 @@ impl<'a> SymbolicState<'a> {
     /// Adds a constraint and returns its id.
     pub fn constrain(&mut self, prop: &Prop, origin: NodeRef, kind: ConstraintKind, text: String) -> ConstraintId {
         let reads = self.reads_of(prop);
-        let group = self.solver.add_group(prop);
+        let was_exhausted = self.exhausted;
+        let group = self.add_group(prop);
         let id = self.constraints.len() as ConstraintId;
+        if self.exhausted
+            && !was_exhausted
+            && let Some((node @ None, _)) = self.limit_notes.last_mut()
+        {
+            *node = Some(origin.clone());
+        }
         self.constraints.push(Constraint { group, reads, origin, kind, text });
         self.group_owner.insert(group, Owner::Constraint(id));
         id
@@ -179,8 +260,12 @@ impl<'a> SymbolicState<'a> {
         context.iter().copied().filter(|&id| !self.constraints[id as usize].reads.iter().any(|atom| touched.changes(atom))).collect()
     }
 
-    /// Is `context` plus the extra constraints satisfiable (with all invariants)?
+    /// Is `context` plus the extra constraints satisfiable (with all invariants)? Once the
+    /// clause budget is spent, always "satisfiable" (nothing is concluded).
     pub fn check(&mut self, context: &Context, extra: &[ConstraintId]) -> Answer {
+        if self.exhausted {
+            return Answer::Satisfiable;
+        }
         let mut groups: Vec<Group> = self.invariant_groups.iter().map(|(group, _)| *group).collect();
         groups.extend(context.iter().chain(extra).map(|&id| self.constraints[id as usize].group));
         self.solver.solve(&groups)
@@ -188,6 +273,9 @@ impl<'a> SymbolicState<'a> {
 
     /// Explains an unsatisfiable answer: the constraints and invariants of a minimal core.
     pub fn explain(&mut self, context: &Context, extra: &[ConstraintId]) -> Vec<Explanation> {
+        if self.exhausted {
+            return Vec::new();
+        }
         let mut groups: Vec<Group> = self.invariant_groups.iter().map(|(group, _)| *group).collect();
         groups.extend(context.iter().chain(extra).map(|&id| self.constraints[id as usize].group));
         let Answer::Unsatisfiable(core) = self.solver.solve_minimal(&groups) else { return Vec::new() };
@@ -287,7 +375,7 @@ impl<'a> SymbolicState<'a> {
     }
 
     fn add_invariant(&mut self, prop: &Prop, text: String, source: ExplanationSource) {
-        let group = self.solver.add_group(prop);
+        let group = self.add_group(prop);
         let index = self.invariant_groups.len();
         self.invariant_groups.push((group, Explanation { text, node: None, source }));
         self.group_owner.insert(group, Owner::Invariant(index));

@@ -9,6 +9,7 @@ use super::models::NodeModel;
 use super::prop::{Prop, Universe};
 use super::report::{Code, Diagnostic, Explanation, NodeRef, Severity};
 use super::symbolic::{ConstraintKind, Context, SymbolicState, Touched};
+use crate::limits::Expansion;
 use crate::tree::{Node, NodeKind, Tree};
 
 /// What a node can return in its context.
@@ -40,10 +41,12 @@ pub(super) struct Walker<'i, 'a> {
 }
 
 /// Walks every tree that is executed on its own (the main tree, or every tree no other tree
-/// references).
+/// references) and is within the depth and SubTree-instance budgets (the walk recurses on the
+/// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead.
 pub(super) fn run(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
     let universe = input.universe.clone().or_else(|| input.initial_state.map(Universe::from_kb)).unwrap_or_default();
-    let state = SymbolicState::new(universe, input.inferred_invariants, &input.declared_invariants);
+    let state = SymbolicState::new(universe, input.inferred_invariants, &input.declared_invariants, &input.limits);
+    let expansion = Expansion::of(input.document, &input.libraries);
     let mut walker = Walker {
         input,
         state,
@@ -57,11 +60,27 @@ pub(super) fn run(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
     };
     for name in entry_trees(input) {
         let Some(root) = walker.tree(&name).and_then(Tree::root) else { continue };
-        walker.stack.push(name.clone());
         let root = NodeRef { tree: name, node: root };
+        if let Err(exceeded) = expansion.check(&root.tree, &input.limits) {
+            let message = format!("{exceeded}; the tree was not analysed further");
+            walker.diagnose(Severity::Error, Code::LimitExceeded, &root, message);
+            continue;
+        }
+        walker.stack.push(root.tree.clone());
         walker.walk(&root, &Context::new());
         walker.goal_promises(&root);
         walker.stack.clear();
+    }
+    let fallback =
+        input.document.main_tree_name().and_then(|name| Some(NodeRef { tree: name.to_owned(), node: walker.tree(name)?.root()? }));
+    for (node, exceeded) in walker.state.take_limit_notes() {
+        let Some(node) = node.or_else(|| fallback.clone()) else { continue };
+        let message = match exceeded.limit {
+            crate::limits::Limit::SatClauses => format!("{exceeded}; the guards from here on were not checked"),
+            _ => format!("{exceeded}; the guard checks leave it out"),
+        };
+        let path = vec![node.clone()];
+        walker.diagnostics.push(Diagnostic::new(Severity::Warning, Code::LimitExceeded, message, node, path));
     }
     // Name the dead nodes in the message of the finding that kills them.
     for index in 0..walker.diagnostics.len() {
@@ -321,7 +340,7 @@ impl<'a> Walker<'_, 'a> {
     fn report_dead(&mut self, parent: &NodeRef, dead: &[NodeRef], cause: usize) {
         let names: Vec<String> = dead.iter().map(|node| self.name(node)).collect();
         let diagnostic = &mut self.diagnostics[cause];
-        diagnostic.node = dead[0].clone();
+        diagnostic.node = Some(dead[0].clone());
         diagnostic.path = self.path.iter().cloned().chain(std::iter::once(dead[0].clone())).collect();
         diagnostic.message = format!("{} can never be ticked: the constraints on the path to it contradict each other", names.join(", "));
         diagnostic.related.push(parent.clone());
@@ -346,7 +365,7 @@ impl<'a> Walker<'_, 'a> {
             let explanation: Vec<Explanation> = self.diagnostics[cause].explanation.clone();
             let node = self.diagnostics[cause].node.clone();
             self.diagnostics[id].explanation = explanation;
-            self.diagnostics[id].related.push(node);
+            self.diagnostics[id].related.extend(node);
         }
     }
 

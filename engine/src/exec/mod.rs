@@ -22,13 +22,15 @@
 //! - **Halting**: a composite that finishes while a child is RUNNING/PAUSED halts it
 //!   (recursively); halted nodes become idle and their behaviours get [`ActionBehavior::halt`].
 
+mod catalogue;
 mod plan;
 mod registry;
 pub mod script;
 mod tick;
 mod trace;
 
-pub use plan::{CompileError, CompileProblem, MAX_TREE_DEPTH, PhaseRef, PlanIndex};
+pub use catalogue::{BehaviourCatalogue, BehaviourKind, BehaviourSpec, CatalogueMismatch};
+pub use plan::{CompileError, CompileProblem, PhaseRef, PlanIndex};
 pub use registry::{
     ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction,
 };
@@ -38,6 +40,7 @@ use plan::{LeafRuntime, Plan, PlanOp};
 use tick::{NodeState, Ticker};
 
 use crate::kb::KnowledgeBase;
+use crate::limits::Limits;
 use crate::logic::CompiledFormula;
 use crate::status::Status;
 use crate::tree::{NodeId, TreeDocument};
@@ -76,8 +79,18 @@ pub struct NodeInstance<'a> {
 }
 
 impl<W: 'static> Executor<W> {
-    /// Compiles the document's main tree.
+    /// Compiles the document's main tree with the default [`Limits`].
     pub fn new(document: &TreeDocument, registry: &BehaviorRegistry<W>, kb: &mut KnowledgeBase) -> Result<Self, CompileError> {
+        Self::with_limits(document, registry, kb, &Limits::default())
+    }
+
+    /// Compiles the document's main tree within `limits` (see [`Executor::for_tree`]).
+    pub fn with_limits(
+        document: &TreeDocument,
+        registry: &BehaviorRegistry<W>,
+        kb: &mut KnowledgeBase,
+        limits: &Limits,
+    ) -> Result<Self, CompileError> {
         let Some(name) = document.main_tree_name() else {
             let message = if document.trees.is_empty() {
                 "the document has no trees".to_owned()
@@ -86,19 +99,21 @@ impl<W: 'static> Executor<W> {
             };
             return Err(CompileError { problems: vec![CompileProblem { tree: String::new(), node: None, message }] });
         };
-        Self::for_tree(document, name, &[], registry, kb)
+        Self::for_tree(document, name, &[], registry, kb, limits)
     }
 
     /// Compiles the tree `tree_name`; SubTree references resolve in the document, then in
-    /// `libraries` in order.
+    /// `libraries` in order. A tree deeper than [`Limits::max_tree_depth`] or with more than
+    /// [`Limits::max_subtree_instances`] instances is refused before anything is inlined.
     pub fn for_tree(
         document: &TreeDocument,
         tree_name: &str,
         libraries: &[&TreeDocument],
         registry: &BehaviorRegistry<W>,
         kb: &mut KnowledgeBase,
+        limits: &Limits,
     ) -> Result<Self, CompileError> {
-        let compiled = plan::compile(document, tree_name, libraries, registry, kb)?;
+        let compiled = plan::compile(document, tree_name, libraries, registry, kb, limits)?;
         let nodes = compiled.plan.nodes.len();
         let leaves = compiled.leaves.len();
         Ok(Self {
@@ -116,7 +131,7 @@ impl<W: 'static> Executor<W> {
 
     /// Ticks the root once and returns its status.
     pub fn tick(&mut self, kb: &mut KnowledgeBase, world: &mut W) -> Status {
-        self.tick_count += 1;
+        self.tick_count = self.tick_count.saturating_add(1);
         let mut ticker = Ticker {
             plan: &self.plan,
             state: &mut self.state,

@@ -8,12 +8,10 @@ use thiserror::Error;
 use super::INITIAL_PHASE;
 use super::registry::{ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, SharedControlFunction};
 use crate::kb::KnowledgeBase;
+use crate::limits::{Expansion, Limit, Limits};
 use crate::logic::{CompiledFormula, parse_formula};
 use crate::model::ActionModel;
 use crate::tree::{FallbackMode, LeafCall, NodeClass, NodeId, NodeKind, SequenceMode, Tree, TreeDocument};
-
-/// The deepest tree (after inlining SubTrees) the executor accepts.
-pub const MAX_TREE_DEPTH: usize = 1024;
 
 /// Index of a node in the compiled plan (an "instance": a tree referenced twice by SubTree
 /// nodes has two instances of each of its nodes).
@@ -86,7 +84,7 @@ pub(crate) enum PlanOp {
 pub(crate) struct PlanNode {
     pub op: PlanOp,
     pub children: ChildRange,
-    pub tree: u16,
+    pub tree: u32,
     pub node: NodeId,
     pub parent: Option<PlanIndex>,
 }
@@ -130,7 +128,15 @@ pub(crate) fn compile<W: 'static>(
     libraries: &[&TreeDocument],
     registry: &BehaviorRegistry<W>,
     kb: &mut KnowledgeBase,
+    limits: &Limits,
 ) -> Result<Compiled<W>, CompileError> {
+    // The budgets first, from sizes computed without inlining (a SubTree "billion laughs" is
+    // refused here instead of being expanded). Plan indices are u32.
+    let mut budget = *limits;
+    budget.max_subtree_instances = budget.max_subtree_instances.min(u64::from(u32::MAX));
+    if let Err(error) = Expansion::of(document, libraries).check(tree_name, &budget) {
+        return Err(CompileError { problems: vec![CompileProblem { tree: tree_name.to_owned(), node: None, message: error.to_string() }] });
+    }
     let mut compiler = Compiler {
         document,
         libraries,
@@ -142,6 +148,7 @@ pub(crate) fn compile<W: 'static>(
         problems: Vec::new(),
         stack: Vec::new(),
         deltas: Vec::new(),
+        max_depth: limits.max_tree_depth,
     };
     match compiler.find_tree(tree_name) {
         Some(tree) => match tree.root() {
@@ -175,6 +182,9 @@ struct Compiler<'a, W> {
     stack: Vec<String>,
     /// δ nodes and the phase names they wait for.
     deltas: Vec<(PlanIndex, String)>,
+    /// [`Limits::max_tree_depth`]: the recursion below never goes deeper (a backstop for
+    /// recursive SubTrees, which the expansion counts only once).
+    max_depth: usize,
 }
 
 impl<'a, W: 'static> Compiler<'a, W> {
@@ -182,19 +192,19 @@ impl<'a, W: 'static> Compiler<'a, W> {
         self.document.tree(name).or_else(|| self.libraries.iter().find_map(|library| library.tree(name)))
     }
 
-    fn tree_index(&mut self, name: &str) -> u16 {
+    fn tree_index(&mut self, name: &str) -> u32 {
         if let Some(index) = self.plan.tree_names.iter().position(|n| n == name) {
-            return index as u16;
+            return index as u32;
         }
         self.plan.tree_names.push(name.to_owned());
-        (self.plan.tree_names.len() - 1) as u16
+        (self.plan.tree_names.len() - 1) as u32
     }
 
     fn problem(&mut self, tree: &str, node: Option<NodeId>, message: String) {
         self.problems.push(CompileProblem { tree: tree.to_owned(), node, message });
     }
 
-    fn node(&mut self, tree: &Tree, tree_index: u16, id: NodeId, parent: Option<PlanIndex>, depth: usize) -> PlanIndex {
+    fn node(&mut self, tree: &Tree, tree_index: u32, id: NodeId, parent: Option<PlanIndex>, depth: usize) -> PlanIndex {
         let index = self.plan.nodes.len() as PlanIndex;
         self.plan.nodes.push(PlanNode {
             op: PlanOp::Invalid,
@@ -208,8 +218,10 @@ impl<'a, W: 'static> Compiler<'a, W> {
             self.problem(&tree_name, Some(id), "dangling node reference".to_owned());
             return index;
         };
-        if depth >= MAX_TREE_DEPTH {
-            self.problem(&tree_name, Some(id), format!("the tree is deeper than {MAX_TREE_DEPTH} levels"));
+        if depth >= self.max_depth {
+            let unit = Limit::TreeDepth.unit();
+            let message = format!("the tree is deeper than {} {unit} ({})", self.max_depth, Limit::TreeDepth.name());
+            self.problem(&tree_name, Some(id), message);
             return index;
         }
         let child_count = node.children().len();

@@ -7,6 +7,7 @@
 use std::collections::BTreeMap;
 use std::rc::Rc;
 
+use super::catalogue::BehaviourKind;
 use crate::kb::KnowledgeBase;
 use crate::model::ActionModel;
 use crate::status::Status;
@@ -182,6 +183,21 @@ impl<W: 'static> BehaviorRegistry<W> {
     pub fn barrier_names(&self) -> impl Iterator<Item = &str> {
         self.barriers.keys().map(String::as_str)
     }
+
+    /// Every registered behaviour by kind and name (defaults not included), for comparing a
+    /// registry with the catalogue that describes it.
+    pub fn behaviour_names(&self) -> impl Iterator<Item = (BehaviourKind, &str)> {
+        tagged(BehaviourKind::Action, &self.actions)
+            .chain(tagged(BehaviourKind::HumanAction, &self.human_actions))
+            .chain(tagged(BehaviourKind::Condition, &self.conditions))
+            .chain(tagged(BehaviourKind::Barrier, &self.barriers))
+            .chain(tagged(BehaviourKind::SharedControl, &self.shared_control))
+    }
+}
+
+/// The names of a factory map, each with `kind`.
+fn tagged<V>(kind: BehaviourKind, factories: &BTreeMap<String, V>) -> impl Iterator<Item = (BehaviourKind, &str)> {
+    factories.keys().map(move |name| (kind, name.as_str()))
 }
 
 struct FnAction<F>(F);

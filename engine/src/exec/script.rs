@@ -36,11 +36,18 @@ use crate::status::Status;
 use crate::tree::LeafCall;
 
 /// A parsed script (see the module docs for the file format).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Script {
     leaves: BTreeMap<String, LeafScript>,
     events: Vec<ScriptEvent>,
     default: Vec<Status>,
+}
+
+impl Default for Script {
+    /// The empty script `{}`: every action succeeds at once (applying its model), no events.
+    fn default() -> Self {
+        Self { leaves: BTreeMap::new(), events: Vec::new(), default: vec![Status::Success] }
+    }
 }
 
 /// Why a script could not be used.

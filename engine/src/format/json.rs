@@ -28,6 +28,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::limits::{Limit, LimitExceeded, Limits};
 use crate::model::ActionModel;
 use crate::tree::{FORMAT_VERSION, Include, Node, NodeId, NodeKind, NodeModelDeclaration, Tree, TreeDocument};
 
@@ -51,6 +52,9 @@ pub enum JsonError {
         /// The version this build writes.
         supported: u32,
     },
+    /// The text, the node count, a tree's depth or its SubTree expansion is over a limit.
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
     /// The nodes do not form a well-formed tree.
     #[error("tree `{tree}`{}: {message}", node.map(|n| format!(", node {n}")).unwrap_or_default())]
     Structure {
@@ -160,9 +164,20 @@ fn tree_file(tree: &Tree) -> TreeFile {
     }
 }
 
-/// Reads a JSON tree document and checks that every tree is well-formed.
+/// Reads a JSON tree document and checks that every tree is well-formed, with the default
+/// [`Limits`] (for embedded and pasted documents; files go through
+/// [`super::read_document`]).
 pub fn from_json(text: &str) -> Result<TreeDocument, JsonError> {
+    from_json_with_limits(text, &Limits::default())
+}
+
+/// Reads a JSON tree document: at most [`Limits::max_file_bytes`] of text, then every tree
+/// well-formed, then [`Limits::check_document`] (node count, depth, SubTree expansion).
+pub fn from_json_with_limits(text: &str, limits: &Limits) -> Result<TreeDocument, JsonError> {
+    limits.check_bytes(|| "the JSON document".to_owned(), text.len())?;
     let file: DocumentFile = serde_json::from_str(text)?;
+    let nodes: usize = file.trees.values().map(|tree| tree.nodes.len()).sum();
+    limits.check(Limit::Nodes, || "the document".to_owned(), nodes as u64)?;
     if file.format != FORMAT_NAME {
         return Err(JsonError::NotATreeDocument(file.format));
     }
@@ -183,7 +198,7 @@ pub fn from_json(text: &str) -> Result<TreeDocument, JsonError> {
             message: "`main_tree` names no tree of the document".to_owned(),
         });
     }
-    Ok(TreeDocument {
+    let document = TreeDocument {
         trees,
         main_tree: file.main_tree,
         domain: file.domain,
@@ -192,7 +207,9 @@ pub fn from_json(text: &str) -> Result<TreeDocument, JsonError> {
         metadata: file.metadata,
         includes: file.includes,
         node_models: file.node_models,
-    })
+    };
+    limits.check_document(&document, &[])?;
+    Ok(document)
 }
 
 fn build_tree(name: &str, file: TreeFile) -> Result<Tree, JsonError> {

@@ -11,13 +11,14 @@
 //! ```
 //! `rotation` is a unit quaternion `[x, y, z, w]`. Maps are sorted by name, so files diff well.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::{KbError, KnowledgeBase};
+use crate::limits::{Limit, LimitExceeded, Limits};
 use crate::sexpr::{self, SExpr};
 use crate::span::SourceError;
 
@@ -40,6 +41,20 @@ pub struct KnowledgeBaseFile {
     /// Poses, e.g. `"(pose cup)": {...}`.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub poses: BTreeMap<String, PoseValue>,
+}
+
+/// Why a knowledge-base file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum KbFileError {
+    /// Not JSON of the file's shape (the message has line and column).
+    #[error("not a valid knowledge-base file: {0}")]
+    Syntax(#[from] serde_json::Error),
+    /// A fact, type or fluent is wrong (the message names the entry).
+    #[error("invalid knowledge base: {0}")]
+    Invalid(#[from] KbError),
+    /// Over a limit.
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
 }
 
 /// A pose in a KB file: translation in metres and a unit quaternion `[x, y, z, w]`.
@@ -79,27 +94,26 @@ impl KnowledgeBase {
     /// Builds a KB from its file form.
     pub fn from_file(file: &KnowledgeBaseFile) -> Result<Self, KbError> {
         let mut kb = KnowledgeBase::new();
-        // Parents may be listed after their children (maps are sorted by name).
-        let mut pending: Vec<(&String, &String)> = file.types.iter().collect();
-        while !pending.is_empty() {
-            let before = pending.len();
-            let mut rest = Vec::new();
-            for (child, parent) in pending {
-                if kb.type_symbol(parent).is_ok() {
-                    kb.add_type(child, Some(parent))?;
-                } else {
-                    rest.push((child, parent));
+        // Parents may be listed after their children (maps are sorted by name): each type is
+        // declared after the chain of its undeclared ancestors, so this stays linear.
+        for start in file.types.keys() {
+            let mut chain: Vec<&String> = Vec::new();
+            let mut on_chain: BTreeSet<&String> = BTreeSet::new();
+            let mut current = start;
+            while kb.type_symbol(current).is_err() {
+                if !on_chain.insert(current) {
+                    let parent = &file.types[current];
+                    return Err(KbError::TypeCycle { child: current.clone(), parent: parent.clone() });
+                }
+                chain.push(current);
+                match file.types.get(current) {
+                    Some(parent) => current = parent,
+                    None => return Err(KbError::UnknownType(current.clone())),
                 }
             }
-            if rest.len() == before {
-                let (child, parent) = rest[0];
-                return Err(if file.types.contains_key(parent) {
-                    KbError::TypeCycle { child: child.clone(), parent: parent.clone() }
-                } else {
-                    KbError::UnknownType(parent.clone())
-                });
+            for child in chain.into_iter().rev() {
+                kb.add_type(child, Some(&file.types[child]))?;
             }
-            pending = rest;
         }
         for (object, ty) in &file.objects {
             kb.add_object(object, Some(ty))?;
@@ -119,6 +133,16 @@ impl KnowledgeBase {
             kb.set_pose(&function, &args, pose.to_isometry());
         }
         Ok(kb)
+    }
+
+    /// Reads a knowledge-base JSON file (the module docs show the format): at most
+    /// [`Limits::max_file_bytes`] of text and [`Limits::max_pddl_objects`] objects (the analysis
+    /// grounds quantifiers over them).
+    pub fn from_json(text: &str, limits: &Limits) -> Result<Self, KbFileError> {
+        limits.check_bytes(|| "the knowledge base".to_owned(), text.len())?;
+        let file: KnowledgeBaseFile = serde_json::from_str(text)?;
+        limits.check(Limit::PddlObjects, || "the knowledge base".to_owned(), file.objects.len() as u64)?;
+        Ok(Self::from_file(&file)?)
     }
 
     /// The file form of this KB (versions are not stored).

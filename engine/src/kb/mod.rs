@@ -15,7 +15,7 @@ use nalgebra::Isometry3;
 use rustc_hash::FxHashMap;
 use thiserror::Error;
 
-pub use file::{KnowledgeBaseFile, PoseValue};
+pub use file::{KbFileError, KnowledgeBaseFile, PoseValue};
 pub use symbols::{Symbol, SymbolTable};
 
 use crate::span::SourceError;

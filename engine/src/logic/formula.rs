@@ -329,4 +329,86 @@ impl Formula {
         }
         atoms
     }
+
+    /// The variables used outside every quantifier that binds them, each once, in order of
+    /// appearance (a condition with one cannot be evaluated).
+    pub fn unbound_variables(&self) -> Vec<&Term> {
+        let mut found: Vec<&Term> = Vec::new();
+        let mut bound: Vec<&str> = Vec::new();
+        self.collect_unbound(&mut bound, &mut found);
+        found
+    }
+
+    fn collect_unbound<'a>(&'a self, bound: &mut Vec<&'a str>, found: &mut Vec<&'a Term>) {
+        let mut term = |term: &'a Term, bound: &[&str]| {
+            if term.is_variable() && !bound.contains(&term.name.as_str()) && !found.iter().any(|seen| seen.name == term.name) {
+                found.push(term);
+            }
+        };
+        match &self.kind {
+            FormulaKind::And(items) | FormulaKind::Or(items) => items.iter().for_each(|item| item.collect_unbound(bound, found)),
+            FormulaKind::Not(inner) => inner.collect_unbound(bound, found),
+            FormulaKind::Imply(a, b) => {
+                a.collect_unbound(bound, found);
+                b.collect_unbound(bound, found);
+            }
+            FormulaKind::Forall(variables, body) | FormulaKind::Exists(variables, body) => {
+                let before = bound.len();
+                bound.extend(variables.iter().map(|variable| variable.name.as_str()));
+                body.collect_unbound(bound, found);
+                bound.truncate(before);
+            }
+            FormulaKind::Atom(atom) => atom.args.iter().for_each(|arg| term(arg, bound)),
+            FormulaKind::Equal(a, b) => {
+                term(a, bound);
+                term(b, bound);
+            }
+            FormulaKind::Compare(_, left, right) => {
+                let mut terms = Vec::new();
+                left.terms(&mut terms);
+                right.terms(&mut terms);
+                for arg in terms {
+                    term(arg, bound);
+                }
+            }
+        }
+    }
+
+    /// The types the quantifiers range over, with the variable declaring each.
+    pub fn quantified_types(&self) -> Vec<(&str, &TypedVariable)> {
+        let mut types = Vec::new();
+        let mut stack = vec![self];
+        while let Some(formula) = stack.pop() {
+            match &formula.kind {
+                FormulaKind::And(items) | FormulaKind::Or(items) => stack.extend(items.iter().rev()),
+                FormulaKind::Not(inner) => stack.push(inner),
+                FormulaKind::Imply(a, b) => {
+                    stack.push(b);
+                    stack.push(a);
+                }
+                FormulaKind::Forall(variables, body) | FormulaKind::Exists(variables, body) => {
+                    types.extend(variables.iter().flat_map(|variable| variable.types.iter().map(move |ty| (ty.as_str(), variable))));
+                    stack.push(body);
+                }
+                FormulaKind::Atom(_) | FormulaKind::Equal(..) | FormulaKind::Compare(..) => {}
+            }
+        }
+        types
+    }
+}
+
+impl Expression {
+    /// The terms an expression reads (fluent arguments, `distance` operands).
+    fn terms<'a>(&'a self, out: &mut Vec<&'a Term>) {
+        match self {
+            Self::Number(..) => {}
+            Self::Fluent { args, .. } => out.extend(args),
+            Self::Distance(a, b, _) => out.extend([a, b]),
+            Self::Binary(_, a, b, _) => {
+                a.terms(out);
+                b.terms(out);
+            }
+            Self::Negate(inner, _) => inner.terms(out),
+        }
+    }
 }

@@ -1,8 +1,9 @@
 //! Knowledge bases built from a domain and problem: the tree executor's initial state.
 
 use super::ast::{Domain, Problem};
-use super::ground::{GroundError, GroundOptions, GroundTask};
+use super::ground::{GroundError, GroundTask};
 use crate::kb::KnowledgeBase;
+use crate::limits::Limits;
 
 impl GroundTask {
     /// The initial state as a knowledge base: the domain's types, the objects (constants and
@@ -36,5 +37,5 @@ impl GroundTask {
 /// The initial-state knowledge base of `problem` (checked against `domain`), without grounding
 /// the actions. See [`GroundTask::initial_kb`].
 pub fn initial_kb(domain: &Domain, problem: &Problem) -> Result<KnowledgeBase, GroundError> {
-    Ok(GroundTask::initial(domain, problem, GroundOptions::default())?.initial_kb())
+    Ok(GroundTask::initial(domain, problem, &Limits::default())?.initial_kb())
 }

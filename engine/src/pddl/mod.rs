@@ -41,9 +41,7 @@ pub use ast::{
     Requirement, TimeSpecifier, TypedName,
 };
 pub use check::{CheckError, TOTAL_TIME, check_domain, check_problem};
-pub use ground::{
-    GroundAction, GroundDurationConstraint, GroundEffect, GroundError, GroundNumericEffect, GroundOptions, GroundTask, ground_action,
-};
+pub use ground::{GroundAction, GroundDurationConstraint, GroundEffect, GroundError, GroundNumericEffect, GroundTask, ground_action};
 pub use kb::initial_kb;
 pub use parse::{PDDL_PLUS_UNSUPPORTED, parse_domain, parse_domain_syntax, parse_problem};
 pub use plan::{Plan, PlanReport, PlanStep, StepFailure, StepFailureReason, parse_plan, validate_plan, validate_plan_in};

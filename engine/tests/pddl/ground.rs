@@ -4,9 +4,10 @@
 use std::collections::BTreeMap;
 
 use umbra_engine::ActionModel;
+use umbra_engine::Limits;
 use umbra_engine::logic::{Formula, FormulaKind};
 use umbra_engine::model::ModelAtom;
-use umbra_engine::pddl::{self, GroundError, GroundOptions, GroundTask, TypedObjects};
+use umbra_engine::pddl::{self, GroundError, GroundTask, TypedObjects};
 
 use crate::{asset, domain, ipc, problem, read, shared_dir};
 
@@ -242,14 +243,14 @@ fn ground_action_errors_for_tree_bindings() {
 fn caps_give_clear_errors() {
     let domain = domain(&asset("lamp.pddl"));
     let problem = problem(&asset("lamp_problem.pddl"));
-    let options = GroundOptions { max_actions: 10, ..GroundOptions::default() };
-    let error = GroundTask::with_options(&domain, &problem, options).unwrap_err();
+    let limits = Limits { max_ground_actions: 10, ..Limits::default() };
+    let error = GroundTask::with_limits(&domain, &problem, &limits).unwrap_err();
     assert_eq!(error, GroundError::TooManyActions { limit: 10 });
     assert!(error.to_string().contains("more than 10 reachable actions"));
-    let options = GroundOptions { max_candidates: 5, ..GroundOptions::default() };
-    assert!(matches!(GroundTask::with_options(&domain, &problem, options), Err(GroundError::TooManyCandidates { .. })));
-    let options = GroundOptions { max_formula_nodes: 2, ..GroundOptions::default() };
-    assert!(matches!(GroundTask::with_options(&domain, &problem, options), Err(GroundError::FormulaTooLarge { .. })));
+    let limits = Limits { max_ground_candidates: 5, ..Limits::default() };
+    assert!(matches!(GroundTask::with_limits(&domain, &problem, &limits), Err(GroundError::TooManyCandidates { .. })));
+    let limits = Limits { max_ground_formula_nodes: 2, ..Limits::default() };
+    assert!(matches!(GroundTask::with_limits(&domain, &problem, &limits), Err(GroundError::FormulaTooLarge { .. })));
 }
 
 #[test]

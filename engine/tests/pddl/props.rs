@@ -4,8 +4,8 @@
 use proptest::prelude::*;
 use umbra_engine::logic::{Atom, Comparison, Expression, Formula, FormulaKind, Term, TypedVariable};
 use umbra_engine::pddl::{
-    self, Action, Domain, DurationConstraint, DurativeAction, Effect, FunctionDecl, GroundOptions, InitElement, NumericOp, Optimization,
-    PredicateDecl, Problem, Requirement, TimeSpecifier, TypedName,
+    self, Action, Domain, DurationConstraint, DurativeAction, Effect, FunctionDecl, InitElement, NumericOp, Optimization, PredicateDecl,
+    Problem, Requirement, TimeSpecifier, TypedName,
 };
 use umbra_engine::span::Span;
 
@@ -252,8 +252,8 @@ proptest! {
         let parsed = pddl::parse_problem(&printed).map_err(|e| TestCaseError::fail(format!("{e}\n{printed}")))?;
         prop_assert_eq!(&parsed, &problem, "{}", printed);
         // Whatever the generated actions do, grounding and validating must not panic.
-        let options = GroundOptions { max_actions: 5_000, max_candidates: 100_000, max_formula_nodes: 20_000 };
-        if let Ok(task) = pddl::GroundTask::with_options(&domain, &problem, options) {
+        let limits = umbra_engine::Limits { max_ground_actions: 5_000, max_ground_candidates: 100_000, max_ground_formula_nodes: 20_000, ..umbra_engine::Limits::default() };
+        if let Ok(task) = pddl::GroundTask::with_limits(&domain, &problem, &limits) {
             let plan: String = task.actions.iter().take(3).map(|a| a.to_string() + "\n").collect();
             let plan = pddl::parse_plan(&plan).unwrap();
             let _ = pddl::validate_plan_in(&domain, &task, &plan);
@@ -291,12 +291,12 @@ proptest! {
         let domain = pddl::parse_domain(&mutate(domain_text));
         let problem = pddl::parse_problem(&mutate(problem_text));
         let plan = pddl::parse_plan(&mutate(plan_text));
-        let options = GroundOptions { max_actions: 5_000, max_candidates: 200_000, max_formula_nodes: 20_000 };
+        let limits = umbra_engine::Limits { max_ground_actions: 5_000, max_ground_candidates: 200_000, max_ground_formula_nodes: 20_000, ..umbra_engine::Limits::default() };
         let original_domain = pddl::parse_domain(domain_text).unwrap();
         let original_problem = pddl::parse_problem(problem_text).unwrap();
         let domain = domain.unwrap_or(original_domain);
         let problem = problem.unwrap_or(original_problem);
-        if let (Ok(task), Ok(plan)) = (pddl::GroundTask::with_options(&domain, &problem, options), plan) {
+        if let (Ok(task), Ok(plan)) = (pddl::GroundTask::with_limits(&domain, &problem, &limits), plan) {
             let _ = pddl::validate_plan_in(&domain, &task, &plan);
         }
     }

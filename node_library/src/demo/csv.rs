@@ -4,6 +4,8 @@
 
 use std::collections::BTreeMap;
 
+use umbra_engine::Limits;
+
 use super::FormatError;
 
 /// A parsed table: metadata from comments, the header, and the data rows.
@@ -39,8 +41,9 @@ impl Row<'_> {
     }
 }
 
-/// Reads `text` as a table.
-pub(crate) fn parse(text: &str) -> Result<Table<'_>, FormatError> {
+/// Reads `text` as a table of at most [`Limits::max_csv_columns`] columns and
+/// [`Limits::max_csv_rows`] rows (the caller checks the text's size).
+pub(crate) fn parse<'a>(text: &'a str, limits: &Limits) -> Result<Table<'a>, FormatError> {
     let mut table = Table::default();
     let mut header_seen = false;
     for (index, raw_line) in text.lines().enumerate() {
@@ -58,8 +61,13 @@ pub(crate) fn parse(text: &str) -> Result<Table<'_>, FormatError> {
             }
             continue;
         }
-        let cells = split_cells(raw_line);
+        let cells = split_cells(raw_line, limits.max_csv_columns).map_err(|column| {
+            FormatError::new(line, column, format!("at most {} columns (max_csv_columns)", limits.max_csv_columns), "more")
+        })?;
         if header_seen {
+            if table.rows.len() >= limits.max_csv_rows {
+                return Err(FormatError::new(line, 1, format!("at most {} data rows (max_csv_rows)", limits.max_csv_rows), "more"));
+            }
             if cells.len() != table.header.len() {
                 let column = cells.last().map_or(1, |(column, text)| column + text.len());
                 return Err(FormatError::new(
@@ -90,19 +98,27 @@ pub(crate) fn parse(text: &str) -> Result<Table<'_>, FormatError> {
     Ok(table)
 }
 
-fn split_cells(line: &str) -> Vec<(usize, &str)> {
+/// The cells of a line with their 1-based start columns (in characters), in one pass; `Err`
+/// gives the column where cell `max_cells + 1` starts.
+fn split_cells(line: &str, max_cells: usize) -> Result<Vec<(usize, &str)>, usize> {
     let mut cells = Vec::new();
     let mut start = 0;
-    for (position, character) in line.char_indices().chain(std::iter::once((line.len(), ','))) {
+    // Characters before `start`.
+    let mut start_column = 0;
+    for (column, (position, character)) in line.char_indices().chain(std::iter::once((line.len(), ','))).enumerate() {
         if character == ',' {
+            if cells.len() == max_cells {
+                return Err(start_column + 1);
+            }
             let raw = &line[start..position];
-            let leading = raw.len() - raw.trim_start().len();
-            let column = line[..start + leading].chars().count() + 1;
-            cells.push((column, raw.trim()));
+            let trimmed = raw.trim_start();
+            let leading = raw[..raw.len() - trimmed.len()].chars().count();
+            cells.push((start_column + leading + 1, raw.trim()));
             start = position + 1;
+            start_column = column + 1;
         }
     }
-    cells
+    Ok(cells)
 }
 
 #[cfg(test)]
@@ -112,7 +128,7 @@ mod tests {
 
     #[test]
     fn reads_metadata_header_and_rows_with_columns() {
-        let table = parse("# source: test\n\na, b\n1, 2\n").unwrap();
+        let table = parse("# source: test\n\na, b\n1, 2\n", &Limits::default()).unwrap();
         assert_eq!(table.metadata["source"], "test");
         assert_eq!(table.header, ["a", "b"]);
         assert_eq!(table.rows[0].line, 4);
@@ -121,20 +137,32 @@ mod tests {
 
     #[test]
     fn wrong_cell_count_names_line_and_column() {
-        let error = parse("a,b\n1,2,3\n").unwrap_err();
+        let error = parse("a,b\n1,2,3\n", &Limits::default()).unwrap_err();
         assert_eq!((error.line, error.column), (2, 6));
         assert!(error.to_string().contains("2 comma-separated cells"), "{error}");
     }
 
     #[test]
     fn duplicate_header_is_an_error() {
-        let error = parse("a,a\n").unwrap_err();
+        let error = parse("a,a\n", &Limits::default()).unwrap_err();
         assert_eq!((error.line, error.column), (1, 3));
     }
 
     #[test]
+    fn rows_and_columns_are_limited() {
+        let limits = Limits { max_csv_rows: 2, max_csv_columns: 3, ..Limits::default() };
+        assert!(parse("a,b,c\n1,2,3\n4,5,6\n", &limits).is_ok());
+        let rows = parse("a,b,c\n1,2,3\n4,5,6\n7,8,9\n", &limits).unwrap_err();
+        assert_eq!((rows.line, rows.column), (4, 1));
+        assert!(rows.to_string().contains("at most 2 data rows (max_csv_rows)"), "{rows}");
+        let columns = parse("a,b,c,d\n", &limits).unwrap_err();
+        assert_eq!((columns.line, columns.column), (1, 7));
+        assert!(columns.to_string().contains("at most 3 columns (max_csv_columns)"), "{columns}");
+    }
+
+    #[test]
     fn bad_number_is_reported_at_its_cell() {
-        let table = parse("a,b\n1,x\n").unwrap();
+        let table = parse("a,b\n1,x\n", &Limits::default()).unwrap();
         let error = table.rows[0].number(1, "b").unwrap_err();
         assert_eq!((error.line, error.column), (2, 3));
         assert!(error.to_string().contains("finite number in column `b`"));

@@ -46,6 +46,7 @@ mod trajectory;
 use std::collections::BTreeMap;
 
 use thiserror::Error;
+use umbra_engine::Limits;
 
 pub use trace::{StateActionTrace, parse_state_action_csv, write_state_action_csv};
 pub use trajectory::{AxisLabels, Demonstration, parse_demonstration_csv, write_demonstration_csv};
@@ -107,8 +108,7 @@ impl AnyDemonstration {
 }
 
 /// Detects the format from the header (`action` column → state–action, `x_m` → trajectory).
-pub fn detect_kind(text: &str) -> Result<DemoKind, FormatError> {
-    let table = csv::parse(text)?;
+fn detect_kind(table: &csv::Table<'_>) -> Result<DemoKind, FormatError> {
     if table.header.contains(&"action") {
         Ok(DemoKind::StateAction)
     } else if table.header.contains(&"x_m") || table.header.contains(&"time_s") {
@@ -123,11 +123,13 @@ pub fn detect_kind(text: &str) -> Result<DemoKind, FormatError> {
     }
 }
 
-/// Parses a demonstration of either kind; `name` identifies it in reports.
-pub fn parse_any(name: &str, text: &str) -> Result<AnyDemonstration, FormatError> {
-    match detect_kind(text)? {
-        DemoKind::Trajectory => parse_demonstration_csv(name, text).map(AnyDemonstration::Trajectory),
-        DemoKind::StateAction => parse_state_action_csv(name, text).map(AnyDemonstration::StateAction),
+/// Parses a demonstration of either kind (told apart by the header) within the CSV limits;
+/// `name` identifies it in reports.
+pub fn parse_any(name: &str, text: &str, limits: &Limits) -> Result<AnyDemonstration, FormatError> {
+    let table = csv::parse(text, limits)?;
+    match detect_kind(&table)? {
+        DemoKind::Trajectory => trajectory::from_table(name, &table).map(AnyDemonstration::Trajectory),
+        DemoKind::StateAction => trace::from_table(name, &table).map(AnyDemonstration::StateAction),
     }
 }
 

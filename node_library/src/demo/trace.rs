@@ -4,6 +4,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use umbra_engine::Limits;
+
 use super::{FormatError, csv, is_valid_name};
 
 /// One episode of state–action pairs at a fixed time step.
@@ -36,8 +38,11 @@ impl StateActionTrace {
 }
 
 /// Parses a state–action CSV (see the [module docs](super)).
-pub fn parse_state_action_csv(name: &str, text: &str) -> Result<StateActionTrace, FormatError> {
-    let table = csv::parse(text)?;
+pub fn parse_state_action_csv(name: &str, text: &str, limits: &Limits) -> Result<StateActionTrace, FormatError> {
+    from_table(name, &csv::parse(text, limits)?)
+}
+
+pub(super) fn from_table(name: &str, table: &csv::Table<'_>) -> Result<StateActionTrace, FormatError> {
     let find = |column: &str| {
         table.header.iter().position(|name| *name == column).ok_or_else(|| {
             FormatError::new(table.header_line, 1, format!("a `{column}` column (required: step,action)"), table.header.join(","))
@@ -79,9 +84,10 @@ pub fn parse_state_action_csv(name: &str, text: &str) -> Result<StateActionTrace
         let (column, text) = row.cells[step_column];
         let step: i64 = text.parse().map_err(|_| FormatError::new(row.line, column, "an integer step", text))?;
         if let Some(previous) = previous_step
-            && step != previous + 1
+            && previous.checked_add(1) != Some(step)
         {
-            return Err(FormatError::new(row.line, column, format!("step {}", previous + 1), text));
+            let expected = previous.checked_add(1).map_or_else(|| format!("no step after {previous}"), |next| format!("step {next}"));
+            return Err(FormatError::new(row.line, column, expected, text));
         }
         previous_step = Some(step);
         let (column, action) = row.cells[action_column];
@@ -133,22 +139,27 @@ mod tests {
     #[test]
     fn parses_and_round_trips() {
         let text = "# step_secs: 0.5\nstep,action,minerals,gas\n0,,50,0\n1,train_probe,54.5,0\n2,idle,4,1\n";
-        let trace = parse_state_action_csv("g", text).unwrap();
+        let trace = parse_state_action_csv("g", text, &Limits::default()).unwrap();
         assert!((trace.step_secs - 0.5).abs() < 1e-12);
         assert_eq!(trace.actions, [None, Some("train_probe".to_owned()), None]);
         assert_eq!(trace.states[1], [54.5, 0.0]);
-        let mut again = parse_state_action_csv("g", &write_state_action_csv(&trace)).unwrap();
+        let mut again = parse_state_action_csv("g", &write_state_action_csv(&trace), &Limits::default()).unwrap();
         assert_eq!(again.metadata.remove("format").as_deref(), Some("umbra-state-action 1"));
         assert_eq!(again, trace);
     }
 
     #[test]
     fn errors_point_at_the_cell() {
-        let error = parse_state_action_csv("g", "step,action,m\n0,,1\n2,,1\n").unwrap_err();
+        let error = parse_state_action_csv("g", "step,action,m\n0,,1\n2,,1\n", &Limits::default()).unwrap_err();
         assert_eq!((error.line, error.column, error.expected.as_str()), (3, 1, "step 1"));
-        let error = parse_state_action_csv("g", "step,action,m\n0,a b,1\n").unwrap_err();
+        let error = parse_state_action_csv("g", "step,action,m\n0,a b,1\n", &Limits::default()).unwrap_err();
         assert_eq!((error.line, error.column), (2, 3));
-        let error = parse_state_action_csv("g", "step,m\n").unwrap_err();
+        let error = parse_state_action_csv("g", "step,m\n", &Limits::default()).unwrap_err();
+        assert_eq!((error.line, error.column), (1, 1));
         assert!(error.expected.contains("`action` column"));
+        // The step counter is checked, not overflowed.
+        let last = format!("step,action,m\n{},,1\n{},,1\n", i64::MAX, i64::MIN);
+        let error = parse_state_action_csv("g", &last, &Limits::default()).unwrap_err();
+        assert_eq!(error.expected, format!("no step after {}", i64::MAX));
     }
 }

@@ -4,6 +4,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use umbra_engine::Limits;
+
 use super::{FormatError, csv, is_valid_name};
 
 /// Per-axis action labels: −1 (negative direction), 0 (idle), 1 (positive direction), for
@@ -88,9 +90,12 @@ const REQUIRED: [&str; 4] = ["time_s", "x_m", "y_m", "z_m"];
 const LABELS: [&str; 3] = ["label_x", "label_y", "label_z"];
 const COMMANDS: [&str; 3] = ["cmd_x_mps", "cmd_y_mps", "cmd_z_mps"];
 
-/// Parses a trajectory CSV (see the [module docs](super)).
-pub fn parse_demonstration_csv(name: &str, text: &str) -> Result<Demonstration, FormatError> {
-    let table = csv::parse(text)?;
+/// Parses a trajectory CSV (see the [module docs](super)) within the CSV limits.
+pub fn parse_demonstration_csv(name: &str, text: &str, limits: &Limits) -> Result<Demonstration, FormatError> {
+    from_table(name, &csv::parse(text, limits)?)
+}
+
+pub(super) fn from_table(name: &str, table: &csv::Table<'_>) -> Result<Demonstration, FormatError> {
     let find = |column: &str| table.header.iter().position(|name| *name == column);
     let mut required = [0; 4];
     for (slot, column) in required.iter_mut().zip(REQUIRED) {
@@ -226,7 +231,7 @@ mod tests {
 
     #[test]
     fn parses_all_column_groups() {
-        let demo = parse_demonstration_csv("d", SAMPLE).unwrap();
+        let demo = parse_demonstration_csv("d", SAMPLE, &Limits::default()).unwrap();
         assert_eq!(demo.len(), 2);
         assert_eq!(demo.joint_names, ["rot"]);
         assert_eq!(demo.feature_names, ["temp_c"]);
@@ -238,8 +243,8 @@ mod tests {
 
     #[test]
     fn round_trips_through_the_writer() {
-        let demo = parse_demonstration_csv("d", SAMPLE).unwrap();
-        let again = parse_demonstration_csv("d", &write_demonstration_csv(&demo)).unwrap();
+        let demo = parse_demonstration_csv("d", SAMPLE, &Limits::default()).unwrap();
+        let again = parse_demonstration_csv("d", &write_demonstration_csv(&demo), &Limits::default()).unwrap();
         assert_eq!(again.labels, demo.labels);
         assert_eq!(again.position_m, demo.position_m);
         assert_eq!(again.features, demo.features);
@@ -247,14 +252,16 @@ mod tests {
 
     #[test]
     fn errors_name_line_column_and_expectation() {
-        let error = parse_demonstration_csv("d", "time_s,x_m,y_m\n").unwrap_err();
+        let error = parse_demonstration_csv("d", "time_s,x_m,y_m\n", &Limits::default()).unwrap_err();
         assert!(error.expected.contains("`z_m` column"), "{error}");
-        let error = parse_demonstration_csv("d", "time_s,x_m,y_m,z_m,label_x,label_y,label_z\n0,0,0,0,0,0,0\n1,0,0,0,2,0,0\n").unwrap_err();
+        let error =
+            parse_demonstration_csv("d", "time_s,x_m,y_m,z_m,label_x,label_y,label_z\n0,0,0,0,0,0,0\n1,0,0,0,2,0,0\n", &Limits::default())
+                .unwrap_err();
         assert_eq!((error.line, error.column), (3, 9));
         assert!(error.expected.contains("label -1, 0 or 1"));
-        let error = parse_demonstration_csv("d", "time_s,x_m,y_m,z_m\n1,0,0,0\n1,0,0,0\n").unwrap_err();
+        let error = parse_demonstration_csv("d", "time_s,x_m,y_m,z_m\n1,0,0,0\n1,0,0,0\n", &Limits::default()).unwrap_err();
         assert_eq!(error.line, 3);
-        let error = parse_demonstration_csv("d", "time_s,x_m,y_m,z_m,label_x\n").unwrap_err();
+        let error = parse_demonstration_csv("d", "time_s,x_m,y_m,z_m,label_x\n", &Limits::default()).unwrap_err();
         assert!(error.expected.contains("all of label_x"));
     }
 }

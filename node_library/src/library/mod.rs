@@ -30,7 +30,7 @@ pub mod check;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use thiserror::Error;
 use umbra_engine::format::json::{from_json, to_json};
-use umbra_engine::{ActionModel, TreeDocument};
+use umbra_engine::{ActionModel, Limit, LimitExceeded, Limits, TreeDocument};
 
 use crate::learn::effects::StepRegression;
 use crate::learn::{DecisionTree, FeatureInfo, LogisticRegression};
@@ -230,6 +230,9 @@ pub enum LibraryError {
         /// The version this build reads.
         supported: u32,
     },
+    /// The file is over a limit.
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
     /// An entry is inconsistent.
     #[error("entry `{entry}`: {message}")]
     Entry {
@@ -249,7 +252,10 @@ struct Header {
 impl LibraryFile {
     /// Reads a library and checks its entries' structure: format and version, every entry's
     /// tree document has its main tree, every tree is well-formed, every precondition parses.
-    pub fn from_json(text: &str) -> Result<Self, LibraryError> {
+    /// The text is at most [`Limits::max_file_bytes`], the entries' trees hold at most
+    /// [`Limits::max_nodes`] nodes together, and each passes [`Limits::check_document`].
+    pub fn from_json(text: &str, limits: &Limits) -> Result<Self, LibraryError> {
+        limits.check_bytes(|| "the node library".to_owned(), text.len())?;
         let header: Header = serde_json::from_str(text)?;
         match header.format.as_deref() {
             Some(FORMAT_NAME) => {}
@@ -260,6 +266,13 @@ impl LibraryFile {
             return Err(LibraryError::NewerVersion { found: version, supported: FORMAT_VERSION });
         }
         let library: Self = serde_json::from_str(text)?;
+        let nodes: usize = library.entries.iter().map(|entry| entry.tree.node_count()).sum();
+        limits.check(Limit::Nodes, || "the node library's trees".to_owned(), nodes as u64)?;
+        for entry in &library.entries {
+            limits
+                .check_document(&entry.tree, &[])
+                .map_err(|error| LibraryError::Entry { entry: entry.name.clone(), message: error.to_string() })?;
+        }
         library.validate()?;
         Ok(library)
     }

@@ -6,14 +6,13 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use egui::{Context, RichText};
+use umbra_engine::format::btcpp::IncludeLoader;
 #[cfg(target_arch = "wasm32")]
 use umbra_engine::format::btcpp::NoIncludes;
-use umbra_engine::format::btcpp::{ImportOptions, IncludeLoader, export_xml, import_xml};
-use umbra_engine::format::json::{from_json, to_json};
+use umbra_engine::format::{TreeFormat, read_document, write_document};
 
 use super::{BottomTab, StudioApp, default_file_name};
 use crate::actions::{Action, SHORTCUTS};
-use crate::editor::FileFormat;
 
 /// Files read by the browser's file picker, waiting to be opened.
 type Inbox = Rc<RefCell<Vec<(String, String)>>>;
@@ -31,7 +30,7 @@ pub(super) struct Dialogs {
 #[cfg_attr(target_arch = "wasm32", allow(dead_code))] // the browser opens files with its own picker
 enum DialogMode {
     Open,
-    Save(FileFormat),
+    Save(TreeFormat),
 }
 
 #[cfg_attr(target_arch = "wasm32", allow(dead_code))] // the directory listing is native only
@@ -82,24 +81,6 @@ impl FileDialog {
     }
 }
 
-/// Reads `<include path>` files relative to the including file (native only).
-#[cfg(not(target_arch = "wasm32"))]
-struct FileIncludes {
-    base: std::path::PathBuf,
-}
-
-#[cfg(not(target_arch = "wasm32"))]
-impl IncludeLoader for FileIncludes {
-    fn load(&mut self, path: &str, from: Option<&str>) -> Result<(String, String), String> {
-        let directory = from
-            .and_then(|from| std::path::Path::new(from).parent().map(std::path::Path::to_path_buf))
-            .unwrap_or_else(|| self.base.clone());
-        let resolved = directory.join(path);
-        let text = std::fs::read_to_string(&resolved).map_err(|error| format!("{}: {error}", resolved.display()))?;
-        Ok((resolved.display().to_string(), text))
-    }
-}
-
 /// `true` for the text of a PDDL domain: `(define (domain …` after comments.
 fn is_pddl_domain(text: &str) -> bool {
     let code: String = text.lines().map(|line| line.split(';').next().unwrap_or("")).collect::<Vec<_>>().join(" ");
@@ -138,6 +119,11 @@ impl StudioApp {
 
     /// Opens a document from its text (`name` decides nothing: XML is recognised by content).
     pub fn open_text(&mut self, name: &str, text: &str) {
+        if let Err(error) = self.limits.check_bytes(|| name.to_owned(), text.len()) {
+            self.error(format!("Could not open {name}: {error}"));
+            self.bottom_tab = BottomTab::Log;
+            return;
+        }
         if is_pddl_domain(text) {
             self.load_domain(name, text);
             return;
@@ -150,24 +136,16 @@ impl StudioApp {
                 return;
             }
         }
-        let is_xml = text.trim_start().starts_with('<');
-        let result = if is_xml {
-            #[cfg(not(target_arch = "wasm32"))]
-            let mut files =
-                FileIncludes { base: std::path::Path::new(name).parent().map(std::path::Path::to_path_buf).unwrap_or_default() };
-            #[cfg(not(target_arch = "wasm32"))]
-            let loader: &mut dyn IncludeLoader = &mut files;
-            #[cfg(target_arch = "wasm32")]
-            let loader: &mut dyn IncludeLoader = &mut NoIncludes;
-            import_xml(text, Some(name), loader, &ImportOptions::default())
-                .map(|imported| (imported.document, imported.warnings))
-                .map_err(|error| error.to_string())
-        } else {
-            from_json(text).map(|document| (document, Vec::new())).map_err(|error| format!("{name}: {error}"))
-        };
-        match result {
-            Ok((document, warnings)) => {
-                let format = if is_xml { FileFormat::BtCppXml } else { FileFormat::Json };
+        let format = TreeFormat::sniff(text);
+        #[cfg(not(target_arch = "wasm32"))]
+        let mut files = umbra_files::FileIncludes::new(self.limits);
+        #[cfg(not(target_arch = "wasm32"))]
+        let loader: &mut dyn IncludeLoader = &mut files;
+        #[cfg(target_arch = "wasm32")]
+        let loader: &mut dyn IncludeLoader = &mut NoIncludes;
+        match read_document(text, Some(name), format, loader, &self.limits) {
+            Ok(read) => {
+                let (document, warnings) = (read.document, read.warnings);
                 let summary = format!("Opened {name} ({} trees, {} nodes).", document.trees.len(), document.node_count());
                 let domain = document.domain.clone();
                 self.editor.replace_document(document, Some(name.to_owned()), format, false);
@@ -198,11 +176,9 @@ impl StudioApp {
         #[cfg(not(target_arch = "wasm32"))]
         if is_file_path(document) {
             let path = std::path::Path::new(document).parent().unwrap_or_else(|| std::path::Path::new(".")).join(domain);
-            match std::fs::read_to_string(&path) {
+            match umbra_files::read_text(&path, &self.limits) {
                 Ok(text) => self.load_domain(&path.display().to_string(), &text),
-                Err(error) => {
-                    self.error(format!("The document names the domain {domain}, which could not be read ({}: {error}).", path.display()));
-                }
+                Err(error) => self.error(format!("The document names the domain {domain}, which could not be read ({error}).")),
             }
             return;
         }
@@ -230,13 +206,6 @@ impl StudioApp {
         }
     }
 
-    fn document_text(&self, format: FileFormat) -> String {
-        match format {
-            FileFormat::Json => to_json(self.editor.document()),
-            FileFormat::BtCppXml => export_xml(self.editor.document()),
-        }
-    }
-
     pub(super) fn save(&mut self, save_as: bool) {
         let format = self.editor.file_format;
         if cfg!(target_arch = "wasm32") {
@@ -251,7 +220,7 @@ impl StudioApp {
     }
 
     pub(super) fn export_xml(&mut self) {
-        let format = FileFormat::BtCppXml;
+        let format = TreeFormat::BtCppXml;
         if cfg!(target_arch = "wasm32") {
             let name = default_file_name(&self.editor, format);
             self.write_file(&name, format);
@@ -261,12 +230,13 @@ impl StudioApp {
     }
 
     /// Writes the document to `path` (native) or downloads it as `path` (web).
-    fn write_file(&mut self, path: &str, format: FileFormat) {
-        let text = self.document_text(format);
+    fn write_file(&mut self, path: &str, format: TreeFormat) {
+        let text = write_document(self.editor.document(), format, &self.limits).map_err(|error| error.to_string());
         #[cfg(not(target_arch = "wasm32"))]
-        let result = std::fs::write(path, text).map_err(|error| error.to_string());
+        let result = text
+            .and_then(|text| umbra_files::write_atomically(std::path::Path::new(path), text.as_bytes()).map_err(|error| error.to_string()));
         #[cfg(target_arch = "wasm32")]
-        let result = web::download(path, &text);
+        let result = text.and_then(|text| web::download(path, &text));
         match result {
             Ok(()) => {
                 // An export to XML saves the document only if XML is its format.
@@ -338,8 +308,8 @@ impl StudioApp {
         dialog.refresh();
         let title = match dialog.mode {
             DialogMode::Open => "Open a tree file",
-            DialogMode::Save(FileFormat::Json) => "Save as Umbra JSON",
-            DialogMode::Save(FileFormat::BtCppXml) => "Export BehaviorTree.CPP XML",
+            DialogMode::Save(TreeFormat::Json) => "Save as Umbra JSON",
+            DialogMode::Save(TreeFormat::BtCppXml) => "Export BehaviorTree.CPP XML",
         };
         let mut open = true;
         let mut chosen = None;
@@ -398,9 +368,9 @@ impl StudioApp {
     #[cfg(not(target_arch = "wasm32"))]
     fn open_path(&mut self, path: &str) {
         let absolute = std::fs::canonicalize(path).map_or_else(|_| path.to_owned(), |path| path.display().to_string());
-        match std::fs::read_to_string(&absolute) {
+        match umbra_files::read_text(std::path::Path::new(&absolute), &self.limits) {
             Ok(text) => self.open_text(&absolute, &text),
-            Err(error) => self.error(format!("Could not read {absolute}: {error}")),
+            Err(error) => self.error(format!("Could not open {error}")),
         }
     }
 

@@ -11,13 +11,16 @@ use std::collections::HashMap;
 use std::rc::Rc;
 
 use egui::Ui;
+use umbra_engine::analysis::CheckWorld;
 use umbra_engine::format::btcpp::ImportWarning;
-use umbra_engine::{NodeId, TreeDocument};
+use umbra_engine::{Limits, NodeId, TreeDocument};
 
 use crate::actions::{Action, SHORTCUTS};
 use crate::canvas::{Canvas, Overlay};
-use crate::diagnostics::{CheckContext, Diagnostic, Severity, check_document};
-use crate::editor::{Editor, FileFormat};
+use crate::diagnostics::{Diagnostics, Severity};
+use umbra_engine::format::TreeFormat;
+
+use crate::editor::Editor;
 use crate::inspector::Inspector;
 use crate::palette::{Palette, PaletteEntry, builtin_entries, document_entries};
 use crate::persist::{AUTOSAVE_KEY, Autosave, RunSettings};
@@ -65,14 +68,13 @@ pub struct StudioApp {
     inspector: Inspector,
     /// The run of the main tree.
     pub run: RunSession,
-    /// Current diagnostics.
-    pub diagnostics: Vec<Diagnostic>,
-    diagnostics_revision: Option<u64>,
+    /// The document check's current result.
+    pub diagnostics: Diagnostics,
     /// The document revision the last frame ended with (edits made between frames, e.g. by
     /// [`StudioApp::perform`] from outside, count as edits too).
     seen_document_revision: u64,
-    /// The run world ([`RunSession::world_revision`]) the diagnostics were computed for.
-    diagnostics_world: u64,
+    /// Bumped whenever the loaded domain changes (part of what the diagnostics depend on).
+    domain_revision: u64,
     edited_at: f64,
     import_warnings: Vec<ImportWarning>,
     /// Messages shown in the log panel, oldest first.
@@ -91,7 +93,9 @@ pub struct StudioApp {
     /// The loaded node library's name and palette entries.
     library: Option<(String, Vec<PaletteEntry>)>,
     /// The loaded PDDL domain: file name, text and parse.
-    domain: Option<(String, String, umbra_engine::pddl::Domain)>,
+    domain: Option<(String, String, std::sync::Arc<umbra_engine::pddl::Domain>)>,
+    /// The resource budgets for what the studio opens, saves, runs and analyses.
+    pub limits: Limits,
 }
 
 impl Default for StudioApp {
@@ -129,9 +133,8 @@ impl StudioApp {
             palette: Palette::default(),
             inspector: Inspector::default(),
             run: RunSession::new(examples::default_scenario()),
-            diagnostics: Vec::new(),
-            diagnostics_revision: None,
-            diagnostics_world: 0,
+            diagnostics: Diagnostics::default(),
+            domain_revision: 0,
             edited_at: f64::NEG_INFINITY,
             import_warnings: Vec::new(),
             log: Vec::new(),
@@ -146,6 +149,7 @@ impl StudioApp {
             palette_cache: None,
             library: None,
             domain: None,
+            limits: Limits::default(),
         }
     }
 
@@ -239,7 +243,7 @@ impl StudioApp {
 
     /// Loads a learned node-library file (`umbra-library` JSON) into the palette.
     pub fn load_library(&mut self, name: &str, text: &str) {
-        match umbra_library::library::LibraryFile::from_json(text) {
+        match umbra_library::library::LibraryFile::from_json(text, &self.limits) {
             Ok(library) => {
                 let entries = crate::palette::library_entries(&library);
                 self.info(format!(
@@ -265,9 +269,9 @@ impl StudioApp {
                     domain.actions.len() + domain.durative_actions.len(),
                     domain.predicates.len()
                 ));
-                self.domain = Some((name.to_owned(), text.to_owned(), domain));
+                self.domain = Some((name.to_owned(), text.to_owned(), std::sync::Arc::new(domain)));
                 self.palette_cache = None;
-                self.diagnostics_revision = None;
+                self.domain_revision += 1;
             }
             Err(error) => {
                 self.error(format!("Could not load the PDDL domain {name}: {}", error.in_file(name)));
@@ -298,7 +302,7 @@ impl StudioApp {
             self.info("This tree is large: it opens collapsed below the third level (View › Expand all shows everything).");
         }
         self.run.invalidate();
-        self.diagnostics_revision = None;
+        self.diagnostics.invalidate();
         self.tree_history.clear();
         self.canvas.request_fit();
         self.palette_cache = None;
@@ -310,32 +314,37 @@ impl StudioApp {
         format!("{}{name} — Umbra Studio", if self.editor.is_dirty() { "● " } else { "" })
     }
 
-    /// Recomputes diagnostics now if the document changed since they were computed.
+    /// What the diagnostics depend on besides the document: the run world and the domain.
+    fn world_key(&self) -> u64 {
+        self.run.world_revision().wrapping_mul(1_000_003).wrapping_add(self.domain_revision)
+    }
+
+    /// The world the document is checked in: the loaded domain (with the run's knowledge base
+    /// as the initial state), the picked cell's behaviours.
+    fn check_world(&self) -> CheckWorld {
+        let mut world = CheckWorld::new(self.limits);
+        if let Some(cell) = self.run.cell() {
+            world = world.with_behaviours(cell.entry().behaviours());
+        }
+        match &self.domain {
+            Some((_, _, domain)) => world.with_domain(std::sync::Arc::clone(domain), Some(self.run.initial_kb())),
+            None => world.with_kb(self.run.initial_kb()),
+        }
+    }
+
+    /// Recomputes diagnostics now if the document or its world changed since they were computed.
     pub fn refresh_diagnostics(&mut self) {
-        if self.diagnostics_revision == Some(self.editor.document_revision()) {
+        let (revision, world_key) = (self.editor.document_revision(), self.world_key());
+        if self.diagnostics.is_current(revision, world_key) {
             return;
         }
-        self.diagnostics_revision = Some(self.editor.document_revision());
-        let context = CheckContext {
-            leaves: self.run.leaves(),
-            kb: self.run.initial_kb(),
-            import_warnings: &self.import_warnings,
-            domain: self.domain.as_ref().map(|(_, _, domain)| domain),
-            cell: self.run.cell().map(crate::run::cell::CellRun::entry),
-        };
-        self.diagnostics = check_document(self.editor.document(), &context);
+        let mut diagnostics = std::mem::take(&mut self.diagnostics);
+        diagnostics.check(self.editor.document(), &self.import_warnings, revision, world_key, || self.check_world());
+        self.diagnostics = diagnostics;
     }
 
     fn marks(&self) -> HashMap<NodeId, Severity> {
-        let mut marks: HashMap<NodeId, Severity> = HashMap::new();
-        let tree = self.editor.current_tree_name();
-        for diagnostic in self.diagnostics.iter().filter(|d| d.tree.as_deref() == Some(tree)) {
-            for &node in &diagnostic.nodes {
-                let entry = marks.entry(node).or_insert(diagnostic.severity);
-                *entry = (*entry).min(diagnostic.severity);
-            }
-        }
-        marks
+        self.diagnostics.marks(self.editor.current_tree_name())
     }
 
     fn palette_entries(&mut self) -> Rc<Vec<PaletteEntry>> {
@@ -421,15 +430,13 @@ impl StudioApp {
             self.edited_at = now;
             self.run.invalidate();
         }
-        // A new run world (another cell, KB or seed) changes the initial state: check at once.
-        if self.run.world_revision() != self.diagnostics_world {
-            self.diagnostics_world = self.run.world_revision();
-            self.diagnostics_revision = None;
-        }
-        // Diagnostics after each edit, debounced while the user keeps typing.
-        if self.diagnostics_revision != Some(self.editor.document_revision()) {
+        // Diagnostics after each edit, debounced while the user keeps typing; a new run world
+        // (another cell, KB or seed) or domain is checked at once.
+        if !self.diagnostics.is_current(self.editor.document_revision(), self.world_key()) {
             let wait = self.edited_at + DIAGNOSTICS_DEBOUNCE_SECS - now;
-            if wait <= 0.0 || self.diagnostics_revision.is_none() {
+            let only_the_world_changed =
+                self.diagnostics.checked_revision().is_none_or(|checked| checked == self.editor.document_revision());
+            if wait <= 0.0 || only_the_world_changed {
                 self.refresh_diagnostics();
             } else {
                 ctx.request_repaint_after_secs(wait as f32);
@@ -504,7 +511,7 @@ impl eframe::App for StudioApp {
 }
 
 /// The default file name for saving the document in `format`.
-pub fn default_file_name(editor: &Editor, format: FileFormat) -> String {
+pub fn default_file_name(editor: &Editor, format: TreeFormat) -> String {
     let stem = editor
         .file_name
         .as_deref()

@@ -8,7 +8,7 @@ use egui::{Color32, RichText, Ui};
 use super::{BottomTab, StudioApp};
 use crate::actions::Action;
 use crate::canvas::paint::severity_color;
-use crate::diagnostics::{Severity, counts};
+use crate::diagnostics::Severity;
 use crate::visuals;
 
 /// The one-line status bar.
@@ -39,7 +39,7 @@ pub fn status_bar(ui: &mut Ui, app: &StudioApp) {
 
 /// The bottom panel with its tabs.
 pub fn bottom_panel(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
-    let (errors, warnings, infos) = counts(&app.diagnostics);
+    let (errors, warnings, infos) = app.diagnostics.counts();
     ui.horizontal(|ui| {
         let diagnostics = if errors + warnings + infos == 0 {
             "✔ Diagnostics".to_owned()
@@ -59,7 +59,7 @@ pub fn bottom_panel(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>)
 }
 
 fn diagnostics_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
-    if app.diagnostics.is_empty() {
+    if app.diagnostics.all().is_empty() {
         ui.label(
             RichText::new("✔ No problems found: the static analysis, the structure checks and every condition are clean.")
                 .color(visuals::status_color(umbra_engine::Status::Success)),
@@ -67,52 +67,41 @@ fn diagnostics_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
         return;
     }
     egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
-        for diagnostic in &app.diagnostics {
+        let document = app.editor.document();
+        for diagnostic in app.diagnostics.all() {
             ui.horizontal(|ui| {
                 let color = severity_color(diagnostic.severity);
-                ui.label(
-                    RichText::new(format!(
-                        "{} {}",
-                        if diagnostic.severity == Severity::Info { "ℹ" } else { "⚠" },
-                        diagnostic.severity.label()
-                    ))
-                    .color(color)
-                    .strong(),
-                );
+                let icon = if diagnostic.severity == Severity::Info { "ℹ" } else { "⚠" };
+                ui.label(RichText::new(format!("{icon} {}", diagnostic.severity.as_str())).color(color).strong());
                 let mut place = String::new();
-                if let Some(tree) = &diagnostic.tree {
-                    place.push_str(tree);
-                    if let Some(node) = diagnostic.nodes.first() {
-                        let name = app
-                            .editor
-                            .document()
-                            .tree(tree)
-                            .and_then(|t| t.get(*node))
-                            .map(umbra_engine::Node::display_name)
-                            .unwrap_or_default();
-                        let _ = write!(place, " › {name} {node}");
-                    }
+                if let Some(node) = &diagnostic.node {
+                    let _ = write!(place, "{} › {}", node.tree, umbra_engine::analysis::describe_node(document, node));
                 }
-                if let Some(location) = &diagnostic.location {
+                // A position in a file (a position in the node's own text is in the message).
+                if let Some(location) = &diagnostic.location
+                    && let Some(file) = &location.file
+                {
                     if !place.is_empty() {
                         place.push(' ');
                     }
-                    if let Some(file) = &location.file {
-                        let _ = write!(place, "{file}:");
-                    }
-                    place.push_str(&location.position.to_string());
+                    let _ = write!(place, "{file}:{}", location.at);
                 }
                 let text = if place.is_empty() { diagnostic.message.clone() } else { format!("{place}: {}", diagnostic.message) };
                 let mut hover = String::new();
                 for reason in &diagnostic.explanation {
-                    let _ = writeln!(hover, "• {reason}");
+                    let at = reason
+                        .node
+                        .as_ref()
+                        .map(|node| format!(" — {}", umbra_engine::analysis::describe_node(document, node)))
+                        .unwrap_or_default();
+                    let _ = writeln!(hover, "• {}{at}", reason.text);
                 }
-                let _ = write!(hover, "Found by: {}. Click to show the node.", diagnostic.source);
+                let _ = write!(hover, "Rule: {}. Click to show the node.", diagnostic.code.as_str());
                 let response = ui.add(egui::Label::new(text).sense(egui::Sense::click())).on_hover_text(hover);
                 if response.clicked()
-                    && let (Some(tree), Some(node)) = (&diagnostic.tree, diagnostic.nodes.first())
+                    && let Some(node) = &diagnostic.node
                 {
-                    actions.push(Action::Focus(tree.clone(), *node));
+                    actions.push(Action::Focus(node.tree.clone(), node.node));
                 }
             });
         }

@@ -4,7 +4,9 @@ use umbra_engine::{NodeKind, Tree, TreeDocument};
 
 use super::{BottomTab, StudioApp};
 use crate::actions::{Action, Direction};
-use crate::editor::{Command, CommandError, FileFormat, clipboard, ops};
+use umbra_engine::format::TreeFormat;
+
+use crate::editor::{Command, CommandError, clipboard, ops};
 use crate::examples;
 
 impl StudioApp {
@@ -60,7 +62,7 @@ impl StudioApp {
     fn perform_file(&mut self, action: &Action, ctx: &egui::Context) {
         match *action {
             Action::New => self.guard_unsaved(Action::New, |app| {
-                app.editor.replace_document(TreeDocument::single("MainTree", Tree::new()), None, FileFormat::Json, false);
+                app.editor.replace_document(TreeDocument::single("MainTree", Tree::new()), None, TreeFormat::Json, false);
                 app.import_warnings.clear();
                 app.after_document_replaced();
                 app.info("New document.");
@@ -78,7 +80,7 @@ impl StudioApp {
                 let reference = umbra_cells::find_cell(name).and_then(umbra_cells::CellEntry::reference_tree);
                 match reference {
                     Ok(document) => self.guard_unsaved(action.clone(), |app| {
-                        app.editor.replace_document(document, Some(format!("{name}.json")), FileFormat::Json, false);
+                        app.editor.replace_document(document, Some(format!("{name}.json")), TreeFormat::Json, false);
                         app.import_warnings.clear();
                         app.after_document_replaced();
                         app.info(format!("Opened the reference tree of the `{name}` cell."));
@@ -89,7 +91,7 @@ impl StudioApp {
             Action::LoadGenerated(nodes) => self.guard_unsaved(Action::LoadGenerated(nodes), |app| {
                 let document = examples::generated_document(nodes);
                 let count = document.node_count();
-                app.editor.replace_document(document, Some(format!("work_line_{count}.json")), FileFormat::Json, true);
+                app.editor.replace_document(document, Some(format!("work_line_{count}.json")), TreeFormat::Json, true);
                 app.import_warnings.clear();
                 app.after_document_replaced();
                 app.info(format!("Generated a work-line tree of {count} nodes."));

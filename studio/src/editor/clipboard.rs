@@ -2,7 +2,8 @@
 //! node), so they paste into another document, another studio window or a text editor. Pasting
 //! also accepts any Umbra JSON document (its main tree) and BehaviorTree.CPP XML.
 
-use umbra_engine::format::btcpp::{ImportOptions, NoIncludes, import_xml};
+use umbra_engine::Limits;
+use umbra_engine::format::btcpp::{NoIncludes, import_xml};
 use umbra_engine::format::json::{from_json, to_json};
 use umbra_engine::{NodeId, Tree, TreeDocument};
 
@@ -23,7 +24,7 @@ pub fn to_text(tree: &Tree, ids: &[NodeId]) -> String {
 pub fn parse(text: &str) -> Result<Vec<Tree>, String> {
     let trimmed = text.trim_start();
     if trimmed.starts_with('<') {
-        let imported = import_xml(text, Some("clipboard"), &mut NoIncludes, &ImportOptions::default())
+        let imported = import_xml(text, Some("clipboard"), &mut NoIncludes, &Limits::default())
             .map_err(|error| format!("the clipboard holds XML that is not a BehaviorTree.CPP tree: {error}"))?;
         return main_or_all(imported.document);
     }

@@ -12,36 +12,12 @@ pub mod path;
 
 use std::collections::{BTreeSet, HashSet};
 
+use umbra_engine::format::TreeFormat;
 use umbra_engine::{NodeId, Tree, TreeDocument};
 
 pub use command::{Applied, Command, CommandError};
 pub use history::History;
 pub use path::NodePath;
-
-/// The file format of a document on disk.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum FileFormat {
-    /// Umbra's canonical JSON.
-    #[default]
-    Json,
-    /// BehaviorTree.CPP v4 XML.
-    BtCppXml,
-}
-
-impl FileFormat {
-    /// The format a file name's extension implies (`.xml` → BT.CPP, else JSON).
-    pub fn from_name(name: &str) -> Self {
-        if name.to_ascii_lowercase().ends_with(".xml") { Self::BtCppXml } else { Self::Json }
-    }
-
-    /// The usual extension, without dot.
-    pub fn extension(self) -> &'static str {
-        match self {
-            Self::Json => "json",
-            Self::BtCppXml => "xml",
-        }
-    }
-}
 
 /// A document being edited.
 #[derive(Clone, Debug)]
@@ -58,7 +34,7 @@ pub struct Editor {
     /// The file the document was loaded from or last saved to (a name on the web).
     pub file_name: Option<String>,
     /// The format of that file.
-    pub file_format: FileFormat,
+    pub file_format: TreeFormat,
 }
 
 impl Default for Editor {
@@ -81,7 +57,7 @@ impl Editor {
             document_revision: 0,
             saved_state: Some(0),
             file_name: None,
-            file_format: FileFormat::Json,
+            file_format: TreeFormat::Json,
         };
         editor.ensure_current_tree();
         editor
@@ -98,7 +74,7 @@ impl Editor {
     }
 
     /// Replaces the document (open, new, recover); clears history and selection.
-    pub fn replace_document(&mut self, document: TreeDocument, file_name: Option<String>, file_format: FileFormat, dirty: bool) {
+    pub fn replace_document(&mut self, document: TreeDocument, file_name: Option<String>, file_format: TreeFormat, dirty: bool) {
         self.document = document;
         self.history.clear();
         self.selection.clear();
@@ -130,7 +106,7 @@ impl Editor {
     }
 
     /// Marks the current state as saved.
-    pub fn mark_saved(&mut self, file_name: Option<String>, file_format: FileFormat) {
+    pub fn mark_saved(&mut self, file_name: Option<String>, file_format: TreeFormat) {
         self.saved_state = Some(self.history.state());
         if file_name.is_some() {
             self.file_name = file_name;

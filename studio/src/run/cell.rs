@@ -32,8 +32,7 @@ impl CellRun {
     /// The cell named `name` run with `seed`; the initial KB is the cell's at that seed.
     pub fn new(name: &str, seed: u64) -> Result<Self, CellError> {
         let entry = umbra_cells::find_cell(name)?;
-        let reference = entry.build(None, None, options(seed))?;
-        let initial_kb = reference.view().kb().clone();
+        let initial_kb = entry.initial_kb(seed)?;
         Ok(Self { entry, seed, initial_kb, simulation: None })
     }
 

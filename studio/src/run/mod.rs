@@ -11,9 +11,8 @@ use std::rc::Rc;
 
 use umbra_cells::Outcome;
 use umbra_engine::exec::{Executor, PlanIndex};
-use umbra_engine::kb::KnowledgeBaseFile;
 use umbra_engine::model::ModelAtom;
-use umbra_engine::{KnowledgeBase, NodeId, Status, TreeDocument};
+use umbra_engine::{KnowledgeBase, Limits, NodeId, Status, TreeDocument};
 
 use behaviors::{LeafScript, studio_registry};
 use cell::CellRun;
@@ -119,9 +118,8 @@ impl RunSession {
         self.cell = None;
         self.world_revision += 1;
         self.scenario = scenario;
-        match serde_json::from_str::<KnowledgeBaseFile>(&self.scenario.kb_text)
+        match KnowledgeBase::from_json(&self.scenario.kb_text, &Limits::default())
             .map_err(|error| format!("{}: {error}", self.scenario.kb_name))
-            .and_then(|file| KnowledgeBase::from_file(&file).map_err(|error| format!("{}: {error}", self.scenario.kb_name)))
         {
             Ok(kb) => self.initial_kb = kb,
             Err(error) => {

@@ -13,26 +13,26 @@
 //!
 //! Behaviours: `withdraw`, `transport(press|furnace|deposit)`, `reheat`, `stroke`,
 //! `rotate_billet`; the KB holds `(billet-temp)` (°C), `(pass-done)` and `(schedule-done)`.
-//! With `record_demonstration`, every tick is recorded ([`demo::Demonstration`]);
-//! [`generate_demonstrations`] runs the reference tree `count` times.
+//! With `record_demonstration`, every tick is recorded as a sample of a node-library
+//! demonstration ([`umbra_library::demo::Demonstration`], written by the library's one CSV
+//! writer); [`generate_demonstrations`] runs the reference tree once per demonstration.
 
-pub mod demo;
 mod operator;
 
 use std::collections::BTreeMap;
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, LeafContext};
+use umbra_engine::Status;
+use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext};
 use umbra_engine::kb::KnowledgeBase;
-use umbra_engine::{Status, TreeDocument};
 
-use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::random::SimRng;
 use crate::runner::{NoObserver, RunOptions, Simulation};
 use crate::scene::{Scene, colors};
-use demo::{DemoSample, Demonstration};
 use operator::{Operator, Plan, PlannedStep};
+use umbra_library::demo::Demonstration;
 
 const FURNACE: Point3<f64> = Point3::new(0.0, -1.5, 0.8);
 const PRESS_X_M: f64 = 2.0;
@@ -178,7 +178,6 @@ pub struct ForgingCell {
     plan_rng: SimRng,
     noise_rng: SimRng,
     operator: Operator,
-    step_index: u64,
     position: Point3<f64>,
     rotate_rad: f64,
     temperature_c: f64,
@@ -190,14 +189,16 @@ pub struct ForgingCell {
     strokes_done: u32,
     reheats: u32,
     deposited: bool,
-    samples: Vec<DemoSample>,
+    /// The recording (samples only when `record_demonstration`).
+    recording: Demonstration,
     trail: Vec<Point3<f64>>,
-    events: Vec<CellEvent>,
+    /// Simulated time and the world's events.
+    clock: SimClock,
 }
 
 impl ForgingCell {
     fn now(&self) -> f64 {
-        self.step_index as f64 * self.config.tick_period_secs
+        self.clock.now_secs()
     }
 
     /// The drawn pass schedule.
@@ -205,13 +206,19 @@ impl ForgingCell {
         &self.schedule
     }
 
-    /// The recorded demonstration (empty unless `record_demonstration`).
+    /// The recorded demonstration with the schedule's Table 5.1 parameters as metadata (no
+    /// samples unless `record_demonstration`): measured end-effector position, the billet
+    /// rotation joint, the operator's commands, the billet temperature and the ground-truth
+    /// labels (the sign of the intended motion per axis, 0 while only shaking).
     pub fn demonstration(&self, name: String) -> Demonstration {
-        Demonstration { name, metadata: self.schedule.metadata.clone(), samples: self.samples.clone() }
+        let mut demo = self.recording.clone();
+        demo.name = name;
+        demo.metadata = self.schedule.metadata.clone();
+        demo
     }
 
     fn event(&mut self, message: String) {
-        self.events.push(CellEvent { sim_time_secs: self.now(), level: EventLevel::Info, message });
+        self.clock.event(EventLevel::Info, message);
     }
 
     fn speed(&mut self, range: [f64; 2]) -> f64 {
@@ -337,6 +344,7 @@ impl Cell for ForgingCell {
             title: "Open-die forging teleoperation (writes demonstration CSVs)",
             thesis: "§5.2.1, Fig 5.2, Table 5.1",
             default_max_ticks: 150_000,
+            reference_tree_json: include_str!("../../../../assets/trees/cells/forging.json"),
         }
     }
 
@@ -360,7 +368,6 @@ impl Cell for ForgingCell {
             plan_rng: SimRng::new(seed, "forging/plans"),
             noise_rng,
             operator,
-            step_index: 0,
             position: FURNACE,
             rotate_rad: 0.0,
             temperature_c,
@@ -372,11 +379,33 @@ impl Cell for ForgingCell {
             strokes_done: 0,
             reheats: 0,
             deposited: false,
-            samples: Vec::new(),
+            recording: Demonstration {
+                joint_names: vec!["rotate_rad".to_owned()],
+                feature_names: vec!["billet_temp_c".to_owned()],
+                commands_mps: Some(Vec::new()),
+                labels: Some(Vec::new()),
+                ..Demonstration::default()
+            },
             trail: Vec::new(),
-            events: Vec::new(),
+            clock: SimClock::new(config.tick_period_secs),
         };
         Ok((world, kb))
+    }
+
+    fn behaviours() -> BehaviourCatalogue {
+        let teleoperated =
+            |catalogue: BehaviourCatalogue, name: &str, description: &str| catalogue.with(BehaviourKind::Action, name, &[], description);
+        let catalogue = BehaviourCatalogue::new("the forging cell");
+        let catalogue = teleoperated(catalogue, "withdraw", "the operator takes the billet out of the furnace");
+        let catalogue = teleoperated(catalogue, "reheat", "the operator holds the billet in the furnace until it is hot");
+        let catalogue = teleoperated(catalogue, "stroke", "one press stroke with the bite of the current pass");
+        let catalogue = teleoperated(catalogue, "rotate_billet", "the operator turns the billet by 90°");
+        catalogue.with(
+            BehaviourKind::Action,
+            "transport",
+            &["destination"],
+            "the operator carries the billet to `press`, `furnace` or `deposit`",
+        )
     }
 
     fn registry() -> BehaviorRegistry<Self> {
@@ -406,16 +435,12 @@ impl Cell for ForgingCell {
         registry
     }
 
-    fn reference_tree() -> Result<TreeDocument, CellError> {
-        load_reference_tree("forging", include_str!("../../../../assets/trees/cells/forging.json"))
+    fn clock(&self) -> &SimClock {
+        &self.clock
     }
 
-    fn tick_period_secs(&self) -> f64 {
-        self.config.tick_period_secs
-    }
-
-    fn sim_time_secs(&self) -> f64 {
-        self.now()
+    fn clock_mut(&mut self) -> &mut SimClock {
+        &mut self.clock
     }
 
     fn step(&mut self, kb: &mut KnowledgeBase) {
@@ -432,19 +457,19 @@ impl Cell for ForgingCell {
         };
         if self.config.record_demonstration {
             let measured = std::array::from_fn(|axis| self.position[axis] + self.noise_rng.normal(0.0, self.config.position_noise_m));
-            self.samples.push(DemoSample {
-                time_secs: self.now(),
-                position_m: measured,
-                rotate_rad: self.rotate_rad,
-                command_m_per_s: [command.x, command.y, command.z],
-                billet_temp_c: self.temperature_c,
-                labels,
-            });
+            let now = self.now();
+            let recording = &mut self.recording;
+            recording.time_secs.push(now);
+            recording.position_m.push(measured);
+            recording.joints.push(vec![self.rotate_rad]);
+            recording.commands_mps.get_or_insert_with(Vec::new).push([command.x, command.y, command.z]);
+            recording.features.push(vec![self.temperature_c]);
+            recording.labels.get_or_insert_with(Vec::new).push(labels);
         }
-        if self.step_index.is_multiple_of(25) {
+        if self.clock.steps().is_multiple_of(25) {
             self.trail.push(self.position);
         }
-        self.step_index += 1;
+        self.clock.advance();
         let _ = kb.set_fluent("billet-temp", &[], self.temperature_c);
     }
 
@@ -459,12 +484,8 @@ impl Cell for ForgingCell {
             Metric::new("strokes_planned", f64::from(self.schedule.strokes_per_pass.iter().sum::<u32>())),
             Metric::new("reheats", f64::from(self.reheats)),
             Metric::new("billet_temp_c", self.temperature_c),
-            Metric::new("samples", self.samples.len() as f64),
+            Metric::new("samples", self.recording.len() as f64),
         ]
-    }
-
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
-        out.append(&mut self.events);
     }
 
     fn static_scene(&self, scene: &mut Scene) {
@@ -543,18 +564,26 @@ impl ActionBehavior<ForgingCell> for Teleop {
     }
 }
 
-/// Runs the reference tree `count` times (seeds `seed`, `seed + 1`, …) and returns the recorded
-/// demonstrations, named `forging_{seed}_{index:03}`.
-pub fn generate_demonstrations(count: usize, seed: u64, config: &ForgingConfig) -> Result<Vec<Demonstration>, CellError> {
+/// Runs the reference tree `count` times (seeds `seed`, `seed + 1`, …) and hands each recorded
+/// demonstration to `each` as soon as it is done, with its index: named
+/// `forging_{seed}_{index:03}`, with metadata `domain: forging` (the library names its entries
+/// after it), `source` (cell, seed, index) and the Table 5.1 parameters. The one generator of
+/// forging demonstrations; one run is held in memory at a time.
+pub fn generate_demonstrations<E: From<CellError>>(
+    count: usize,
+    seed: u64,
+    config: &ForgingConfig,
+    mut each: impl FnMut(usize, Demonstration) -> Result<(), E>,
+) -> Result<(), E> {
     let config = ForgingConfig { record_demonstration: true, ..config.clone() };
-    (0..count)
-        .map(|index| {
-            let run_seed = seed.wrapping_add(index as u64);
-            let mut simulation = Simulation::<ForgingCell>::new(&config, None, RunOptions { seed: run_seed, ..RunOptions::default() })?;
-            simulation.run(&mut NoObserver)?;
-            let mut demo = simulation.world().demonstration(format!("forging_{seed}_{index:03}"));
-            demo.metadata.insert("source".to_owned(), format!("umbra-cells forging seed={run_seed} index={index}"));
-            Ok(demo)
-        })
-        .collect()
+    for index in 0..count {
+        let run_seed = seed.wrapping_add(index as u64);
+        let mut simulation = Simulation::<ForgingCell>::new(&config, None, RunOptions { seed: run_seed, ..RunOptions::default() })?;
+        simulation.run(&mut NoObserver)?;
+        let mut demo = simulation.world().demonstration(format!("forging_{seed}_{index:03}"));
+        demo.metadata.insert("domain".to_owned(), "forging".to_owned());
+        demo.metadata.insert("source".to_owned(), format!("umbra-cells forging seed={run_seed} index={index}"));
+        each(index, demo)?;
+    }
+    Ok(())
 }

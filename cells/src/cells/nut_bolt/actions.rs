@@ -3,7 +3,7 @@
 
 use nalgebra::Point3;
 use umbra_engine::Status;
-use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, LeafContext};
+use umbra_engine::exec::{ActionBehavior, BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext};
 use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::tree::LeafCall;
 
@@ -12,6 +12,18 @@ use crate::cell::EventLevel;
 use crate::geometry::{Route, step_towards};
 
 type Ctx<'a, 'b> = LeafContext<'a, NutBoltCell>;
+
+/// The actions of [`register`], as data.
+pub(super) fn catalogue(catalogue: BehaviourCatalogue) -> BehaviourCatalogue {
+    catalogue
+        .with(BehaviourKind::Action, "move_to", &["target"], "moves the tool to `nut` (the selected nut) or `bolt` (the next free bolt)")
+        .with(BehaviourKind::Action, "pick", &[], "closes the gripper on the nut under the tool")
+        .with(BehaviourKind::Action, "place", &[], "screws the held nut onto the bolt under the tool")
+        .with(BehaviourKind::Action, "stop", &[], "stops and retreats from the human")
+        .with(BehaviourKind::Action, "select_new_nut", &[], "selects another available nut after a drop")
+        .with(BehaviourKind::Action, "plan_new_route", &[], "plans a route around the displaced obstacle")
+        .with(BehaviourKind::Action, "hold_position", &[], "holds the current position (RUNNING)")
+}
 
 pub(super) fn register(registry: &mut BehaviorRegistry<NutBoltCell>) {
     registry.register_action("move_to", |call| {

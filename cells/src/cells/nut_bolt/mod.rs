@@ -17,11 +17,10 @@ mod actions;
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::TreeDocument;
-use umbra_engine::exec::BehaviorRegistry;
+use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue};
 use umbra_engine::kb::KnowledgeBase;
 
-use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, load_reference_tree};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::geometry::{Aabb, Route};
 use crate::random::SimRng;
 use crate::safety::{BarrierLibrary, SafetyWorld, SignalStream};
@@ -177,7 +176,6 @@ pub struct NutBoltCell {
     config: NutBoltConfig,
     noise: SimRng,
     faults_rng: SimRng,
-    step_index: u64,
     pub(crate) tcp: Point3<f64>,
     previous_tcp: Point3<f64>,
     last_motion: Vector3<f64>,
@@ -204,12 +202,13 @@ pub struct NutBoltCell {
     ticks_pushing_obstacle: u32,
     ticks_moving_near_hand: u32,
     min_separation_m: f64,
-    events: Vec<CellEvent>,
+    /// Simulated time and the world's events.
+    clock: SimClock,
 }
 
 impl NutBoltCell {
     fn now(&self) -> f64 {
-        self.step_index as f64 * self.config.tick_period_secs
+        self.clock.now_secs()
     }
 
     pub(crate) fn config(&self) -> &NutBoltConfig {
@@ -217,7 +216,7 @@ impl NutBoltCell {
     }
 
     pub(crate) fn event(&mut self, level: EventLevel, message: String) {
-        self.events.push(CellEvent { sim_time_secs: self.now(), level, message });
+        self.clock.event(level, message);
     }
 
     /// The place point on top of bolt `index`.
@@ -445,6 +444,7 @@ impl Cell for NutBoltCell {
             title: "Nut-and-bolt assembly with CBF safety nodes and injected faults",
             thesis: "§4.3.2, Fig 4.9–4.12",
             default_max_ticks: 20_000,
+            reference_tree_json: include_str!("../../../../assets/trees/cells/nut_bolt_cbfbt.json"),
         }
     }
 
@@ -480,7 +480,6 @@ impl Cell for NutBoltCell {
             config: config.clone(),
             noise: SimRng::new(seed, "nut_bolt/torque_noise"),
             faults_rng: SimRng::new(seed, "nut_bolt/faults"),
-            step_index: 0,
             tcp: home,
             previous_tcp: home,
             last_motion: Vector3::zeros(),
@@ -506,9 +505,13 @@ impl Cell for NutBoltCell {
             ticks_pushing_obstacle: 0,
             ticks_moving_near_hand: 0,
             min_separation_m: f64::INFINITY,
-            events: Vec::new(),
+            clock: SimClock::new(config.tick_period_secs),
         };
         Ok((world, kb))
+    }
+
+    fn behaviours() -> BehaviourCatalogue {
+        BarrierLibrary::standard().catalogue(actions::catalogue(BehaviourCatalogue::new("the nut-and-bolt cell")))
     }
 
     fn registry() -> BehaviorRegistry<Self> {
@@ -518,20 +521,16 @@ impl Cell for NutBoltCell {
         registry
     }
 
-    fn reference_tree() -> Result<TreeDocument, CellError> {
-        load_reference_tree("nut_bolt", include_str!("../../../../assets/trees/cells/nut_bolt_cbfbt.json"))
+    fn clock(&self) -> &SimClock {
+        &self.clock
     }
 
-    fn tick_period_secs(&self) -> f64 {
-        self.config.tick_period_secs
-    }
-
-    fn sim_time_secs(&self) -> f64 {
-        self.now()
+    fn clock_mut(&mut self) -> &mut SimClock {
+        &mut self.clock
     }
 
     fn step(&mut self, _kb: &mut KnowledgeBase) {
-        self.step_index += 1;
+        self.clock.advance();
         self.last_motion = self.tcp - self.previous_tcp;
         self.previous_tcp = self.tcp;
         if let Some(nut) = self.held {
@@ -567,10 +566,6 @@ impl Cell for NutBoltCell {
             Metric::new("ticks_moving_near_hand", f64::from(self.ticks_moving_near_hand)),
             Metric::new("min_separation_m", if self.min_separation_m.is_finite() { self.min_separation_m } else { 0.0 }),
         ]
-    }
-
-    fn drain_events(&mut self, out: &mut Vec<CellEvent>) {
-        out.append(&mut self.events);
     }
 
     fn static_scene(&self, scene: &mut Scene) {

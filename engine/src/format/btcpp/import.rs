@@ -8,7 +8,8 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use super::mapping::{self, Attr, BTCPP, Context, DESCRIPTION, GENERATED, META, MODEL, NAME};
 use super::reader::{self, RawElem, RawFile, elem_span, slice};
-use super::{ImportOptions, ImportWarning, Imported, IncludeLoader, XmlError};
+use super::{ImportWarning, Imported, IncludeLoader, XmlError};
+use crate::limits::Limits;
 use crate::model::ActionModel;
 use crate::span::{LineCol, SourceError, SourceLocation, Span};
 use crate::tree::{Include, Node, NodeCategory, NodeId, NodeModelDeclaration, PortDeclaration, Position, Tree, TreeDocument};
@@ -40,17 +41,12 @@ struct Importer<'a> {
     warnings: Vec<Pending>,
 }
 
-pub(super) fn import(
-    text: &str,
-    file: Option<&str>,
-    loader: &mut dyn IncludeLoader,
-    options: &ImportOptions,
-) -> Result<Imported, XmlError> {
+pub(super) fn import(text: &str, file: Option<&str>, loader: &mut dyn IncludeLoader, limits: &Limits) -> Result<Imported, XmlError> {
     let mut importer = Importer { files: Vec::new(), warnings: Vec::new() };
-    importer.load(Cow::Borrowed(text), file.map(str::to_owned), None, options)?;
+    importer.load(Cow::Borrowed(text), file.map(str::to_owned), None, limits)?;
     let mut document = TreeDocument::default();
     importer.root_attributes(&mut document)?;
-    importer.includes(&mut document, loader, options)?;
+    importer.includes(&mut document, loader, limits)?;
     importer.node_models(&mut document)?;
     let generated = importer.generated_models()?;
     let mut categories: FxHashMap<String, NodeCategory> = generated;
@@ -85,17 +81,9 @@ fn source_error(text: &str, span: Span, expected: impl Into<String>, file: Optio
 
 impl<'a> Importer<'a> {
     /// Parses `text` and records its outline; returns the file index.
-    fn load(
-        &mut self,
-        text: Cow<'a, str>,
-        name: Option<String>,
-        origin: Option<String>,
-        options: &ImportOptions,
-    ) -> Result<usize, XmlError> {
-        if text.len() > options.max_bytes {
-            return Err(XmlError::TooLarge { file: name, bytes: text.len(), limit: options.max_bytes });
-        }
-        let raw = reader::parse(&text, options.max_depth).map_err(|error| match &name {
+    fn load(&mut self, text: Cow<'a, str>, name: Option<String>, origin: Option<String>, limits: &Limits) -> Result<usize, XmlError> {
+        limits.check_bytes(|| name.clone().unwrap_or_else(|| "the input".to_owned()), text.len())?;
+        let raw = reader::parse(&text, limits.max_tree_depth).map_err(|error| match &name {
             Some(name) => XmlError::Source(error.in_file(name.clone())),
             None => XmlError::Source(error),
         })?;
@@ -204,7 +192,7 @@ impl<'a> Importer<'a> {
     }
 
     /// Loads includes depth-first (explicit stack), detecting cycles and the depth limit.
-    fn includes(&mut self, document: &mut TreeDocument, loader: &mut dyn IncludeLoader, options: &ImportOptions) -> Result<(), XmlError> {
+    fn includes(&mut self, document: &mut TreeDocument, loader: &mut dyn IncludeLoader, limits: &Limits) -> Result<(), XmlError> {
         let mut loaded_names: FxHashSet<String> = self.files.iter().filter_map(|f| f.name.clone()).collect();
         // (file index, next include position)
         let mut stack: Vec<(usize, usize)> = vec![(0, 0)];
@@ -239,12 +227,12 @@ impl<'a> Importer<'a> {
             }
             let from = self.files.get(parent).and_then(|f| f.name.clone());
             let location = LineCol::of_offset(self.text_of(parent), start);
-            if stack.len() > options.max_include_depth {
+            if stack.len() > limits.max_include_depth {
                 return Err(XmlError::Include {
                     file: from,
                     location,
                     path,
-                    message: format!("includes nest deeper than {} (ImportOptions::max_include_depth)", options.max_include_depth),
+                    message: format!("includes nest deeper than {} levels (max_include_depth)", limits.max_include_depth),
                 });
             }
             let (resolved, content) = loader.load(&path, from.as_deref()).map_err(|message| XmlError::Include {
@@ -263,7 +251,7 @@ impl<'a> Importer<'a> {
                 continue; // already included through another path
             }
             let origin = self.files.get(parent).and_then(|f| f.origin.clone()).unwrap_or_else(|| path.clone());
-            let index = self.load(Cow::Owned(content), Some(resolved), Some(origin), options)?;
+            let index = self.load(Cow::Owned(content), Some(resolved), Some(origin), limits)?;
             stack.push((index, 0));
         }
         Ok(())

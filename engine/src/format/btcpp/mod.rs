@@ -63,8 +63,9 @@
 //! verbatim and a warning is reported; export escapes it (`&amp;&amp;`). Every other
 //! malformation is a positioned error, including unknown entity references. `<!DOCTYPE>` is
 //! refused outright (no entity expansion, no billion laughs); input is limited in size,
-//! element nesting and include depth by [`ImportOptions`]. Nothing recurses on input depth, and
-//! no input makes the importer panic.
+//! element nesting, include depth, node count and SubTree expansion by the [`Limits`] it is
+//! given (the same checks [`export_xml`] makes before writing, so what Umbra writes it reads
+//! back). Nothing recurses on input depth, and no input makes the importer panic.
 
 mod export;
 mod import;
@@ -75,29 +76,13 @@ use std::fmt;
 
 use thiserror::Error;
 
+use crate::limits::{LimitExceeded, Limits};
 use crate::span::{LineCol, SourceError, SourceLocation};
 use crate::tree::NodeId;
 #[cfg(doc)]
 use crate::tree::NodeKind;
 use crate::tree::TreeDocument;
 use std::collections::BTreeMap;
-
-/// Limits applied by [`import_xml`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ImportOptions {
-    /// Largest accepted file, in bytes (each included file too). Default 16 MiB.
-    pub max_bytes: usize,
-    /// Deepest accepted element nesting, `<root>` counting as 1. Default 1024.
-    pub max_depth: usize,
-    /// Deepest accepted chain of `<include>`s. Default 32.
-    pub max_include_depth: usize,
-}
-
-impl Default for ImportOptions {
-    fn default() -> Self {
-        Self { max_bytes: 16 * 1024 * 1024, max_depth: 1024, max_include_depth: 32 }
-    }
-}
 
 /// Reads the files named by `<include path="…">` for [`import_xml`].
 pub trait IncludeLoader {
@@ -157,16 +142,10 @@ pub enum XmlError {
     /// with the wrong number of children, a `<SubTree>` without `ID`, a duplicate tree, …
     #[error(transparent)]
     Source(#[from] SourceError),
-    /// A file is larger than [`ImportOptions::max_bytes`]; nothing of it was parsed.
-    #[error("{}input of {bytes} bytes is larger than the limit of {limit} bytes", file.as_deref().map(|file| format!("{file}: ")).unwrap_or_default())]
-    TooLarge {
-        /// The file, when known.
-        file: Option<String>,
-        /// Its size.
-        bytes: usize,
-        /// The limit.
-        limit: usize,
-    },
+    /// A file is larger than [`Limits::max_file_bytes`] (nothing of it was parsed), or the
+    /// document has more nodes, deeper trees or more SubTree instances than the limits allow.
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
     /// An `<include>` could not be loaded (or includes nest too deeply).
     #[error("{}{location}: cannot include `{path}`: {message}", prefix(.file.as_deref()))]
     Include {
@@ -200,14 +179,31 @@ fn prefix(file: Option<&str>) -> String {
 /// Imports a BT.CPP v4 XML text, named `file` in messages and warnings and passed to the loader
 /// as `from` of its includes.
 ///
-/// Includes are read through `loader`; pass [`NoIncludes`] to refuse them.
-pub fn import_xml(text: &str, file: Option<&str>, loader: &mut dyn IncludeLoader, options: &ImportOptions) -> Result<Imported, XmlError> {
-    import::import(text, file, loader, options)
+/// Includes are read through `loader`; pass [`NoIncludes`] to refuse them. Each file is
+/// checked against [`Limits::max_file_bytes`] before it is parsed, elements may nest
+/// [`Limits::max_tree_depth`] + 2 deep (`<root>`, `<BehaviorTree>`, the tree), and the document
+/// passes [`Limits::check_document`].
+pub fn import_xml(text: &str, file: Option<&str>, loader: &mut dyn IncludeLoader, limits: &Limits) -> Result<Imported, XmlError> {
+    let imported = import::import(text, file, loader, limits)?;
+    limits.check_document(&imported.document, &[]).map_err(|error| in_file(error, file))?;
+    Ok(imported)
 }
 
-/// Exports a document as BT.CPP v4 XML (2-space indentation, deterministic attribute order).
+/// Exports a document as BT.CPP v4 XML (2-space indentation, deterministic attribute order),
+/// refusing a document or a text that [`import_xml`] would refuse with the same `limits`.
 ///
 /// Trees with an `origin` are not written; their `<include>` is.
-pub fn export_xml(document: &TreeDocument) -> String {
-    export::export(document)
+pub fn export_xml(document: &TreeDocument, limits: &Limits) -> Result<String, LimitExceeded> {
+    limits.check_document(document, &[])?;
+    let text = export::export(document);
+    limits.check_output(|| "the BehaviorTree.CPP XML".to_owned(), &text)?;
+    Ok(text)
+}
+
+/// Names the file in a limit error about "the document".
+fn in_file(mut error: LimitExceeded, file: Option<&str>) -> LimitExceeded {
+    if let Some(file) = file {
+        error.what = format!("{file}: {}", error.what);
+    }
+    error
 }

@@ -1,7 +1,7 @@
 //! Streaming XML reading (quick-xml's `Reader`) into a flat arena of raw elements.
 //!
 //! Nothing here recurses: nesting is tracked with an explicit stack bounded by
-//! `ImportOptions::max_depth`, so hostile input cannot overflow the call stack. Names and
+//! [`Limits::max_tree_depth`](crate::Limits::max_tree_depth), so hostile input cannot overflow the call stack. Names and
 //! attributes are kept as byte ranges into the source text; values are unescaped later, when
 //! the element is interpreted.
 
@@ -92,8 +92,11 @@ fn is_blank(bytes: &[u8]) -> bool {
     bytes.iter().all(|b| matches!(b, b' ' | b'\t' | b'\r' | b'\n'))
 }
 
-/// Parses `text` into raw elements; the single top-level element must be `<root>`.
-pub(super) fn parse(text: &str, max_depth: usize) -> Result<RawFile, SourceError> {
+/// Parses `text` into raw elements; the single top-level element must be `<root>`. Elements may
+/// nest `max_tree_depth + 2` deep (`<root>`, `<BehaviorTree>` and a tree of `max_tree_depth`
+/// levels).
+pub(super) fn parse(text: &str, max_tree_depth: usize) -> Result<RawFile, SourceError> {
+    let max_depth = max_tree_depth.saturating_add(2);
     let mut reader = Reader::from_str(text);
     let config = reader.config_mut();
     config.check_end_names = false;
@@ -204,7 +207,14 @@ fn push_elem(
     let name = (name_start, name_start + name_bytes.len());
     let span = Span::new(at, name.1);
     if depth + 1 > max_depth {
-        return Err(SourceError::new(text, span, format!("elements nested at most {max_depth} deep (ImportOptions::max_depth)")));
+        let levels = max_depth - 2;
+        return Err(SourceError::new(
+            text,
+            span,
+            format!(
+                "elements nested at most {max_depth} deep: `<root>`, `<BehaviorTree>` and a tree of at most {levels} levels (max_tree_depth)"
+            ),
+        ));
     }
     if !super::mapping::is_xml_name(slice(text, name)) {
         return Err(SourceError::new(text, span, "an element name (letters, digits, `_`, `-`, `.`, `:`)"));

@@ -24,30 +24,12 @@ use thiserror::Error;
 use super::ast::{Domain, InitElement, NumericOp, Problem};
 use super::check::{CheckError, check_problem, union_text};
 use super::types::TypedObjects;
+use crate::limits::{Limit, LimitExceeded, Limits};
 use crate::logic::{Comparison, Expression, Formula};
 use crate::model::ModelAtom;
 use instantiate::{Bindings, Instantiator, Schema};
 
 pub(crate) use reach::TOTAL_COST;
-
-/// Limits that keep grounding bounded on large inputs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct GroundOptions {
-    /// At most this many ground actions ([`GroundError::TooManyActions`] beyond).
-    pub max_actions: usize,
-    /// At most this many candidate bindings examined per schema and fixpoint round
-    /// ([`GroundError::TooManyCandidates`] beyond).
-    pub max_candidates: u64,
-    /// At most this many formula/effect nodes per ground action, after quantifier expansion
-    /// ([`GroundError::FormulaTooLarge`] beyond).
-    pub max_formula_nodes: usize,
-}
-
-impl Default for GroundOptions {
-    fn default() -> Self {
-        Self { max_actions: 200_000, max_candidates: 20_000_000, max_formula_nodes: 200_000 }
-    }
-}
 
 /// Why grounding (or grounding one action) failed. The action-call variants are what tree
 /// leaves bound to PDDL actions turn into diagnostics.
@@ -97,16 +79,16 @@ pub enum GroundError {
         /// The object's declared type (`(either a b)` for several).
         object_type: String,
     },
-    /// More ground actions than [`GroundOptions::max_actions`].
-    #[error("grounding produced more than {limit} reachable actions; raise the limit or simplify the problem")]
+    /// More ground actions than [`Limits::max_ground_actions`].
+    #[error("grounding produced more than {limit} reachable actions (max_ground_actions); raise the limit or simplify the problem")]
     TooManyActions {
         /// The limit.
         limit: usize,
     },
-    /// More candidate bindings of one schema than [`GroundOptions::max_candidates`].
+    /// More candidate bindings of one schema than [`Limits::max_ground_candidates`].
     #[error(
-        "grounding `{action}` examined more than {limit} candidate bindings (parameters not constrained by positive \
-         preconditions); raise the limit or type the parameters"
+        "grounding `{action}` examined more than {limit} candidate bindings (max_ground_candidates; parameters not \
+         constrained by positive preconditions); raise the limit or type the parameters"
     )]
     TooManyCandidates {
         /// The schema.
@@ -114,14 +96,17 @@ pub enum GroundError {
         /// The limit.
         limit: u64,
     },
-    /// Quantifier expansion made a ground action larger than [`GroundOptions::max_formula_nodes`].
-    #[error("the ground precondition/effect of `{action}` exceeds {limit} nodes after quantifier expansion")]
+    /// Quantifier expansion made a ground action larger than [`Limits::max_ground_formula_nodes`].
+    #[error("the ground precondition/effect of `{action}` exceeds {limit} nodes after quantifier expansion (max_ground_formula_nodes)")]
     FormulaTooLarge {
         /// The schema.
         action: String,
         /// The limit.
         limit: usize,
     },
+    /// The problem has more objects than [`Limits::max_pddl_objects`].
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
 }
 
 /// A ground numeric effect `(op (function args…) value)`; `value` is ground and evaluated in the
@@ -239,15 +224,16 @@ pub struct GroundTask {
 }
 
 impl GroundTask {
-    /// Grounds `problem` over `domain` with default [`GroundOptions`].
+    /// Grounds `problem` over `domain` with the default [`Limits`].
     pub fn new(domain: &Domain, problem: &Problem) -> Result<Self, GroundError> {
-        Self::with_options(domain, problem, GroundOptions::default())
+        Self::with_limits(domain, problem, &Limits::default())
     }
 
-    /// Grounds with explicit limits. The problem is checked against the domain first.
-    pub fn with_options(domain: &Domain, problem: &Problem, options: GroundOptions) -> Result<Self, GroundError> {
-        let mut task = Self::initial(domain, problem, options)?;
-        let result = reach::reachable_actions(domain, &task, options)?;
+    /// Grounds within `limits` (objects, ground actions, candidate bindings, ground formula
+    /// size). The problem is checked against the domain first.
+    pub fn with_limits(domain: &Domain, problem: &Problem, limits: &Limits) -> Result<Self, GroundError> {
+        let mut task = Self::initial(domain, problem, limits)?;
+        let result = reach::reachable_actions(domain, &task, limits)?;
         task.actions = result.actions;
         task.static_predicates = result.static_predicates;
         task.relaxed_reachable = result.reachable;
@@ -255,8 +241,10 @@ impl GroundTask {
     }
 
     /// The task without actions: objects, initial state and goal (problem checked).
-    pub(crate) fn initial(domain: &Domain, problem: &Problem, options: GroundOptions) -> Result<Self, GroundError> {
+    pub(crate) fn initial(domain: &Domain, problem: &Problem, limits: &Limits) -> Result<Self, GroundError> {
         check_problem(domain, problem)?;
+        let declared = problem.objects.len() + domain.constants.len();
+        limits.check(Limit::PddlObjects, || format!("problem `{}`", problem.name), declared as u64)?;
         let objects = TypedObjects::new(domain, Some(problem))?;
         let mut init_atoms = BTreeSet::new();
         let mut init_fluents = BTreeMap::new();
@@ -282,8 +270,8 @@ impl GroundTask {
                 let mut instantiator = Instantiator {
                     objects: &objects,
                     action: "the goal",
-                    budget: options.max_formula_nodes,
-                    limit: options.max_formula_nodes,
+                    budget: limits.max_ground_formula_nodes,
+                    limit: limits.max_ground_formula_nodes,
                 };
                 Some(instantiator.formula(goal, &mut Vec::new())?)
             }
@@ -343,9 +331,9 @@ pub fn ground_action(domain: &Domain, objects: &TypedObjects, name: &str, args: 
         }
         bindings.push((parameter.name.clone(), arg));
     }
-    let options = GroundOptions::default();
+    let limits = Limits::default();
     let mut instantiator =
-        Instantiator { objects, action: schema.name(), budget: options.max_formula_nodes, limit: options.max_formula_nodes };
+        Instantiator { objects, action: schema.name(), budget: limits.max_ground_formula_nodes, limit: limits.max_ground_formula_nodes };
     let mut action = instantiator.action(schema, &bindings)?;
     reach::annotate(domain, &mut action, &BTreeMap::new());
     Ok(action)

@@ -12,7 +12,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use super::instantiate::{Bindings, Instantiator, Schema};
-use super::{GroundAction, GroundError, GroundOptions, GroundTask};
+use super::{GroundAction, GroundError, GroundTask};
+use crate::limits::Limits;
 use crate::logic::{Expression, Formula, FormulaKind, Term};
 use crate::model::ModelAtom;
 use crate::pddl::ast::{Domain, Effect, NumericOp, TimeSpecifier};
@@ -33,7 +34,7 @@ struct SchemaFilter<'d> {
     atoms: Vec<&'d crate::logic::Atom>,
 }
 
-pub(crate) fn reachable_actions(domain: &Domain, task: &GroundTask, options: GroundOptions) -> Result<Reachability, GroundError> {
+pub(crate) fn reachable_actions(domain: &Domain, task: &GroundTask, limits: &Limits) -> Result<Reachability, GroundError> {
     let statics = Statics::of(domain, task);
     let filters: Vec<SchemaFilter<'_>> = domain
         .actions
@@ -62,14 +63,14 @@ pub(crate) fn reachable_actions(domain: &Domain, task: &GroundTask, options: Gro
             // only its rejected bindings need another look.
             let joins_grown = grown.as_ref().is_none_or(|grown| filter.atoms.iter().any(|atom| grown.contains(&atom.predicate)));
             let candidates = if joins_grown {
-                enumerate(filter, task, &by_predicate, &statics, &accepted[index], options)?
+                enumerate(filter, task, &by_predicate, &statics, &accepted[index], limits)?
             } else {
                 rejected[index].keys().cloned().collect()
             };
             for args in candidates {
                 let action = match rejected[index].remove(&args) {
                     Some(action) => action,
-                    None => instantiate(task, filter.schema, &args, &statics, options)?,
+                    None => instantiate(task, filter.schema, &args, &statics, limits)?,
                 };
                 let relaxed = Relaxed { reachable: &reachable, also: &[], statics: &statics };
                 let applicable = relaxed.possible(&action.precondition).0
@@ -79,8 +80,8 @@ pub(crate) fn reachable_actions(domain: &Domain, task: &GroundTask, options: Gro
                         Relaxed { reachable: &reachable, also: &start_adds, statics: &statics }.possible(condition).0
                     });
                 if applicable {
-                    if accepted_count >= options.max_actions {
-                        return Err(GroundError::TooManyActions { limit: options.max_actions });
+                    if accepted_count >= limits.max_ground_actions {
+                        return Err(GroundError::TooManyActions { limit: limits.max_ground_actions });
                     }
                     accepted_count += 1;
                     let fired = vec![false; action.effects.len() + action.end_effects.len()];
@@ -124,12 +125,16 @@ fn instantiate(
     schema: Schema<'_>,
     args: &[u32],
     statics: &Statics,
-    options: GroundOptions,
+    limits: &Limits,
 ) -> Result<GroundAction, GroundError> {
     let name = |&index: &u32| task.objects.at(index as usize).map(|object| object.name.clone()).unwrap_or_default();
     let bindings: Bindings = schema.parameters().iter().map(|p| p.name.clone()).zip(args.iter().map(name)).collect();
-    let mut instantiator =
-        Instantiator { objects: &task.objects, action: schema.name(), budget: options.max_formula_nodes, limit: options.max_formula_nodes };
+    let mut instantiator = Instantiator {
+        objects: &task.objects,
+        action: schema.name(),
+        budget: limits.max_ground_formula_nodes,
+        limit: limits.max_ground_formula_nodes,
+    };
     let mut action = instantiator.action(schema, &bindings)?;
     annotate_with(&mut action, statics);
     Ok(action)
@@ -248,7 +253,7 @@ fn enumerate<V>(
     by_predicate: &BTreeMap<String, Vec<Args>>,
     statics: &Statics,
     known: &BTreeMap<Args, V>,
-    options: GroundOptions,
+    limits: &Limits,
 ) -> Result<Vec<Args>, GroundError> {
     let parameters = filter.schema.parameters();
     let empty: Vec<Args> = Vec::new();
@@ -279,7 +284,7 @@ fn enumerate<V>(
         binding: vec![UNBOUND; parameters.len()],
         out: Vec::new(),
         examined: 0,
-        limit: options.max_candidates,
+        limit: limits.max_ground_candidates,
         action: filter.schema.name(),
     };
     search.join(0)?;

@@ -3,10 +3,11 @@
 use std::fmt;
 
 use super::{Plan, PlanStep};
+use crate::limits::Limits;
 use crate::logic::{Comparison, Formula};
 use crate::pddl::ast::{Domain, Problem};
 use crate::pddl::check::TOTAL_TIME;
-use crate::pddl::ground::{GroundAction, GroundError, GroundOptions, GroundTask, ground_action};
+use crate::pddl::ground::{GroundAction, GroundError, GroundTask, ground_action};
 use crate::pddl::state::{State, UndefinedFluent};
 use crate::span::Span;
 
@@ -103,7 +104,7 @@ fn join(formulas: &[Formula]) -> String {
 /// Validates `plan` for `problem` over `domain` (the problem is checked against the domain
 /// first; that is the only error). See [`validate_plan_in`].
 pub fn validate_plan(domain: &Domain, problem: &Problem, plan: &Plan) -> Result<PlanReport, GroundError> {
-    let task = GroundTask::initial(domain, problem, GroundOptions::default())?;
+    let task = GroundTask::initial(domain, problem, &Limits::default())?;
     let mut report = validate_plan_in(domain, &task, plan);
     if let Some((_, metric)) = &problem.metric {
         let mut state = report.final_state.clone();

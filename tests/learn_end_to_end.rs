@@ -1,21 +1,22 @@
-//! Issue 6, "Done when": generate demonstrations → learn → library file → its MSTs load as
-//! valid engine trees whose models pass the engine's checks. The forging demonstrations come
-//! from the simulated forging cell (`umbra_cells`), the learning from `umbra_library`; only this
-//! crate depends on both. The second half runs the `umbra learn` binary itself.
+//! Demonstrations → learning → library file → its MSTs load as valid engine trees whose models
+//! pass the engine's checks (thesis ch. 5). The forging demonstrations come from the simulated
+//! forging cell (`umbra_cells`), the learning from `umbra_library`. The second half runs the
+//! `umbra learn` binary itself.
 
 #![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+use umbra_cells::CellError;
 use umbra_cells::cells::forging::{ForgingConfig, generate_demonstrations};
-use umbra_engine::NodeKind;
 use umbra_engine::logic::parse_formula;
-use umbra_library::demo::{AnyDemonstration, parse_any};
+use umbra_engine::{Limits, NodeKind};
+use umbra_library::demo::{AnyDemonstration, parse_any, write_demonstration_csv};
 use umbra_library::library::check::check_library;
 use umbra_library::library::{EntryKind, LibraryFile};
 use umbra_library::pipeline::{LearnParams, learn_library};
 use umbra_library::report::markdown::render;
+use umbra_tests::{both as text, umbra};
 
 /// Short executions (the default schedule has 93–302 strokes; this keeps a debug test fast).
 fn short_forging() -> ForgingConfig {
@@ -23,15 +24,14 @@ fn short_forging() -> ForgingConfig {
 }
 
 fn forging_demonstrations(count: usize) -> Vec<AnyDemonstration> {
-    generate_demonstrations(count, 11, &short_forging())
-        .unwrap()
-        .into_iter()
-        .map(|mut demo| {
-            demo.metadata.insert("domain".to_owned(), "forging".to_owned());
-            // Through the file format, as `umbra learn` reads what `umbra sim forging` writes.
-            parse_any(&demo.name.clone(), &demo.to_csv()).unwrap()
-        })
-        .collect()
+    let mut demos = Vec::new();
+    generate_demonstrations(count, 11, &short_forging(), |_, demo| -> Result<(), CellError> {
+        // Through the file format, as `umbra learn` reads what `umbra sim forging` writes.
+        demos.push(parse_any(&demo.name, &write_demonstration_csv(&demo), &Limits::default()).unwrap());
+        Ok(())
+    })
+    .unwrap();
+    demos
 }
 
 fn fast_params() -> LearnParams {
@@ -53,7 +53,7 @@ fn forging_cell_demonstrations_to_a_checked_library_with_table_5_2() {
     assert!(stages.iter().any(|s| s.contains("aligning")), "progress was reported: {stages:?}");
 
     // The library file survives a JSON round trip and names its sources.
-    let library = LibraryFile::from_json(&outcome.library.to_json()).unwrap();
+    let library = LibraryFile::from_json(&outcome.library.to_json(), &Limits::default()).unwrap();
     assert_eq!(library, outcome.library);
     assert_eq!(library.provenance.sources.len(), demos.len());
     assert!(library.provenance.sources.iter().all(|s| s.source.as_deref().is_some_and(|s| s.starts_with("umbra-cells forging"))));
@@ -89,28 +89,14 @@ fn forging_cell_demonstrations_to_a_checked_library_with_table_5_2() {
     }
 }
 
-fn umbra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_umbra")).args(args).output().unwrap()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("umbra-learn-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(output: &Output) -> String {
-    format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr))
-}
-
 fn is_png(path: &Path) -> bool {
     std::fs::read(path).unwrap().starts_with(b"\x89PNG\r\n\x1a\n")
 }
 
 #[test]
 fn umbra_learn_generates_learns_and_writes_library_and_report() {
-    let dir = scratch("full");
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let config = dir.join("forging.json");
     std::fs::write(&config, serde_json::to_string(&short_forging()).unwrap()).unwrap();
     let params = dir.join("params.json");
@@ -136,7 +122,7 @@ fn umbra_learn_generates_learns_and_writes_library_and_report() {
     assert!(output.status.success(), "{}", text(&output));
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(stdout.contains("forging_idle") && stdout.contains("macro_idle"), "summary table: {stdout}");
-    let loaded = LibraryFile::from_json(&std::fs::read_to_string(&library).unwrap()).unwrap();
+    let loaded = LibraryFile::from_json(&std::fs::read_to_string(&library).unwrap(), &Limits::default()).unwrap();
     assert!(check_library(&loaded).is_empty());
     assert_eq!(loaded.domains.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(), ["forging", "macro"]);
 
@@ -152,12 +138,12 @@ fn umbra_learn_generates_learns_and_writes_library_and_report() {
         let name = png.file_name().unwrap().to_str().unwrap();
         assert!(markdown.contains(name), "report.md does not link {name}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn umbra_learn_reports_bad_input_with_file_and_line() {
-    let dir = scratch("bad");
+    let scratch = tempfile::tempdir().unwrap();
+    let dir = scratch.path();
     let bad = dir.join("bad.csv");
     std::fs::write(&bad, "# format: umbra-demonstration 1\ntime_s,x_m,y_m,z_m\n0.0,0.0,0.0,0.0\n0.02,0.1,oops,0.0\n").unwrap();
     let output = umbra(&["learn", bad.to_str().unwrap(), "--out", dir.join("library.json").to_str().unwrap()]);
@@ -172,5 +158,4 @@ fn umbra_learn_reports_bad_input_with_file_and_line() {
     let output = umbra(&["learn", dir.join("missing").to_str().unwrap(), "--out", dir.join("l.json").to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("missing"), "{}", text(&output));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,4 +1,7 @@
-//! Streaming a simulation to the rerun viewer (feature `rerun`, native only).
+//! # Umbra rerun
+//!
+//! Streams a simulation of `umbra_cells` to the rerun viewer 0.36 (native only; its own crate so
+//! that neither the cells nor any wasm crate carries the rerun SDK).
 //!
 //! Entities (timelines `tick` and `sim_time`):
 //! - `world/static/…`, `world/objects/…`, `world/robot/…`, `world/human/…`: the cell's
@@ -30,9 +33,8 @@ use umbra_engine::Status;
 pub use inspect::{EntitySummary, RecordingSummary};
 pub use layout::{slug, status_color, status_name, tree_positions};
 
-use crate::cell::{CellError, EventLevel};
-use crate::runner::{Observer, SimulationReport, SimulationView};
-use crate::scene::{Scene, SceneItem, Shape};
+use umbra_cells::scene::{Scene, SceneItem, Shape};
+use umbra_cells::{CellError, EventLevel, Observer, SimulationReport, SimulationView};
 
 /// Where a recording goes.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -400,6 +402,7 @@ impl Observer for RerunStreamer {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     #[test]
@@ -407,11 +410,9 @@ mod tests {
         let error = require_viewer(Some(std::ffi::OsStr::new("/nonexistent-dir"))).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(error.contains("pip install rerun-sdk==0.36.3"), "{error}");
         assert!(require_viewer(None).is_err());
-        let dir = std::env::temp_dir().join(format!("umbra-viewer-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).ok();
-        std::fs::write(dir.join("rerun"), "").ok();
-        assert!(require_viewer(Some(dir.as_os_str())).is_ok());
-        std::fs::remove_dir_all(&dir).ok();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("rerun"), "").unwrap();
+        assert!(require_viewer(Some(dir.path().as_os_str())).is_ok());
     }
 
     #[test]

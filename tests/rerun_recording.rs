@@ -1,10 +1,9 @@
 //! Streaming to rerun: an in-memory recording is decoded and its entities counted; a saved
 //! `.rrd` file is written.
-#![cfg(feature = "rerun")]
 #![allow(clippy::unwrap_used)]
 
-use umbra_cells::rerun_stream::{RecordingSummary, RerunStreamer, Sink, open, open_memory};
 use umbra_cells::{RunOptions, find_cell};
+use umbra_rerun::{RecordingSummary, RerunStreamer, Sink, open, open_memory};
 
 fn record(cell: &str, ticks: u64) -> (RecordingSummary, usize, u64) {
     let entry = find_cell(cell).unwrap();
@@ -74,9 +73,8 @@ fn a_nut_bolt_recording_plots_each_cbf_with_its_boundary() {
 
 #[test]
 fn a_saved_recording_is_an_rrd_file() {
-    let dir = std::env::temp_dir().join(format!("umbra-cells-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("lamp.rrd");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lamp.rrd");
     let entry = find_cell("lamp").unwrap();
     let mut simulation = entry.build(None, None, RunOptions { max_ticks: Some(50), ..RunOptions::default() }).unwrap();
     let mut streamer = RerunStreamer::new(open(&Sink::Save(path.clone()), "lamp", 1).unwrap());
@@ -85,5 +83,4 @@ fn a_saved_recording_is_an_rrd_file() {
     let bytes = std::fs::read(&path).unwrap();
     assert!(bytes.len() > 1000);
     assert_eq!(&bytes[..4], b"RRF2", "rerun's file magic");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

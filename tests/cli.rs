@@ -2,30 +2,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn umbra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_umbra")).args(args).current_dir(workspace()).output().unwrap()
-}
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("umbra-cli-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
+use umbra_tests::{stderr, stdout, umbra, workspace};
 
 #[test]
 fn tree_run_prints_per_tick_statuses() {
@@ -76,8 +53,9 @@ fn tree_run_json_lines_and_final_kb() {
 
 #[test]
 fn tree_convert_round_trips_and_show_renders() {
-    let xml = scratch("reactive.xml");
-    let json = scratch("reactive.json");
+    let dir = tempfile::tempdir().unwrap();
+    let xml = dir.path().join("reactive.xml");
+    let json = dir.path().join("reactive.json");
     let output = umbra(&["tree", "convert", "assets/trees/pick_and_place_reactive.json", xml.to_str().unwrap()]);
     assert!(output.status.success(), "{}", stderr(&output));
     let output = umbra(&["tree", "convert", xml.to_str().unwrap(), json.to_str().unwrap()]);
@@ -93,7 +71,8 @@ fn tree_convert_round_trips_and_show_renders() {
 
 #[test]
 fn bad_input_gives_a_clear_error_and_exit_code_2() {
-    let broken = scratch("broken.xml");
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken.xml");
     std::fs::write(&broken, "<root BTCPP_format=\"4\">\n  <BehaviorTree ID=\"T\">\n    <Sequence>\n  </BehaviorTree>\n</root>\n").unwrap();
     let output = umbra(&["tree", "show", broken.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2));
@@ -108,11 +87,19 @@ fn bad_input_gives_a_clear_error_and_exit_code_2() {
     let output = umbra(&["tree", "convert", "assets/trees/pick_and_place_simple.json", "out.yaml"]);
     assert!(stderr(&output).contains("unknown tree format; expected a `.json` (Umbra) or `.xml` (BehaviorTree.CPP) file"));
 
-    let bad_kb = scratch("bad_kb.json");
+    let bad_kb = dir.path().join("bad_kb.json");
     std::fs::write(&bad_kb, "{\"facts\": [\"(free\"]}").unwrap();
     let output = umbra(&["tree", "run", "assets/trees/pick_and_place_simple.json", "--kb", bad_kb.to_str().unwrap()]);
     assert!(stderr(&output).contains("facts[0]:1:1: expected `)` to close this `(`"), "{}", stderr(&output));
 
     let output = umbra(&["tree", "convert", "assets/trees/pick_and_place_simple.json", "assets/trees/pick_and_place_simple.json"]);
     assert!(stderr(&output).contains("refusing to overwrite"), "{}", stderr(&output));
+}
+
+/// Without `--script` every action succeeds (applying its model): the default script.
+#[test]
+fn tree_run_without_a_script_succeeds_every_action() {
+    let output = umbra(&["tree", "run", "assets/trees/pick_and_place_simple.json", "--ticks", "2"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(stdout(&output).lines().count() == 2, "{}", stdout(&output));
 }

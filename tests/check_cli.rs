@@ -1,27 +1,22 @@
-//! `umbra check` output pinned by snapshot files in `tests/snapshots/check/` (text, JSON and
-//! SARIF). `UPDATE_SNAPSHOTS=1 cargo test -p umbra --test check_cli` rewrites them; review the
+//! `umbra check` output pinned by snapshot files in `snapshots/check/` (text, JSON and
+//! SARIF). `UPDATE_SNAPSHOTS=1 cargo test -p umbra_tests --test check_cli` rewrites them; review the
 //! diff before committing.
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use umbra_tests::{stderr, stdout, umbra};
 
 fn check(args: &[&str]) -> (i32, String, String) {
-    let output = Command::new(env!("CARGO_BIN_EXE_umbra")).arg("check").args(args).current_dir(workspace()).output().unwrap();
-    (
-        output.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&output.stdout).into_owned(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-    )
+    let mut all = vec!["check"];
+    all.extend_from_slice(args);
+    let output = umbra(&all);
+    (output.status.code().unwrap_or(-1), stdout(&output), stderr(&output))
 }
 
 fn assert_snapshot(name: &str, actual: &str) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots/check").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("snapshots/check").join(name);
     if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
         std::fs::write(&path, actual).unwrap();
         return;
@@ -91,9 +86,8 @@ fn sarif_is_valid_sarif_2_1_0() {
 
 #[test]
 fn bad_domain_files_are_reported_with_positions() {
-    let dir = std::env::temp_dir().join(format!("umbra-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let domain = dir.join("broken.pddl");
+    let dir = tempfile::tempdir().unwrap();
+    let domain = dir.path().join("broken.pddl");
     std::fs::write(&domain, "(define (domain d)\n  (:action a :parameters (?x) :precondition (and (p ?x)\n").unwrap();
     let (code, _, stderr) = check(&["assets/trees/lamp_assembly.json", "--domain", domain.to_str().unwrap()]);
     assert_eq!(code, 2);

@@ -3,7 +3,7 @@
 use umbra_engine::Status;
 use umbra_engine::exec::PlanIndex;
 
-use crate::runner::NodeView;
+use umbra_cells::NodeView;
 
 /// Horizontal distance between two leaves.
 const LEAF_SPACING: f32 = 120.0;

@@ -1,40 +1,20 @@
 //! End-to-end tests of `umbra pddl check`.
 
-#![allow(clippy::unwrap_used, clippy::print_stderr)]
+#![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/testdata/pddl");
+use umbra_tests::{shared_testdata, stderr, stdout, umbra};
 
-fn umbra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_umbra")).args(args).current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).output().unwrap()
-}
-
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
-
-fn scratch(name: &str, text: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("umbra-pddl-cli-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
+/// Writes `text` to `name` in `dir` and returns the path as text.
+fn scratch(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
+    let path = dir.path().join(name);
     std::fs::write(&path, text).unwrap();
     path.display().to_string()
 }
 
 fn depots() -> Option<PathBuf> {
-    let dir = Path::new(SHARED).join("KCL-Planning+VAL/samples/IPC/Depots/Strips");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("SKIPPED: shared PDDL test data not found at {SHARED}");
-        None
-    }
+    shared_testdata("pddl/KCL-Planning+VAL/samples/IPC/Depots/Strips")
 }
 
 fn path(dir: &Path, name: &str) -> String {
@@ -53,7 +33,9 @@ fn domain_only_prints_a_summary() {
 
 #[test]
 fn lamp_problem_and_plan() {
+    let scratch_dir = tempfile::tempdir().unwrap();
     let plan = scratch(
+        &scratch_dir,
         "lamp.plan",
         "; Table 6.1\n(pick p1 l1)\n(place p1 fixture)\n(pick p2 l2)\n(place p2 fixture)\n(pick p3 l3)\n(place p3 fixture)\n(pick p4 l4)\n(place p4 fixture)\n",
     );
@@ -80,10 +62,11 @@ fn val_depots_triple_is_valid() {
 
 #[test]
 fn invalid_plan_names_the_step_and_literal_and_exits_1() {
+    let scratch_dir = tempfile::tempdir().unwrap();
     let Some(dir) = depots() else { return };
     let original = std::fs::read_to_string(dir.join("pfile1.plan")).unwrap();
     let dropped: Vec<&str> = original.lines().filter(|line| !line.contains("(load hoist0 crate1 truck1 depot0)")).collect();
-    let plan = scratch("dropped.plan", &dropped.join("\n"));
+    let plan = scratch(&scratch_dir, "dropped.plan", &dropped.join("\n"));
     let output = umbra(&["pddl", "check", &path(&dir, "Depots.pddl"), &path(&dir, "pfile1"), &plan]);
     assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
     let text = stdout(&output);
@@ -98,8 +81,9 @@ fn invalid_plan_names_the_step_and_literal_and_exits_1() {
 
 #[test]
 fn unmet_goal_exits_1_and_shows_the_state() {
+    let scratch_dir = tempfile::tempdir().unwrap();
     let Some(dir) = depots() else { return };
-    let plan = scratch("prefix.plan", "0: (drive truck0 distributor1 distributor0)\n");
+    let plan = scratch(&scratch_dir, "prefix.plan", "0: (drive truck0 distributor1 distributor0)\n");
     let output = umbra(&["pddl", "check", &path(&dir, "Depots.pddl"), &path(&dir, "pfile1"), &plan, "--show-state"]);
     assert_eq!(output.status.code(), Some(1));
     let text = stdout(&output);
@@ -114,11 +98,8 @@ fn unmet_goal_exits_1_and_shows_the_state() {
 
 #[test]
 fn pddl_plus_is_rejected_with_position_and_exit_2() {
-    let coffee = Path::new(SHARED).join("KCL-Planning+VAL/samples/domainsWithEventsAndProcesses/Coffee/coffeemaking.pddl");
-    if !coffee.is_file() {
-        eprintln!("SKIPPED: shared PDDL test data not found at {SHARED}");
-        return;
-    }
+    let Some(dir) = shared_testdata("pddl/KCL-Planning+VAL/samples/domainsWithEventsAndProcesses/Coffee") else { return };
+    let coffee = dir.join("coffeemaking.pddl");
     let output = umbra(&["pddl", "check", &coffee.display().to_string()]);
     assert_eq!(output.status.code(), Some(2));
     let message = stderr(&output);
@@ -128,13 +109,15 @@ fn pddl_plus_is_rejected_with_position_and_exit_2() {
 
 #[test]
 fn errors_carry_file_line_and_column() {
-    let domain = scratch("broken.pddl", "(define (domain d)\n  (:predicates (p))\n  (:action a :effect (q)))\n");
+    let scratch_dir = tempfile::tempdir().unwrap();
+    let domain = scratch(&scratch_dir, "broken.pddl", "(define (domain d)\n  (:predicates (p))\n  (:action a :effect (q)))\n");
     let output = umbra(&["pddl", "check", &domain]);
     assert_eq!(output.status.code(), Some(2));
     let message = stderr(&output);
     assert!(message.contains("broken.pddl:3:22: expected a declared predicate (`q` is not in `:predicates`), found `(q)`"), "{message}");
 
-    let problem = scratch("bad_problem.pddl", "(define (problem p) (:domain lamp)\n  (:objects p1 - part)\n  (:init (at p1 l9)))\n");
+    let problem =
+        scratch(&scratch_dir, "bad_problem.pddl", "(define (problem p) (:domain lamp)\n  (:objects p1 - part)\n  (:init (at p1 l9)))\n");
     let output = umbra(&["pddl", "check", "assets/domains/lamp.pddl", &problem]);
     assert_eq!(output.status.code(), Some(2));
     assert!(
@@ -143,7 +126,7 @@ fn errors_carry_file_line_and_column() {
         stderr(&output)
     );
 
-    let plan = scratch("bad.plan", "(pick p1 l1)\nsoon: (place p1 l2)\n");
+    let plan = scratch(&scratch_dir, "bad.plan", "(pick p1 l1)\nsoon: (place p1 l2)\n");
     let output = umbra(&["pddl", "check", "assets/domains/lamp.pddl", "assets/domains/lamp_problem.pddl", &plan]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("bad.plan:2:1: expected a timestamp like `0.001:` before `(`"), "{}", stderr(&output));
@@ -155,7 +138,7 @@ fn errors_carry_file_line_and_column() {
 
 #[test]
 fn grounding_cap_is_a_clear_error() {
-    let output = umbra(&["pddl", "check", "assets/domains/lamp.pddl", "assets/domains/lamp_problem.pddl", "--max-actions", "5"]);
+    let output = umbra(&["pddl", "check", "assets/domains/lamp.pddl", "assets/domains/lamp_problem.pddl", "--max-ground-actions", "5"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("grounding failed: grounding produced more than 5 reachable actions"), "{}", stderr(&output));
 }

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Coverage-guided fuzzing of every Umbra reader with libFuzzer (cargo-fuzz). The targets are the
+# functions of the `umbra_fuzz` crate (fuzz/src/lib.rs); their round-trip properties are checked
+# on every input. Only this fuzzing build uses nightly features (`RUSTC_BOOTSTRAP=1` for
+# `-Z sanitizer`-style instrumentation flags); the product build stays on stable Rust.
+#
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     default: 600 s each, every target
+#
+# Each target starts from its seeds (assets/ and ../shared/testdata, written to a temporary
+# directory by `fuzz-seeds`) and its committed corpus (fuzz/corpus/TARGET/), which it extends;
+# after the run the corpus is minimized (`cargo fuzz cmin`). A crash stops the run with the input
+# in fuzz/artifacts/TARGET/: add it to fuzz/regressions/TARGET/ under a name that says what broke,
+# with a named test in fuzz/tests/regressions.rs, and fix it. At the end the script prints each
+# target's executions per second and coverage (libFuzzer's `cov`/`ft` counters) as a table.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+CARGO_FUZZ_VERSION=0.13.2
+seconds="${1:-600}"
+shift || true
+all_targets=(btcpp_xml tree_json fol_formula pddl_domain pddl_problem pddl_plan kb_file demo_csv library_json)
+targets=("$@")
+if [[ ${#targets[@]} -eq 0 ]]; then
+  targets=("${all_targets[@]}")
+fi
+
+if [[ "$(cargo fuzz --version 2>/dev/null)" != "cargo-fuzz $CARGO_FUZZ_VERSION" ]]; then
+  echo "installing cargo-fuzz $CARGO_FUZZ_VERSION (once)"
+  cargo install --locked cargo-fuzz --version "$CARGO_FUZZ_VERSION"
+fi
+
+seeds=$(mktemp -d)
+logs=$(mktemp -d)
+trap 'rm -rf "$seeds" "$logs"' EXIT
+cargo run --quiet --locked -p umbra_fuzz --bin fuzz-seeds -- "$seeds"
+
+export RUSTC_BOOTSTRAP=1
+fuzz=(cargo fuzz --fuzz-dir fuzz/libfuzzer)
+# No sanitizer: the code under test has no `unsafe` (the workspace denies it), so ASan would
+# only slow the search down; debug assertions and overflow checks stay on.
+"${fuzz[@]}" build --sanitizer none --debug-assertions
+
+for target in "${targets[@]}"; do
+  mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
+  echo "==> fuzzing $target for $seconds s"
+  "${fuzz[@]}" run --sanitizer none --debug-assertions "$target" "fuzz/corpus/$target" "$seeds/$target" -- \
+    -max_total_time="$seconds" -max_len=65536 -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \
+    -artifact_prefix="fuzz/artifacts/$target/" 2>&1 | tee "$logs/$target.log" | grep -E '^(#[0-9]+ +(INITED|DONE|pulse)|==|stat::)' || true
+  if ! grep -q "^Done [0-9]* runs\|^stat::number_of_executed_units" "$logs/$target.log"; then
+    echo "error: fuzzing $target failed; the input is in fuzz/artifacts/$target/" >&2
+    tail -40 "$logs/$target.log" >&2
+    exit 1
+  fi
+  if [[ "${UMBRA_FUZZ_MINIMIZE:-1}" == "1" ]]; then
+    "${fuzz[@]}" cmin --sanitizer none --debug-assertions "$target" "fuzz/corpus/$target" >/dev/null 2>&1
+  fi
+done
+
+printf '\n%-14s %12s %10s %8s %8s %8s\n' target execs execs/s cov ft corpus
+for target in "${targets[@]}"; do
+  log="$logs/$target.log"
+  execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
+  rate=$(grep -oE 'stat::average_exec_per_sec: *[0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
+  last=$(grep -E '^#[0-9]+ ' "$log" | tail -1)
+  cov=$(grep -oE 'cov: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
+  ft=$(grep -oE 'ft: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
+  corpus=$(find "fuzz/corpus/$target" -type f | wc -l)
+  printf '%-14s %12s %10s %8s %8s %8s\n' "$target" "$execs" "$rate" "$cov" "$ft" "$corpus"
+done
