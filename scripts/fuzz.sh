@@ -35,24 +35,24 @@ trap 'rm -rf "$seeds" "$logs"' EXIT
 cargo run --quiet --locked -p umbra_fuzz --bin fuzz-seeds -- "$seeds"
 
 export RUSTC_BOOTSTRAP=1
-fuzz=(cargo fuzz --fuzz-dir fuzz/libfuzzer)
 # No sanitizer: the code under test has no `unsafe` (the workspace denies it), so ASan would
 # only slow the search down; debug assertions and overflow checks stay on.
-"${fuzz[@]}" build --sanitizer none --debug-assertions
+flags=(--fuzz-dir fuzz/libfuzzer --sanitizer none --debug-assertions)
+cargo fuzz build "${flags[@]}"
 
 for target in "${targets[@]}"; do
   mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
   echo "==> fuzzing $target for $seconds s"
-  "${fuzz[@]}" run --sanitizer none --debug-assertions "$target" "fuzz/corpus/$target" "$seeds/$target" -- \
+  cargo fuzz run "${flags[@]}" "$target" "fuzz/corpus/$target" "$seeds/$target" -- \
     -max_total_time="$seconds" -max_len=65536 -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \
-    -artifact_prefix="fuzz/artifacts/$target/" 2>&1 | tee "$logs/$target.log" | grep -E '^(#[0-9]+ +(INITED|DONE|pulse)|==|stat::)' || true
+    -artifact_prefix="fuzz/artifacts/$target/" 2>&1 | tee "$logs/$target.log" | grep -E '^(#[0-9]+[[:space:]]+(INITED|DONE|pulse)|==|stat::)' || true
   if ! grep -q "^Done [0-9]* runs\|^stat::number_of_executed_units" "$logs/$target.log"; then
     echo "error: fuzzing $target failed; the input is in fuzz/artifacts/$target/" >&2
     tail -40 "$logs/$target.log" >&2
     exit 1
   fi
   if [[ "${UMBRA_FUZZ_MINIMIZE:-1}" == "1" ]]; then
-    "${fuzz[@]}" cmin --sanitizer none --debug-assertions "$target" "fuzz/corpus/$target" >/dev/null 2>&1
+    cargo fuzz cmin "${flags[@]}" "$target" "fuzz/corpus/$target" >/dev/null 2>&1
   fi
 done
 
@@ -61,7 +61,7 @@ for target in "${targets[@]}"; do
   log="$logs/$target.log"
   execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
   rate=$(grep -oE 'stat::average_exec_per_sec: *[0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
-  last=$(grep -E '^#[0-9]+ ' "$log" | tail -1)
+  last=$(grep -E '^#[0-9]+[[:space:]]' "$log" | tail -1 || true)
   cov=$(grep -oE 'cov: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
   ft=$(grep -oE 'ft: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
   corpus=$(find "fuzz/corpus/$target" -type f | wc -l)

@@ -3,8 +3,10 @@
 //! [`crate::StudioApp::perform`] carries them out in one place.
 
 use egui::{Key, KeyboardShortcut, Modifiers};
-use umbra_engine::{NodeId, NodeKind, Tree};
+use umbra_engine::format::TreeFormat;
+use umbra_engine::{Node, NodeId, NodeKind, Tree};
 
+use crate::app::BottomTab;
 use crate::editor::ops::Placement;
 
 /// A palette entry being dragged onto the canvas.
@@ -37,6 +39,18 @@ pub enum Direction {
 pub enum Action {
     /// Start an empty document.
     New,
+    /// Open a file's text: picked, dropped or received from the browser (a tree, a PDDL
+    /// domain or a node library, told apart by content).
+    OpenText {
+        /// The file's name (or path), for messages and relative includes.
+        name: String,
+        /// Its text.
+        text: String,
+    },
+    /// Open the file at this path (native).
+    OpenPath(String),
+    /// Write the document to this path (native) or download it under this name (web).
+    SaveTo(String, TreeFormat),
     /// Open a tree file (JSON or BT.CPP XML).
     Open,
     /// Save to the current file (asks for a name the first time).
@@ -89,6 +103,19 @@ pub enum Action {
     Unwrap,
     /// Move the selection into a new tree referenced by a SubTree node.
     ExtractSubTree,
+    /// Change a node's data (label, parameters, formula, model, description): the inspector's
+    /// edits. `field` names the change in the undo history; edits of one field merge into one
+    /// undo step until [`Action::SealHistory`].
+    EditNode {
+        /// The node of the shown tree.
+        node: NodeId,
+        /// Its new data (children and parent are ignored).
+        data: Box<Node>,
+        /// What changed (`label`, `formula`, `model`, …).
+        field: &'static str,
+    },
+    /// End the current undo group (typing stopped).
+    SealHistory,
     /// Show another tree of the document (opening a SubTree).
     OpenTree(String),
     /// Open the tree a SubTree node refers to.
@@ -115,14 +142,34 @@ pub enum Action {
     Step,
     /// Run or pause.
     TogglePlay,
+    /// Tick the playing run on by this many seconds of frame time.
+    AdvanceRun(f32),
     /// Reset the run.
     ResetRun,
+    /// Set the tick rate of a playing run, in ticks per second.
+    SetTickRate(f32),
+    /// Show this recorded tick (an index into the run's history); `None` follows the latest.
+    ShowTick(Option<usize>),
+    /// Run against the simulated cell `name` with `seed`.
+    PickCell {
+        /// The cell (`conveyor`, …).
+        name: String,
+        /// The seed of its random streams.
+        seed: u64,
+    },
+    /// Run against the embedded knowledge base at this index of
+    /// [`crate::examples::KNOWLEDGE_BASES`] with scripted leaves.
+    PickKnowledgeBase(usize),
     /// Simulate the human finishing this Human Action Node.
     CompleteHumanAction(NodeId),
     /// Switch dark/light theme.
     ToggleTheme,
+    /// Show a tab of the bottom panel.
+    ShowTab(BottomTab),
     /// Put the cursor in the palette search field.
     FocusSearch,
+    /// The palette's search field has the cursor.
+    SearchFocused,
     /// Show the keyboard shortcut list.
     ShowShortcuts,
 }

@@ -11,7 +11,11 @@ pub use umbra_engine::analysis::{Code, Diagnostic, Report, Severity};
 use umbra_engine::format::btcpp::ImportWarning;
 use umbra_engine::{NodeId, TreeDocument};
 
-/// The diagnostics of the document and what they were computed for.
+/// How long after the last edit diagnostics are recomputed.
+pub const DIAGNOSTICS_DEBOUNCE_SECS: f64 = 0.3;
+
+/// The diagnostics of the document, what they were computed for, and when to compute them
+/// next.
 #[derive(Default)]
 pub struct Diagnostics {
     /// The last report, errors first.
@@ -20,9 +24,35 @@ pub struct Diagnostics {
     world: Option<(u64, CheckWorld)>,
     /// (document revision, world key) of [`Diagnostics::report`].
     checked: Option<(u64, u64)>,
+    /// The document revision seen at the end of the last frame, and when it last changed.
+    seen: Option<(u64, f64)>,
 }
 
 impl Diagnostics {
+    /// Records the document revision at the end of a frame at time `now_secs`; `true` if the
+    /// document changed since the last frame (an edit: the debounce restarts).
+    pub fn note_revision(&mut self, document_revision: u64, now_secs: f64) -> bool {
+        match self.seen {
+            Some((seen, _)) if seen == document_revision => false,
+            Some(_) => {
+                self.seen = Some((document_revision, now_secs));
+                true
+            }
+            None => {
+                self.seen = Some((document_revision, f64::NEG_INFINITY));
+                false
+            }
+        }
+    }
+
+    /// Seconds to wait before checking `document_revision` at `now_secs`: 0 when the check is
+    /// due — the debounce after the last edit has passed, or only the world changed (another
+    /// cell, seed, knowledge base or domain is checked at once).
+    pub fn wait_secs(&self, document_revision: u64, now_secs: f64) -> f64 {
+        let only_the_world_changed = self.checked_revision().is_none_or(|checked| checked == document_revision);
+        let edited_at = self.seen.map_or(f64::NEG_INFINITY, |(_, at)| at);
+        if only_the_world_changed { 0.0 } else { (edited_at + DIAGNOSTICS_DEBOUNCE_SECS - now_secs).max(0.0) }
+    }
     /// `true` if the report is for this document revision in this world.
     pub fn is_current(&self, document_revision: u64, world_key: u64) -> bool {
         self.checked == Some((document_revision, world_key))

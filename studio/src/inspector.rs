@@ -14,17 +14,21 @@ use umbra_engine::{ActionModel, Node, NodeId, NodeKind, SourceError};
 
 use crate::actions::Action;
 use crate::editor::command::node_data;
-use crate::editor::{Editor, NodePath, ops};
+use crate::editor::{Editor, NodePath};
 use crate::models::{FALLBACK_STRATEGY_KEY, node_model};
 use crate::run::RunSession;
 use crate::visuals;
 use umbra_engine::analysis::models::{FallbackStrategy, ModelOrigin, NodeModel};
 
 /// Text buffers for fields whose text is parsed (arguments, model), so half-typed text is kept.
+/// The inspector changes nothing itself: its edits are [`Action::EditNode`]s.
 #[derive(Default)]
 pub struct Inspector {
     node: Option<(String, NodeId)>,
     synced_revision: u64,
+    /// Set when an edit of this inspector is on its way: the next revision is its own, so the
+    /// text buffers (which may hold text that does not parse yet) are kept.
+    own_edit_pending: bool,
     args: String,
     pre: String,
     add: String,
@@ -40,7 +44,13 @@ fn lines(items: impl Iterator<Item = String>) -> String {
 impl Inspector {
     fn sync(&mut self, editor: &Editor, id: NodeId, node: &Node) {
         let key = (editor.current_tree_name().to_owned(), id);
+        // The edit pushed last frame has been performed (or refused) by now.
+        let own_edit = std::mem::take(&mut self.own_edit_pending);
         if self.node.as_ref() == Some(&key) && self.synced_revision == editor.revision() {
+            return;
+        }
+        if self.node.as_ref() == Some(&key) && own_edit {
+            self.synced_revision = editor.revision();
             return;
         }
         self.node = Some(key);
@@ -54,7 +64,7 @@ impl Inspector {
     }
 
     /// Shows the inspector for the editor's selection.
-    pub fn show(&mut self, ui: &mut Ui, editor: &mut Editor, run: &RunSession, actions: &mut Vec<Action>, log: &mut Vec<String>) {
+    pub fn show(&mut self, ui: &mut Ui, editor: &Editor, run: &RunSession, actions: &mut Vec<Action>) {
         let selection = editor.selection().len();
         let primary = editor.primary();
         match (selection, primary) {
@@ -63,7 +73,7 @@ impl Inspector {
                 let Some(node) = editor.current_tree().get(id).cloned() else { return };
                 self.sync(editor, id, &node);
                 egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
-                    self.node_fields(ui, editor, run, id, &node, actions, log);
+                    self.node_fields(ui, editor, run, id, &node, actions);
                 });
             }
             _ => {
@@ -92,22 +102,12 @@ impl Inspector {
                 });
             }
         }
-        if !ui.ctx().text_edit_focused() {
-            editor.seal_history();
+        if !ui.ctx().text_edit_focused() && editor.history().is_merging() {
+            actions.push(Action::SealHistory);
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn node_fields(
-        &mut self,
-        ui: &mut Ui,
-        editor: &mut Editor,
-        run: &RunSession,
-        id: NodeId,
-        node: &Node,
-        actions: &mut Vec<Action>,
-        log: &mut Vec<String>,
-    ) {
+    fn node_fields(&mut self, ui: &mut Ui, editor: &Editor, run: &RunSession, id: NodeId, node: &Node, actions: &mut Vec<Action>) {
         let style = visuals::kind_style(&node.kind);
         ui.horizontal(|ui| {
             ui.label(RichText::new(style.icon).size(20.0).color(style.color));
@@ -193,11 +193,9 @@ impl Inspector {
                 }
             });
         }
-        if !field.is_empty() {
-            match ops::set_node(editor, id, data, field) {
-                Ok(()) => self.synced_revision = editor.revision(),
-                Err(error) => log.push(format!("cannot change {field}: {error}")),
-            }
+        if !field.is_empty() && node_data(node) != data {
+            self.own_edit_pending = true;
+            actions.push(Action::EditNode { node: id, data: Box::new(data), field });
         }
     }
 

@@ -36,6 +36,9 @@ pub struct Autosave {
     /// The loaded PDDL domain (file name and text), so the web build keeps it across reloads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub domain: Option<(String, String)>,
+    /// The loaded PDDL problem (file name and text).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub problem: Option<(String, String)>,
     /// What the Run tab ticked against (absent in autosaves of earlier studios; ignored if
     /// unreadable, so a damaged setting never costs the document).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "unless_unreadable")]
@@ -93,6 +96,7 @@ impl Autosave {
             current_tree,
             dark_mode,
             domain: None,
+            problem: None,
             run: None,
         }
     }

@@ -33,7 +33,7 @@ fn example_tree_dark_theme() {
 #[test]
 fn example_tree_light_theme() {
     let mut app = StudioApp::new();
-    app.dark_mode = false;
+    app.view.dark_mode = false;
     let mut harness = common::harness(app);
     harness.get_by_label("handle green (Fallback)").click();
     common::settle(&mut harness);

@@ -81,13 +81,27 @@ impl FileDialog {
     }
 }
 
-/// `true` for the text of a PDDL domain: `(define (domain …` after comments.
-fn is_pddl_domain(text: &str) -> bool {
+/// What a PDDL file defines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PddlFile {
+    Domain,
+    Problem,
+}
+
+/// What a text defines if it is PDDL: `(define (domain …` or `(define (problem …` after
+/// comments.
+fn pddl_file(text: &str) -> Option<PddlFile> {
     let code: String = text.lines().map(|line| line.split(';').next().unwrap_or("")).collect::<Vec<_>>().join(" ");
     let words: Vec<&str> =
         code.split(|c: char| c.is_whitespace() || c == '(' || c == ')').filter(|word| !word.is_empty()).take(2).collect();
-    words.first().is_some_and(|word| word.eq_ignore_ascii_case("define"))
-        && words.get(1).is_some_and(|word| word.eq_ignore_ascii_case("domain"))
+    if !words.first().is_some_and(|word| word.eq_ignore_ascii_case("define")) {
+        return None;
+    }
+    match words.get(1).map(|word| word.to_ascii_lowercase()).as_deref() {
+        Some("domain") => Some(PddlFile::Domain),
+        Some("problem") => Some(PddlFile::Problem),
+        _ => None,
+    }
 }
 
 fn is_file_path(name: &str) -> bool {
@@ -98,8 +112,8 @@ impl StudioApp {
     /// Runs `proceed` unless the document has unsaved changes, in which case the user is asked
     /// first and `action` is performed again if they agree.
     pub(super) fn guard_unsaved(&mut self, action: Action, proceed: impl FnOnce(&mut Self)) {
-        if self.editor.is_dirty() && !std::mem::take(&mut self.dialogs.discard_confirmed) {
-            self.dialogs.confirm_discard = Some(action);
+        if self.editor.is_dirty() && !std::mem::take(&mut self.panels.dialogs.discard_confirmed) {
+            self.panels.dialogs.confirm_discard = Some(action);
             return;
         }
         proceed(self);
@@ -107,13 +121,13 @@ impl StudioApp {
 
     pub(super) fn open_file_dialog(&mut self, ctx: &Context) {
         #[cfg(target_arch = "wasm32")]
-        if let Err(error) = web::pick_file(&self.dialogs.inbox, ctx) {
+        if let Err(error) = web::pick_file(&self.panels.dialogs.inbox, ctx) {
             self.error(format!("Cannot open the file picker: {error}"));
         }
         #[cfg(not(target_arch = "wasm32"))]
         {
             let _ = ctx;
-            self.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Open, String::new()));
+            self.panels.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Open, String::new()));
         }
     }
 
@@ -121,12 +135,13 @@ impl StudioApp {
     pub fn open_text(&mut self, name: &str, text: &str) {
         if let Err(error) = self.limits.check_bytes(|| name.to_owned(), text.len()) {
             self.error(format!("Could not open {name}: {error}"));
-            self.bottom_tab = BottomTab::Log;
+            self.view.bottom_tab = BottomTab::Log;
             return;
         }
-        if is_pddl_domain(text) {
-            self.load_domain(name, text);
-            return;
+        match pddl_file(text) {
+            Some(PddlFile::Domain) => return self.load_domain(name, text),
+            Some(PddlFile::Problem) => return self.load_problem(name, text),
+            None => {}
         }
         if !text.trim_start().starts_with('<') && text.contains(umbra_library::library::FORMAT_NAME) {
             let is_library = serde_json::from_str::<serde_json::Value>(text)
@@ -147,57 +162,70 @@ impl StudioApp {
             Ok(read) => {
                 let (document, warnings) = (read.document, read.warnings);
                 let summary = format!("Opened {name} ({} trees, {} nodes).", document.trees.len(), document.node_count());
-                let domain = document.domain.clone();
+                let references = [(document.domain.clone(), PddlFile::Domain), (document.problem.clone(), PddlFile::Problem)];
                 self.editor.replace_document(document, Some(name.to_owned()), format, false);
-                if let Some(domain) = domain {
-                    self.load_referenced_domain(name, &domain);
+                for (reference, kind) in references {
+                    if let Some(reference) = reference {
+                        self.load_referenced(name, &reference, kind);
+                    }
                 }
                 let warned = !warnings.is_empty();
-                self.import_warnings = warnings;
+                self.sources.import_warnings = warnings;
                 self.after_document_replaced();
                 self.info(summary);
                 if warned {
-                    self.bottom_tab = BottomTab::Diagnostics;
+                    self.view.bottom_tab = BottomTab::Diagnostics;
                 }
             }
             Err(error) => {
                 self.error(format!("Could not open {name}: {error}"));
-                self.bottom_tab = BottomTab::Log;
+                self.view.bottom_tab = BottomTab::Log;
             }
         }
     }
 
-    /// Loads the domain a document names, relative to the document (native; on the web the
-    /// user opens the domain file too).
-    #[cfg_attr(target_arch = "wasm32", allow(clippy::unused_self))]
-    fn load_referenced_domain(&mut self, document: &str, domain: &str) {
+    /// Loads the PDDL domain or problem a document names, relative to the document (native; on
+    /// the web the user opens that file too). A `problem` that is not PDDL (a knowledge base)
+    /// is left to the Run tab.
+    fn load_referenced(&mut self, document: &str, reference: &str, kind: PddlFile) {
+        let what = if kind == PddlFile::Domain { "PDDL domain" } else { "PDDL problem" };
         #[cfg(target_arch = "wasm32")]
         let _ = document;
         #[cfg(not(target_arch = "wasm32"))]
         if is_file_path(document) {
-            let path = std::path::Path::new(document).parent().unwrap_or_else(|| std::path::Path::new(".")).join(domain);
+            let path = std::path::Path::new(document).parent().unwrap_or_else(|| std::path::Path::new(".")).join(reference);
             match umbra_files::read_text(&path, &self.limits) {
-                Ok(text) => self.load_domain(&path.display().to_string(), &text),
-                Err(error) => self.error(format!("The document names the domain {domain}, which could not be read ({error}).")),
+                Ok(text) if pddl_file(&text) == Some(kind) => match kind {
+                    PddlFile::Domain => self.load_domain(&path.display().to_string(), &text),
+                    PddlFile::Problem => self.load_problem(&path.display().to_string(), &text),
+                },
+                Ok(_) => {}
+                Err(error) => self.error(format!("The document names the {what} {reference}, which could not be read ({error}).")),
             }
             return;
         }
-        if self.domain_name().is_none_or(|loaded| !loaded.ends_with(domain.rsplit('/').next().unwrap_or(domain))) {
-            self.info(format!("The document names the PDDL domain {domain}: open that file too (File › Open) to bind its actions."));
+        let loaded = match kind {
+            PddlFile::Domain => self.sources.domain.as_ref().map(|loaded| loaded.file_name.as_str()),
+            PddlFile::Problem => self.sources.problem.as_ref().map(|loaded| loaded.file_name.as_str()),
+        };
+        if loaded.is_none_or(|loaded| !loaded.ends_with(reference.rsplit('/').next().unwrap_or(reference))) {
+            self.info(format!("The document names the {what} {reference}: open that file too (File › Open)."));
         }
     }
 
-    pub(super) fn open_dropped_file(&mut self, file: &egui::DroppedFileHandle) {
+    pub(super) fn open_dropped_file(&mut self, file: &egui::DroppedFileHandle, actions: &mut Vec<Action>) {
         let name = file.path().display().to_string();
         #[cfg(not(target_arch = "wasm32"))]
         match file.bytes() {
-            Ok(bytes) => self.open_text(&name, &String::from_utf8_lossy(&bytes)),
+            Ok(bytes) => actions.push(Action::OpenText { name, text: String::from_utf8_lossy(&bytes).into_owned() }),
             Err(error) => self.error(format!("Could not read {name}: {error}")),
         }
         #[cfg(target_arch = "wasm32")]
         {
+            // The bytes arrive later, through the inbox (read by `dialogs_ui`).
+            let _ = actions;
             let file = std::sync::Arc::clone(file);
-            let inbox = Rc::clone(&self.dialogs.inbox);
+            let inbox = Rc::clone(&self.panels.dialogs.inbox);
             wasm_bindgen_futures::spawn_local(async move {
                 if let Ok(bytes) = file.bytes_async().await {
                     inbox.borrow_mut().push((name, String::from_utf8_lossy(&bytes).into_owned()));
@@ -213,9 +241,11 @@ impl StudioApp {
             self.write_file(&name, format);
             return;
         }
-        match self.editor.file_name.clone().filter(|name| !save_as && is_file_path(name)) {
-            Some(path) => self.write_file(&path, format),
-            None => self.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Save(format), default_file_name(&self.editor, format))),
+        if let Some(path) = self.editor.file_name.clone().filter(|name| !save_as && is_file_path(name)) {
+            self.write_file(&path, format);
+        } else {
+            let dialog = FileDialog::new(DialogMode::Save(format), default_file_name(&self.editor, format));
+            self.panels.dialogs.file_dialog = Some(dialog);
         }
     }
 
@@ -225,12 +255,12 @@ impl StudioApp {
             let name = default_file_name(&self.editor, format);
             self.write_file(&name, format);
         } else {
-            self.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Save(format), default_file_name(&self.editor, format)));
+            self.panels.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Save(format), default_file_name(&self.editor, format)));
         }
     }
 
     /// Writes the document to `path` (native) or downloads it as `path` (web).
-    fn write_file(&mut self, path: &str, format: TreeFormat) {
+    pub(super) fn write_file(&mut self, path: &str, format: TreeFormat) {
         let text = write_document(self.editor.document(), format, &self.limits).map_err(|error| error.to_string());
         #[cfg(not(target_arch = "wasm32"))]
         let result = text
@@ -250,17 +280,15 @@ impl StudioApp {
             }
             Err(error) => {
                 self.error(format!("Could not save {path}: {error}"));
-                self.bottom_tab = BottomTab::Log;
+                self.view.bottom_tab = BottomTab::Log;
             }
         }
     }
 
     pub(super) fn dialogs_ui(&mut self, ctx: &Context, actions: &mut Vec<Action>) {
-        let arrived: Vec<(String, String)> = self.dialogs.inbox.borrow_mut().drain(..).collect();
-        for (name, text) in arrived {
-            self.open_text(&name, &text);
-        }
-        if let Some(action) = self.dialogs.confirm_discard.clone() {
+        let arrived: Vec<(String, String)> = self.panels.dialogs.inbox.borrow_mut().drain(..).collect();
+        actions.extend(arrived.into_iter().map(|(name, text)| Action::OpenText { name, text }));
+        if let Some(action) = self.panels.dialogs.confirm_discard.clone() {
             let mut close = false;
             egui::Modal::new(egui::Id::unique("confirm_discard")).show(ctx, |ui| {
                 ui.heading("Discard unsaved changes?");
@@ -268,7 +296,7 @@ impl StudioApp {
                 ui.add_space(8.0);
                 ui.horizontal(|ui| {
                     if ui.button("Discard changes").clicked() {
-                        self.dialogs.discard_confirmed = true;
+                        self.panels.dialogs.discard_confirmed = true;
                         actions.push(action.clone());
                         close = true;
                     }
@@ -278,11 +306,11 @@ impl StudioApp {
                 });
             });
             if close {
-                self.dialogs.confirm_discard = None;
+                self.panels.dialogs.confirm_discard = None;
             }
         }
-        self.file_dialog_ui(ctx);
-        if self.show_shortcuts {
+        self.file_dialog_ui(ctx, actions);
+        if self.view.show_shortcuts {
             let mut open = true;
             egui::Window::new("Keyboard shortcuts").open(&mut open).collapsible(false).resizable(false).show(ctx, |ui| {
                 egui::Grid::new("shortcut_grid").striped(true).show(ui, |ui| {
@@ -299,12 +327,14 @@ impl StudioApp {
                     ui.end_row();
                 });
             });
-            self.show_shortcuts = open;
+            if !open {
+                actions.push(Action::ShowShortcuts);
+            }
         }
     }
 
-    fn file_dialog_ui(&mut self, ctx: &Context) {
-        let Some(dialog) = self.dialogs.file_dialog.as_mut() else { return };
+    fn file_dialog_ui(&mut self, ctx: &Context, actions: &mut Vec<Action>) {
+        let Some(dialog) = self.panels.dialogs.file_dialog.as_mut() else { return };
         dialog.refresh();
         let title = match dialog.mode {
             DialogMode::Open => "Open a tree file",
@@ -353,20 +383,18 @@ impl StudioApp {
         });
         let mode = dialog.mode;
         if let Some(path) = chosen {
-            self.dialogs.file_dialog = None;
-            match mode {
-                DialogMode::Open => self.open_path(&path),
-                DialogMode::Save(format) => {
-                    self.write_file(&path, format);
-                }
-            }
+            self.panels.dialogs.file_dialog = None;
+            actions.push(match mode {
+                DialogMode::Open => Action::OpenPath(path),
+                DialogMode::Save(format) => Action::SaveTo(path, format),
+            });
         } else if !open {
-            self.dialogs.file_dialog = None;
+            self.panels.dialogs.file_dialog = None;
         }
     }
 
     #[cfg(not(target_arch = "wasm32"))]
-    fn open_path(&mut self, path: &str) {
+    pub(super) fn open_path(&mut self, path: &str) {
         let absolute = std::fs::canonicalize(path).map_or_else(|_| path.to_owned(), |path| path.display().to_string());
         match umbra_files::read_text(std::path::Path::new(&absolute), &self.limits) {
             Ok(text) => self.open_text(&absolute, &text),
@@ -375,7 +403,7 @@ impl StudioApp {
     }
 
     #[cfg(target_arch = "wasm32")]
-    fn open_path(&mut self, path: &str) {
+    pub(super) fn open_path(&mut self, path: &str) {
         self.error(format!("Cannot read {path} in the browser; use the file picker."));
     }
 }

@@ -16,7 +16,7 @@ fn item(ui: &mut Ui, text: &str, shortcut: &str, enabled: bool) -> bool {
 }
 
 /// The top toolbar.
-pub fn toolbar(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+pub fn toolbar(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.label(RichText::new("◆ Umbra Studio").strong().color(visuals::INFO_COLOR));
         ui.separator();
@@ -36,7 +36,7 @@ pub fn toolbar(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
                 actions.push(Action::ExpandAll);
             }
             ui.separator();
-            let theme = if app.dark_mode { "☀ Light theme" } else { "🌙 Dark theme" };
+            let theme = if app.view.dark_mode { "☀ Light theme" } else { "🌙 Dark theme" };
             if ui.button(theme).clicked() {
                 actions.push(Action::ToggleTheme);
             }
@@ -64,7 +64,7 @@ pub fn toolbar(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
         ui.separator();
         run_controls(ui, app, actions);
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-            let theme = if app.dark_mode { "☀" } else { "🌙" };
+            let theme = if app.view.dark_mode { "☀" } else { "🌙" };
             if ui.button(theme).on_hover_text("Switch between the dark and the light theme").clicked() {
                 actions.push(Action::ToggleTheme);
             }
@@ -187,7 +187,7 @@ fn wrap_items(ui: &mut Ui, enabled: bool, actions: &mut Vec<Action>) {
     });
 }
 
-fn run_controls(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+fn run_controls(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     let playing = app.run.playing;
     let play = if playing { "⏸ Pause" } else { "▶ Run" };
     if ui.button(play).on_hover_text("Tick continuously at the tick rate (F5)").clicked() {
@@ -199,8 +199,12 @@ fn run_controls(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
     if ui.button("⟲ Reset").on_hover_text("Back to the initial knowledge base (Shift+F5)").clicked() {
         actions.push(Action::ResetRun);
     }
-    ui.add(egui::DragValue::new(&mut app.run.tick_rate_hz).range(0.5..=60.0).speed(0.1).suffix(" Hz"))
-        .on_hover_text("Ticks per second while running");
+    let mut rate = app.run.tick_rate_hz;
+    let response = ui.add(egui::DragValue::new(&mut rate).range(0.5..=60.0).speed(0.1).suffix(" Hz"));
+    if response.changed() {
+        actions.push(Action::SetTickRate(rate));
+    }
+    response.on_hover_text("Ticks per second while running");
     match app.run.shown_record() {
         Some(record) => {
             let color = visuals::status_color(record.root);
@@ -220,7 +224,7 @@ pub fn tree_tabs(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     let document = app.editor.document();
     egui::Frame::new().inner_margin(egui::Margin::symmetric(8, 4)).show(ui, |ui| {
         ui.horizontal(|ui| {
-            if !app.tree_history.is_empty() && ui.button("⬅").on_hover_text("Back to the previous tree (Alt+↑)").clicked() {
+            if !app.view.tree_history.is_empty() && ui.button("⬅").on_hover_text("Back to the previous tree (Alt+↑)").clicked() {
                 actions.push(Action::Back);
             }
             for name in document.trees.keys() {

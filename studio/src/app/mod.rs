@@ -1,99 +1,55 @@
 //! [`StudioApp`]: the whole studio — toolbar (top), palette (left), canvas (centre), inspector
 //! (right), diagnostics / run / log (bottom) — and [`StudioApp::perform`], which carries out
-//! every [`Action`].
+//! every [`Action`]. The panels only read the state and produce actions; every change goes
+//! through `perform`.
 
 mod files;
 pub mod menus;
 mod panels;
 mod perform;
+mod state;
 
 use std::collections::HashMap;
 use std::rc::Rc;
+use std::sync::Arc;
 
 use egui::Ui;
 use umbra_engine::analysis::CheckWorld;
-use umbra_engine::format::btcpp::ImportWarning;
+use umbra_engine::format::TreeFormat;
 use umbra_engine::{Limits, NodeId, TreeDocument};
 
 use crate::actions::{Action, SHORTCUTS};
 use crate::canvas::{Canvas, Overlay};
 use crate::diagnostics::{Diagnostics, Severity};
-use umbra_engine::format::TreeFormat;
-
 use crate::editor::Editor;
-use crate::inspector::Inspector;
-use crate::palette::{Palette, PaletteEntry, builtin_entries, document_entries};
+use crate::palette::{PaletteEntry, builtin_entries, document_entries};
 use crate::persist::{AUTOSAVE_KEY, Autosave, RunSettings};
 use crate::run::RunSession;
 use crate::{examples, visuals};
-
-/// How long after the last edit diagnostics are recomputed.
-pub const DIAGNOSTICS_DEBOUNCE_SECS: f64 = 0.3;
+pub use state::{BottomTab, LoadedDomain, LoadedLibrary, LoadedProblem, LogLine, Sources, View};
+use state::{PaletteKey, Panels};
 
 /// Trees with more nodes open collapsed below their third level.
 pub const LARGE_TREE_NODES: usize = 1_500;
 
-/// What the palette entries depend on: (document revision, shown tree, run world revision).
-type PaletteKey = (u64, String, u64);
-
-/// One line of the log panel.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct LogLine {
-    /// Error, warning or info.
-    pub severity: Severity,
-    /// The text.
-    pub text: String,
-}
-
-/// The bottom panel's tabs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BottomTab {
-    /// The diagnostics list.
-    Diagnostics,
-    /// Run timeline and KB view.
-    Run,
-    /// Messages.
-    Log,
-}
-
 /// The studio application: usable as an `eframe::App` and, for tests and benches, through
 /// [`StudioApp::show`] inside any `egui::Ui`.
-#[allow(clippy::struct_excessive_bools)] // independent view toggles, not a state machine
 pub struct StudioApp {
-    /// The document being edited.
+    /// The document with its undo history, selection and file.
     pub editor: Editor,
-    /// The canvas state.
-    pub canvas: Canvas,
-    palette: Palette,
-    inspector: Inspector,
+    /// What the document refers to: the loaded domain and library, the import warnings.
+    pub sources: Sources,
     /// The run of the main tree.
     pub run: RunSession,
-    /// The document check's current result.
+    /// The document check's result and schedule.
     pub diagnostics: Diagnostics,
-    /// The document revision the last frame ended with (edits made between frames, e.g. by
-    /// [`StudioApp::perform`] from outside, count as edits too).
-    seen_document_revision: u64,
-    /// Bumped whenever the loaded domain changes (part of what the diagnostics depend on).
-    domain_revision: u64,
-    edited_at: f64,
-    import_warnings: Vec<ImportWarning>,
+    /// Theme, bottom tab, tree history.
+    pub view: View,
+    /// The canvas's view (pan, zoom) and layout.
+    pub canvas: Canvas,
+    panels: Panels,
     /// Messages shown in the log panel, oldest first.
     pub log: Vec<LogLine>,
-    /// Dark theme?
-    pub dark_mode: bool,
-    /// The bottom panel's tab.
-    pub bottom_tab: BottomTab,
-    tree_history: Vec<String>,
-    dialogs: files::Dialogs,
-    show_shortcuts: bool,
-    focus_search: bool,
-    theme_applied: Option<bool>,
-    fonts_installed: bool,
-    palette_cache: Option<(PaletteKey, Rc<Vec<PaletteEntry>>)>,
-    /// The loaded node library's name and palette entries.
-    library: Option<(String, Vec<PaletteEntry>)>,
-    /// The loaded PDDL domain: file name, text and parse.
-    domain: Option<(String, String, std::sync::Arc<umbra_engine::pddl::Domain>)>,
     /// The resource budgets for what the studio opens, saves, runs and analyses.
     pub limits: Limits,
 }
@@ -127,28 +83,14 @@ impl StudioApp {
 
     fn with_editor(editor: Editor) -> Self {
         Self {
-            seen_document_revision: editor.document_revision(),
             editor,
-            canvas: Canvas::default(),
-            palette: Palette::default(),
-            inspector: Inspector::default(),
+            sources: Sources::default(),
             run: RunSession::new(examples::default_scenario()),
             diagnostics: Diagnostics::default(),
-            domain_revision: 0,
-            edited_at: f64::NEG_INFINITY,
-            import_warnings: Vec::new(),
+            view: View::default(),
+            canvas: Canvas::default(),
+            panels: Panels::default(),
             log: Vec::new(),
-            dark_mode: true,
-            bottom_tab: BottomTab::Diagnostics,
-            tree_history: Vec::new(),
-            dialogs: files::Dialogs::default(),
-            show_shortcuts: false,
-            focus_search: false,
-            theme_applied: None,
-            fonts_installed: false,
-            palette_cache: None,
-            library: None,
-            domain: None,
             limits: Limits::default(),
         }
     }
@@ -171,9 +113,10 @@ impl StudioApp {
             self.editor.file_format,
             self.editor.is_dirty(),
             self.editor.current_tree_name().to_owned(),
-            self.dark_mode,
+            self.view.dark_mode,
         );
-        autosave.domain = self.domain.as_ref().map(|(name, text, _)| (name.clone(), text.clone()));
+        autosave.domain = self.sources.domain.as_ref().map(|loaded| (loaded.file_name.clone(), loaded.text.clone()));
+        autosave.problem = self.sources.problem.as_ref().map(|loaded| (loaded.file_name.clone(), loaded.text.clone()));
         autosave.run = Some(RunSettings {
             scenario: self.run.scenario().clone(),
             cell: self.run.cell().map(|cell| (cell.name().to_owned(), cell.seed())),
@@ -188,9 +131,12 @@ impl StudioApp {
             Ok((autosave, document)) => {
                 self.editor.replace_document(document, autosave.file_name.clone(), autosave.file_format, autosave.dirty);
                 self.editor.set_current_tree(&autosave.current_tree);
-                self.dark_mode = autosave.dark_mode;
+                self.view.dark_mode = autosave.dark_mode;
                 if let Some((name, text)) = &autosave.domain {
                     self.load_domain(name, text);
+                }
+                if let Some((name, text)) = &autosave.problem {
+                    self.load_problem(name, text);
                 }
                 if let Some(run) = &autosave.run {
                     self.restore_run_settings(run);
@@ -229,11 +175,11 @@ impl StudioApp {
     /// never thrown away), opens the cell's reference tree. Used by the web build's `?cell=NAME`
     /// link.
     pub fn open_cell(&mut self, name: &str, ctx: &egui::Context) {
-        if let Err(error) = self.run.set_cell(name, 1) {
-            self.error(format!("Cannot pick the cell: {error}"));
+        self.perform(Action::PickCell { name: name.to_owned(), seed: 1 }, ctx);
+        if self.run.cell().is_none_or(|cell| cell.name() != name) {
             return;
         }
-        self.bottom_tab = BottomTab::Run;
+        self.view.bottom_tab = BottomTab::Run;
         if self.editor.is_dirty() {
             self.info(format!("Running against the `{name}` cell; your unsaved tree stays open (📂 Reference tree opens the cell's)."));
         } else {
@@ -251,8 +197,8 @@ impl StudioApp {
                     library.entries.len(),
                     library.actions.len()
                 ));
-                self.library = Some((name.to_owned(), entries));
-                self.palette_cache = None;
+                self.sources.library = Some(LoadedLibrary { file_name: name.to_owned(), entries });
+                self.sources.revision += 1;
             }
             Err(error) => self.error(format!("Could not load the node library {name}: {error}")),
         }
@@ -269,20 +215,42 @@ impl StudioApp {
                     domain.actions.len() + domain.durative_actions.len(),
                     domain.predicates.len()
                 ));
-                self.domain = Some((name.to_owned(), text.to_owned(), std::sync::Arc::new(domain)));
-                self.palette_cache = None;
-                self.domain_revision += 1;
+                self.sources.domain = Some(LoadedDomain { file_name: name.to_owned(), text: text.to_owned(), domain: Arc::new(domain) });
+                self.sources.revision += 1;
             }
             Err(error) => {
                 self.error(format!("Could not load the PDDL domain {name}: {}", error.in_file(name)));
-                self.bottom_tab = BottomTab::Log;
+                self.view.bottom_tab = BottomTab::Log;
             }
         }
     }
 
+    /// Loads a PDDL problem: with the domain, the initial state the document is checked in
+    /// (grounded now, so a problem that does not fit the domain is reported at once).
+    pub fn load_problem(&mut self, name: &str, text: &str) {
+        let problem = match umbra_engine::pddl::parse_problem(text) {
+            Ok(problem) => problem,
+            Err(error) => {
+                self.error(format!("Could not load the PDDL problem {name}: {}", error.in_file(name)));
+                self.view.bottom_tab = BottomTab::Log;
+                return;
+            }
+        };
+        if let Some(loaded) = &self.sources.domain
+            && let Err(error) = umbra_engine::pddl::GroundTask::with_limits(&loaded.domain, &problem, &self.limits)
+        {
+            self.error(format!("The PDDL problem {name} does not fit the domain: {error}"));
+            self.view.bottom_tab = BottomTab::Log;
+            return;
+        }
+        self.info(format!("Loaded the PDDL problem `{}` from {name}: {} objects.", problem.name, problem.objects.len()));
+        self.sources.problem = Some(LoadedProblem { file_name: name.to_owned(), text: text.to_owned(), problem });
+        self.sources.revision += 1;
+    }
+
     /// The loaded PDDL domain's file name.
     pub fn domain_name(&self) -> Option<&str> {
-        self.domain.as_ref().map(|(name, _, _)| name.as_str())
+        self.sources.domain.as_ref().map(|loaded| loaded.file_name.as_str())
     }
 
     /// Adds an info line to the log.
@@ -290,7 +258,7 @@ impl StudioApp {
         self.log.push(LogLine { severity: Severity::Info, text: text.into() });
     }
 
-    /// Adds an error line to the log (and shows the log tab).
+    /// Adds an error line to the log.
     pub fn error(&mut self, text: impl Into<String>) {
         self.log.push(LogLine { severity: Severity::Error, text: text.into() });
     }
@@ -303,9 +271,9 @@ impl StudioApp {
         }
         self.run.invalidate();
         self.diagnostics.invalidate();
-        self.tree_history.clear();
+        self.view.tree_history.clear();
         self.canvas.request_fit();
-        self.palette_cache = None;
+        self.panels.palette_cache = None;
     }
 
     /// The tree-shaped title: file name and dirty marker, as in the window title.
@@ -314,21 +282,29 @@ impl StudioApp {
         format!("{}{name} — Umbra Studio", if self.editor.is_dirty() { "● " } else { "" })
     }
 
-    /// What the diagnostics depend on besides the document: the run world and the domain.
+    /// What the diagnostics depend on besides the document: the run world and the sources.
     fn world_key(&self) -> u64 {
-        self.run.world_revision().wrapping_mul(1_000_003).wrapping_add(self.domain_revision)
+        self.run.world_revision().wrapping_mul(1_000_003).wrapping_add(self.sources.revision)
     }
 
-    /// The world the document is checked in: the loaded domain (with the run's knowledge base
-    /// as the initial state), the picked cell's behaviours.
+    /// The world the document is checked in — the one `umbra check` builds from the same
+    /// files: the loaded domain with the loaded problem (or else the run's knowledge base) as
+    /// the initial state, and the picked cell's behaviours.
     fn check_world(&self) -> CheckWorld {
-        let mut world = CheckWorld::new(self.limits);
-        if let Some(cell) = self.run.cell() {
-            world = world.with_behaviours(cell.entry().behaviours());
-        }
-        match &self.domain {
-            Some((_, _, domain)) => world.with_domain(std::sync::Arc::clone(domain), Some(self.run.initial_kb())),
-            None => world.with_kb(self.run.initial_kb()),
+        let behaviours = self.run.cell().map(|cell| cell.entry().behaviours());
+        let with_behaviours = |world: CheckWorld| match &behaviours {
+            Some(behaviours) => world.with_behaviours(behaviours.clone()),
+            None => world,
+        };
+        let world = with_behaviours(CheckWorld::new(self.limits));
+        match (&self.sources.domain, &self.sources.problem) {
+            (Some(domain), Some(problem)) => {
+                let grounded = CheckWorld::new(self.limits).with_problem(Arc::clone(&domain.domain), &problem.problem);
+                // A problem that does not fit was reported when it was loaded.
+                grounded.map_or_else(|_| world.with_domain(Arc::clone(&domain.domain), Some(self.run.initial_kb())), with_behaviours)
+            }
+            (Some(domain), None) => world.with_domain(Arc::clone(&domain.domain), Some(self.run.initial_kb())),
+            (None, _) => world.with_kb(self.run.initial_kb()),
         }
     }
 
@@ -339,7 +315,7 @@ impl StudioApp {
             return;
         }
         let mut diagnostics = std::mem::take(&mut self.diagnostics);
-        diagnostics.check(self.editor.document(), &self.import_warnings, revision, world_key, || self.check_world());
+        diagnostics.check(self.editor.document(), &self.sources.import_warnings, revision, world_key, || self.check_world());
         self.diagnostics = diagnostics;
     }
 
@@ -348,45 +324,48 @@ impl StudioApp {
     }
 
     fn palette_entries(&mut self) -> Rc<Vec<PaletteEntry>> {
-        let key = (self.editor.document_revision(), self.editor.current_tree_name().to_owned(), self.run.world_revision());
-        if let Some((cached, entries)) = &self.palette_cache
+        let key: PaletteKey =
+            (self.editor.document_revision(), self.editor.current_tree_name().to_owned(), self.run.world_revision(), self.sources.revision);
+        if let Some((cached, entries)) = &self.panels.palette_cache
             && *cached == key
         {
             return Rc::clone(entries);
         }
         let mut entries = builtin_entries();
         entries.extend(document_entries(self.editor.document(), &self.run.initial_kb(), self.editor.current_tree_name()));
-        if let Some((_, _, domain)) = &self.domain {
+        if let Some(loaded) = &self.sources.domain {
             let known: std::collections::HashSet<String> = entries.iter().map(|entry| entry.title.clone()).collect();
-            let mut from_domain = crate::palette::domain_entries(domain);
+            let mut from_domain = crate::palette::domain_entries(&loaded.domain);
             from_domain.retain(|entry| !known.contains(&entry.title));
             entries.extend(from_domain);
         }
-        if let Some((_, library)) = &self.library {
-            entries.extend(library.iter().cloned());
+        if let Some(library) = &self.sources.library {
+            entries.extend(library.entries.iter().cloned());
         }
         entries.sort_by_key(|entry| entry.category);
         let entries = Rc::new(entries);
-        self.palette_cache = Some((key, Rc::clone(&entries)));
+        self.panels.palette_cache = Some((key, Rc::clone(&entries)));
         entries
     }
 
     /// Shows the whole studio inside `ui` (the eframe root, or a test harness).
     pub fn show(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
-        if !self.fonts_installed {
+        if !self.panels.fonts_installed {
             visuals::install_fonts(&ctx);
-            self.fonts_installed = true;
+            self.panels.fonts_installed = true;
         }
-        if self.theme_applied != Some(self.dark_mode) {
-            ctx.set_visuals(visuals::theme_visuals(self.dark_mode));
-            self.theme_applied = Some(self.dark_mode);
+        if self.panels.theme_applied != Some(self.view.dark_mode) {
+            ctx.set_visuals(visuals::theme_visuals(self.view.dark_mode));
+            self.panels.theme_applied = Some(self.view.dark_mode);
         }
         let mut actions = Vec::new();
         self.collect_input(&ctx, &mut actions);
         let now = ctx.input(|input| input.time);
+        if self.run.playing {
+            actions.push(Action::AdvanceRun(ctx.input(|input| input.stable_dt).min(0.25)));
+        }
         let revision = self.editor.revision();
-        self.advance_run(&ctx);
 
         egui::Panel::top("umbra_toolbar").show(ui, |ui| menus::toolbar(ui, self, &mut actions));
         egui::Panel::bottom("umbra_status_bar").show(ui, |ui| panels::status_bar(ui, self));
@@ -395,24 +374,20 @@ impl StudioApp {
         });
         let entries = self.palette_entries();
         egui::Panel::left("umbra_palette").resizable(true).default_size(230.0).min_size(160.0).show(ui, |ui| {
-            if self.focus_search {
+            if self.view.focus_search {
                 ui.memory_mut(|memory| memory.request_focus(egui::Id::unique(crate::palette::SEARCH_ID)));
-                self.focus_search = false;
+                actions.push(Action::SearchFocused);
             }
-            self.palette.show(ui, &entries, &mut actions);
+            self.panels.palette.show(ui, &entries, &mut actions);
         });
         egui::Panel::right("umbra_inspector").resizable(true).default_size(300.0).min_size(220.0).show(ui, |ui| {
-            let mut log = Vec::new();
-            self.inspector.show(ui, &mut self.editor, &self.run, &mut actions, &mut log);
-            for line in log {
-                self.error(line);
-            }
+            self.panels.inspector.show(ui, &self.editor, &self.run, &mut actions);
         });
         egui::CentralPanel::default_margins().frame(egui::Frame::NONE).show(ui, |ui| {
             menus::tree_tabs(ui, self, &mut actions);
             let statuses = self.run.shown_statuses(self.editor.current_tree_name());
             let marks = self.marks();
-            let overlay = Overlay { statuses: &statuses, marks: &marks, dark: self.dark_mode };
+            let overlay = Overlay { statuses: &statuses, marks: &marks, dark: self.view.dark_mode };
             actions.extend(self.canvas.show(ui, &self.editor, &overlay));
         });
         self.dialogs_ui(&ctx, &mut actions);
@@ -425,18 +400,16 @@ impl StudioApp {
             self.canvas.request_reveal(id);
         }
         // Only document edits reset the run; collapsing or switching trees keeps its history.
-        if self.editor.document_revision() != self.seen_document_revision {
-            self.seen_document_revision = self.editor.document_revision();
-            self.edited_at = now;
+        if self.diagnostics.note_revision(self.editor.document_revision(), now) {
             self.run.invalidate();
         }
-        // Diagnostics after each edit, debounced while the user keeps typing; a new run world
-        // (another cell, KB or seed) or domain is checked at once.
+        if self.run.playing {
+            ctx.request_repaint_after_secs(self.run.seconds_to_next_tick());
+        }
+        // Diagnostics after each edit, debounced while the user keeps typing.
         if !self.diagnostics.is_current(self.editor.document_revision(), self.world_key()) {
-            let wait = self.edited_at + DIAGNOSTICS_DEBOUNCE_SECS - now;
-            let only_the_world_changed =
-                self.diagnostics.checked_revision().is_none_or(|checked| checked == self.editor.document_revision());
-            if wait <= 0.0 || only_the_world_changed {
+            let wait = self.diagnostics.wait_secs(self.editor.document_revision(), now);
+            if wait <= 0.0 {
                 self.refresh_diagnostics();
             } else {
                 ctx.request_repaint_after_secs(wait as f32);
@@ -458,7 +431,7 @@ impl StudioApp {
         }
         let dropped = ctx.input(|input| input.raw.dropped_files.clone());
         for file in dropped {
-            self.open_dropped_file(&file);
+            self.open_dropped_file(&file, actions);
         }
         if typing {
             return;
@@ -470,28 +443,6 @@ impl StudioApp {
             {
                 actions.push(action);
             }
-        }
-    }
-
-    fn advance_run(&mut self, ctx: &egui::Context) {
-        if !self.run.playing {
-            return;
-        }
-        let dt = ctx.input(|input| input.stable_dt).min(0.25);
-        match self.run.advance(self.editor.document(), dt) {
-            Ok(statuses) => {
-                if let Some(status) = statuses.last().filter(|status| status.is_finished()) {
-                    self.info(format!("The tree returned {status} at tick {}.", self.run.history().last().map_or(0, |r| r.tick)));
-                }
-            }
-            Err(error) => {
-                self.run.playing = false;
-                self.error(format!("Cannot run: {error}"));
-                self.bottom_tab = BottomTab::Log;
-            }
-        }
-        if self.run.playing {
-            ctx.request_repaint_after_secs(self.run.seconds_to_next_tick());
         }
     }
 }

@@ -38,7 +38,7 @@ pub fn status_bar(ui: &mut Ui, app: &StudioApp) {
 }
 
 /// The bottom panel with its tabs.
-pub fn bottom_panel(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+pub fn bottom_panel(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     let (errors, warnings, infos) = app.diagnostics.counts();
     ui.horizontal(|ui| {
         let diagnostics = if errors + warnings + infos == 0 {
@@ -46,12 +46,19 @@ pub fn bottom_panel(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>)
         } else {
             format!("⚠ Diagnostics ({})", errors + warnings + infos)
         };
-        ui.selectable_value(&mut app.bottom_tab, BottomTab::Diagnostics, diagnostics);
-        ui.selectable_value(&mut app.bottom_tab, BottomTab::Run, "▶ Run & knowledge base");
-        ui.selectable_value(&mut app.bottom_tab, BottomTab::Log, format!("☰ Log ({})", app.log.len()));
+        let tabs = [
+            (BottomTab::Diagnostics, diagnostics),
+            (BottomTab::Run, "▶ Run & knowledge base".to_owned()),
+            (BottomTab::Log, format!("☰ Log ({})", app.log.len())),
+        ];
+        for (tab, text) in tabs {
+            if ui.selectable_label(app.view.bottom_tab == tab, text).clicked() {
+                actions.push(Action::ShowTab(tab));
+            }
+        }
     });
     ui.separator();
-    match app.bottom_tab {
+    match app.view.bottom_tab {
         BottomTab::Diagnostics => diagnostics_tab(ui, app, actions),
         BottomTab::Run => run_tab(ui, app, actions),
         BottomTab::Log => log_tab(ui, app),
@@ -108,7 +115,7 @@ fn diagnostics_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     });
 }
 
-fn run_tab(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+fn run_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
         world_picker(ui, app, actions);
         if let Some(error) = &app.run.error {
@@ -129,15 +136,14 @@ fn run_tab(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
             app.run.history().get(index).map_or_else(String::new, |record| format!("tick {}", record.tick))
         });
         if ui.add(slider).changed() {
-            app.run.playing = false;
-            app.run.cursor = if index + 1 == count { None } else { Some(index) };
+            actions.push(Action::ShowTick(Some(index)));
         }
         if app.run.cursor.is_some() && ui.button("⏩ Live").clicked() {
-            app.run.cursor = None;
+            actions.push(Action::ShowTick(None));
         }
     });
     if count > 0 {
-        timeline_strip(ui, app);
+        timeline_strip(ui, app, actions);
     }
     if let Some(record) = app.run.shown_record()
         && !record.events.is_empty()
@@ -167,7 +173,7 @@ fn run_tab(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
 
 /// What the run ticks against: a simulated cell (with its seed, metrics and reference tree) or
 /// a knowledge base with scripted leaves.
-fn world_picker(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
+fn world_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     ui.weak("Runs against:");
     let cell = app.run.cell().map(|cell| (cell.name(), cell.seed(), cell.entry().info().title));
     let scenario = app.run.scenario().clone();
@@ -175,26 +181,21 @@ fn world_picker(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
         Some((name, _, _)) => format!("cell {name}"),
         None => format!("{} + {}", scenario.kb_name, scenario.script_name),
     };
-    let mut problem = None;
     egui::ComboBox::from_id_salt("run_world").selected_text(shown).width(220.0).show_ui(ui, |ui| {
         ui.label(RichText::new("Simulated cells").small().strong());
         for (name, title) in crate::run::cell::available_cells() {
             let selected = cell.is_some_and(|(current, _, _)| current == name);
             if ui.selectable_label(selected, format!("{name} — {title}")).clicked() && !selected {
                 let seed = cell.map_or(1, |(_, seed, _)| seed);
-                if let Err(error) = app.run.set_cell(name, seed) {
-                    problem = Some(error);
-                }
+                actions.push(Action::PickCell { name: name.to_owned(), seed });
             }
         }
         ui.separator();
         ui.label(RichText::new("Knowledge base + scripted leaves").small().strong());
-        for kb in crate::examples::KNOWLEDGE_BASES {
+        for (index, kb) in crate::examples::KNOWLEDGE_BASES.iter().enumerate() {
             let selected = cell.is_none() && scenario.kb_name == kb.file_name;
             if ui.selectable_label(selected, kb.title).clicked() {
-                let script =
-                    crate::examples::SCRIPTS.iter().find(|s| s.file_name == scenario.script_name).unwrap_or(&crate::examples::SCRIPTS[0]);
-                app.run.set_scenario(crate::examples::scenario(kb, script));
+                actions.push(Action::PickKnowledgeBase(index));
             }
         }
     });
@@ -202,10 +203,8 @@ fn world_picker(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
         let mut new_seed = seed;
         ui.add(egui::DragValue::new(&mut new_seed).prefix("seed ").range(0..=u64::from(u32::MAX)))
             .on_hover_text("Seed of every random stream of the cell: the same seed gives the same run");
-        if new_seed != seed
-            && let Err(error) = app.run.set_cell(name, new_seed)
-        {
-            problem = Some(error);
+        if new_seed != seed {
+            actions.push(Action::PickCell { name: name.to_owned(), seed: new_seed });
         }
         if ui.button("📂 Reference tree").on_hover_text(format!("Open the reference tree of the {title} cell")).clicked() {
             actions.push(Action::LoadCellTree(name.to_owned()));
@@ -218,13 +217,10 @@ fn world_picker(ui: &mut Ui, app: &mut StudioApp, actions: &mut Vec<Action>) {
             ui.weak(metrics.join(" · "));
         }
     }
-    if let Some(error) = problem {
-        app.error(format!("Cannot pick the cell: {error}"));
-    }
 }
 
 /// A strip with one coloured cell per recorded tick (the root status); click to replay it.
-fn timeline_strip(ui: &mut Ui, app: &mut StudioApp) {
+fn timeline_strip(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     let history = app.run.history();
     let width = ui.available_width();
     let (rect, response) = ui.allocate_exact_size(egui::vec2(width, 12.0), egui::Sense::click_and_drag());
@@ -254,8 +250,7 @@ fn timeline_strip(ui: &mut Ui, app: &mut StudioApp) {
     {
         #[allow(clippy::cast_sign_loss)] // clamped at 0
         let index = (((pointer.x - rect.left()).max(0.0) / cell) as usize).min(count - 1);
-        app.run.playing = false;
-        app.run.cursor = if index + 1 == count { None } else { Some(index) };
+        actions.push(Action::ShowTick(Some(index)));
     }
 }
 

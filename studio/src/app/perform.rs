@@ -1,11 +1,12 @@
-//! [`StudioApp::perform`]: carrying out [`Action`]s.
+//! [`StudioApp::perform`]: carrying out [`Action`]s — the one place the studio's state
+//! changes. The match names every action.
 
-use umbra_engine::{NodeKind, Tree, TreeDocument};
+use umbra_engine::format::TreeFormat;
+use umbra_engine::{NodeId, NodeKind, Tree, TreeDocument};
 
 use super::{BottomTab, StudioApp};
-use crate::actions::{Action, Direction};
-use umbra_engine::format::TreeFormat;
-
+use crate::actions::{Action, Direction, PaletteDrag};
+use crate::editor::ops::Placement;
 use crate::editor::{Command, CommandError, clipboard, ops};
 use crate::examples;
 
@@ -17,138 +18,75 @@ impl StudioApp {
         }
     }
 
+    // One arm per action: the match is the table of what each action does.
+    #[allow(clippy::too_many_lines)]
     fn try_perform(&mut self, action: Action, ctx: &egui::Context) -> Result<(), CommandError> {
         match action {
-            Action::New
-            | Action::Open
-            | Action::Save
-            | Action::SaveAs
-            | Action::ExportXml
-            | Action::LoadExample(_)
-            | Action::LoadGenerated(_)
-            | Action::LoadCellTree(_) => {
-                self.perform_file(&action, ctx);
-                Ok(())
-            }
-            Action::Step | Action::TogglePlay | Action::ResetRun | Action::CompleteHumanAction(_) => {
-                self.perform_run(&action, ctx);
-                Ok(())
-            }
-            Action::Select(_)
-            | Action::ToggleSelect(_)
-            | Action::SetSelection(_)
-            | Action::SelectAll
-            | Action::ClearSelection
-            | Action::Navigate(_)
-            | Action::OpenTree(_)
-            | Action::OpenSubTreeOf(_)
-            | Action::Back
-            | Action::ToggleCollapse(_)
-            | Action::ExpandAll
-            | Action::FitView
-            | Action::ZoomIn
-            | Action::ZoomOut
-            | Action::Focus(..)
-            | Action::ToggleTheme
-            | Action::FocusSearch
-            | Action::ShowShortcuts => {
-                self.perform_view(action);
-                Ok(())
-            }
-            _ => self.perform_edit(action, ctx),
-        }
-    }
-
-    fn perform_file(&mut self, action: &Action, ctx: &egui::Context) {
-        match *action {
+            // Files.
             Action::New => self.guard_unsaved(Action::New, |app| {
                 app.editor.replace_document(TreeDocument::single("MainTree", Tree::new()), None, TreeFormat::Json, false);
-                app.import_warnings.clear();
+                app.sources.import_warnings.clear();
                 app.after_document_replaced();
                 app.info("New document.");
             }),
             Action::Open => self.guard_unsaved(Action::Open, |app| app.open_file_dialog(ctx)),
+            Action::OpenText { name, text } => self.open_text(&name, &text),
+            Action::OpenPath(path) => self.open_path(&path),
             Action::Save => self.save(false),
             Action::SaveAs => self.save(true),
+            Action::SaveTo(path, format) => self.write_file(&path, format),
             Action::ExportXml => self.export_xml(),
-            Action::LoadExample(index) => {
-                if let Some(example) = examples::TREES.get(index) {
-                    self.guard_unsaved(Action::LoadExample(index), |app| app.open_text(example.file_name, example.text));
+            Action::LoadExample(index) => self.load_example(index),
+            Action::LoadGenerated(nodes) => self.load_generated(nodes),
+            Action::LoadCellTree(name) => self.load_cell_tree(&name),
+            // Edits.
+            Action::Undo => match self.editor.undo()? {
+                Some(label) => self.info(format!("Undid {label}.")),
+                None => self.info("Nothing to undo."),
+            },
+            Action::Redo => match self.editor.redo()? {
+                Some(label) => self.info(format!("Redid {label}.")),
+                None => self.info("Nothing to redo."),
+            },
+            Action::Copy => {
+                self.copy(ctx);
+            }
+            Action::Cut => {
+                if self.copy(ctx) {
+                    ops::delete_selection(&mut self.editor)?;
                 }
             }
-            Action::LoadCellTree(ref name) => {
-                let reference = umbra_cells::find_cell(name).and_then(umbra_cells::CellEntry::reference_tree);
-                match reference {
-                    Ok(document) => self.guard_unsaved(action.clone(), |app| {
-                        app.editor.replace_document(document, Some(format!("{name}.json")), TreeFormat::Json, false);
-                        app.import_warnings.clear();
-                        app.after_document_replaced();
-                        app.info(format!("Opened the reference tree of the `{name}` cell."));
-                    }),
-                    Err(error) => self.error(format!("Cannot open the reference tree: {error}")),
+            Action::Paste(text) => {
+                let count = ops::paste(&mut self.editor, &text)?;
+                self.info(format!("Pasted {count} subtree(s)."));
+            }
+            Action::Duplicate => ops::duplicate_selection(&mut self.editor)?,
+            Action::Delete => ops::delete_selection(&mut self.editor)?,
+            Action::Shift(delta) => ops::shift_selected(&mut self.editor, delta)?,
+            Action::MoveNode(id, placement) => ops::move_node(&mut self.editor, id, placement)?,
+            Action::Insert(entry, placement) => self.insert(entry, placement)?,
+            Action::Wrap(kind) => self.wrap(kind)?,
+            Action::Unwrap => ops::unwrap_selected(&mut self.editor)?,
+            Action::ExtractSubTree => {
+                let name = ops::unique_tree_name(&self.editor, "SubTree");
+                ops::extract_selection_as_subtree(&mut self.editor, &name)?;
+                self.info(format!("Extracted the selection into the tree `{name}`; double-click the SubTree node to open it."));
+            }
+            Action::EditNode { node, data, field } => {
+                if let Err(error) = ops::set_node(&mut self.editor, node, *data, field) {
+                    self.error(format!("Cannot change the {field}: {error}"));
                 }
             }
-            Action::LoadGenerated(nodes) => self.guard_unsaved(Action::LoadGenerated(nodes), |app| {
-                let document = examples::generated_document(nodes);
-                let count = document.node_count();
-                app.editor.replace_document(document, Some(format!("work_line_{count}.json")), TreeFormat::Json, true);
-                app.import_warnings.clear();
-                app.after_document_replaced();
-                app.info(format!("Generated a work-line tree of {count} nodes."));
-            }),
-            _ => {}
-        }
-    }
-
-    fn perform_run(&mut self, action: &Action, ctx: &egui::Context) {
-        match *action {
-            Action::Step => {
-                self.run.playing = false;
-                self.bottom_tab = BottomTab::Run;
-                self.run.cursor = None;
-                match self.run.step(self.editor.document()) {
-                    Ok(status) => {
-                        let tick = self.run.history().last().map_or(0, |record| record.tick);
-                        self.info(format!("Tick {tick}: the tree returned {status}."));
-                    }
-                    Err(error) => {
-                        self.error(format!("Cannot run: {error}"));
-                        self.bottom_tab = BottomTab::Diagnostics;
-                    }
-                }
+            Action::SealHistory => self.editor.seal_history(),
+            Action::AddTree => {
+                let name = ops::unique_tree_name(&self.editor, "NewTree");
+                self.editor.execute("add tree", Command::AddTree { name, tree: Tree::new(), make_main: false })?;
             }
-            Action::TogglePlay => {
-                if self.run.playing {
-                    self.run.playing = false;
-                } else {
-                    self.bottom_tab = BottomTab::Run;
-                    self.run.play();
-                    ctx.request_repaint();
-                }
+            Action::SetMainTree => {
+                let name = self.editor.current_tree_name().to_owned();
+                self.editor.execute("set main tree", Command::SetMainTree { name: Some(name) })?;
             }
-            Action::ResetRun => {
-                self.run.invalidate();
-                self.info("Run reset to the initial knowledge base.");
-            }
-            Action::CompleteHumanAction(_) if self.run.cell().is_some() => {
-                self.info("The cell simulates the human: keep ticking until the human's effects appear.");
-            }
-            Action::CompleteHumanAction(id) => {
-                let model = self.editor.current_tree().get(id).and_then(|node| node.model.clone());
-                match model {
-                    Some(model) => {
-                        self.run.complete_human_action(&model);
-                        self.info("The human task is done: its effects are in the KB; tick to continue.");
-                    }
-                    None => self.error("This human action has no model, so its effects are unknown."),
-                }
-            }
-            _ => {}
-        }
-    }
-
-    fn perform_view(&mut self, action: Action) {
-        match action {
+            // Selection and navigation.
             Action::SelectAll => {
                 let ids: Vec<_> = self.editor.current_tree().depth_first_from_root();
                 self.editor.set_selection(ids);
@@ -165,13 +103,14 @@ impl StudioApp {
                 }
             }
             Action::Back => {
-                if let Some(previous) = self.tree_history.pop() {
+                if let Some(previous) = self.view.tree_history.pop() {
                     self.editor.set_current_tree(&previous);
                 }
             }
+            Action::Focus(tree, id) => self.focus(&tree, id),
+            // The view.
             Action::ToggleCollapse(id) => {
-                let tree = self.editor.current_tree();
-                if !tree.children(id).is_empty() {
+                if !self.editor.current_tree().children(id).is_empty() {
                     let collapsed = self.editor.is_collapsed(id);
                     self.editor.set_collapsed(id, !collapsed);
                 }
@@ -184,76 +123,156 @@ impl StudioApp {
             Action::FitView => self.canvas.request_fit(),
             Action::ZoomIn => self.canvas.zoom_by(1.25, None),
             Action::ZoomOut => self.canvas.zoom_by(0.8, None),
-            Action::Focus(tree, id) => {
-                if !tree.is_empty() && tree != self.editor.current_tree_name() {
-                    self.open_tree(&tree);
+            Action::ToggleTheme => self.view.dark_mode = !self.view.dark_mode,
+            Action::ShowTab(tab) => self.view.bottom_tab = tab,
+            Action::FocusSearch => self.view.focus_search = true,
+            Action::SearchFocused => self.view.focus_search = false,
+            Action::ShowShortcuts => self.view.show_shortcuts = !self.view.show_shortcuts,
+            // The run.
+            Action::Step => self.step(),
+            Action::TogglePlay => {
+                if self.run.playing {
+                    self.run.playing = false;
+                } else {
+                    self.view.bottom_tab = BottomTab::Run;
+                    self.run.play();
+                    ctx.request_repaint();
                 }
-                self.reveal(id);
-                self.editor.select(id);
-                self.canvas.request_center(id);
             }
-            Action::ToggleTheme => self.dark_mode = !self.dark_mode,
-            Action::FocusSearch => self.focus_search = true,
-            Action::ShowShortcuts => self.show_shortcuts = !self.show_shortcuts,
+            Action::AdvanceRun(dt_secs) => self.advance_run(dt_secs),
+            Action::ResetRun => {
+                self.run.invalidate();
+                self.info("Run reset to the initial knowledge base.");
+            }
+            Action::SetTickRate(hz) => {
+                if hz.is_finite() {
+                    self.run.tick_rate_hz = hz.clamp(0.5, 60.0);
+                }
+            }
+            Action::ShowTick(index) => {
+                self.run.playing = false;
+                let count = self.run.history().len();
+                self.run.cursor = index.filter(|&index| index + 1 < count);
+            }
+            Action::PickCell { name, seed } => {
+                if let Err(error) = self.run.set_cell(&name, seed) {
+                    self.error(format!("Cannot pick the cell: {error}"));
+                }
+            }
+            Action::PickKnowledgeBase(index) => {
+                if let Some(kb) = examples::KNOWLEDGE_BASES.get(index) {
+                    let current = self.run.scenario().script_name.clone();
+                    let script = examples::SCRIPTS.iter().find(|script| script.file_name == current).unwrap_or(&examples::SCRIPTS[0]);
+                    self.run.set_scenario(examples::scenario(kb, script));
+                }
+            }
+            Action::CompleteHumanAction(id) => self.complete_human_action(id),
+        }
+        Ok(())
+    }
 
-            _ => {}
+    fn load_example(&mut self, index: usize) {
+        if let Some(example) = examples::TREES.get(index) {
+            self.guard_unsaved(Action::LoadExample(index), |app| app.open_text(example.file_name, example.text));
         }
     }
 
-    fn perform_edit(&mut self, action: Action, ctx: &egui::Context) -> Result<(), CommandError> {
-        match action {
-            Action::Undo => match self.editor.undo()? {
-                Some(label) => self.info(format!("Undid {label}.")),
-                None => self.info("Nothing to undo."),
-            },
-            Action::Redo => match self.editor.redo()? {
-                Some(label) => self.info(format!("Redid {label}.")),
-                None => self.info("Nothing to redo."),
-            },
-            Action::Copy => {
-                self.copy(ctx);
-            }
-            Action::Cut if self.copy(ctx) => ops::delete_selection(&mut self.editor)?,
-            Action::Paste(text) => {
-                let count = ops::paste(&mut self.editor, &text)?;
-                self.info(format!("Pasted {count} subtree(s)."));
-            }
-            Action::Duplicate => ops::duplicate_selection(&mut self.editor)?,
-            Action::Delete => ops::delete_selection(&mut self.editor)?,
-            Action::Shift(delta) => ops::shift_selected(&mut self.editor, delta)?,
-            Action::MoveNode(id, placement) => ops::move_node(&mut self.editor, id, placement)?,
-            Action::Insert(entry, placement) => {
-                let placement = match placement {
-                    Some(placement) => placement,
-                    None => ops::default_placement(&self.editor)?,
-                };
-                ops::insert_with_trees(&mut self.editor, entry.tree, entry.extra_trees, placement, &format!("add {}", entry.title))?;
-            }
-            Action::Wrap(kind) => {
-                let count = self.editor.selected_top_paths().len() as u32;
-                let kind = match kind {
-                    NodeKind::Parallel { .. } => NodeKind::Parallel { success_threshold: count.max(1) },
-                    other => other,
-                };
-                ops::wrap_selection(&mut self.editor, kind)?;
-            }
-            Action::Unwrap => ops::unwrap_selected(&mut self.editor)?,
-            Action::ExtractSubTree => {
-                let name = ops::unique_tree_name(&self.editor, "SubTree");
-                ops::extract_selection_as_subtree(&mut self.editor, &name)?;
-                self.info(format!("Extracted the selection into the tree `{name}`; double-click the SubTree node to open it."));
-            }
-            Action::AddTree => {
-                let name = ops::unique_tree_name(&self.editor, "NewTree");
-                self.editor.execute("add tree", Command::AddTree { name, tree: Tree::new(), make_main: false })?;
-            }
-            Action::SetMainTree => {
-                let name = self.editor.current_tree_name().to_owned();
-                self.editor.execute("set main tree", Command::SetMainTree { name: Some(name) })?;
-            }
-            _ => {}
+    fn load_generated(&mut self, nodes: usize) {
+        self.guard_unsaved(Action::LoadGenerated(nodes), |app| {
+            let document = examples::generated_document(nodes);
+            let count = document.node_count();
+            app.editor.replace_document(document, Some(format!("work_line_{count}.json")), TreeFormat::Json, true);
+            app.sources.import_warnings.clear();
+            app.after_document_replaced();
+            app.info(format!("Generated a work-line tree of {count} nodes."));
+        });
+    }
+
+    fn load_cell_tree(&mut self, name: &str) {
+        match umbra_cells::find_cell(name).and_then(umbra_cells::CellEntry::reference_tree) {
+            Ok(document) => self.guard_unsaved(Action::LoadCellTree(name.to_owned()), |app| {
+                app.editor.replace_document(document, Some(format!("{name}.json")), TreeFormat::Json, false);
+                app.sources.import_warnings.clear();
+                app.after_document_replaced();
+                app.info(format!("Opened the reference tree of the `{name}` cell."));
+            }),
+            Err(error) => self.error(format!("Cannot open the reference tree: {error}")),
         }
-        Ok(())
+    }
+
+    fn insert(&mut self, entry: PaletteDrag, placement: Option<Placement>) -> Result<(), CommandError> {
+        let placement = match placement {
+            Some(placement) => placement,
+            None => ops::default_placement(&self.editor)?,
+        };
+        ops::insert_with_trees(&mut self.editor, entry.tree, entry.extra_trees, placement, &format!("add {}", entry.title))
+    }
+
+    fn wrap(&mut self, kind: NodeKind) -> Result<(), CommandError> {
+        let count = self.editor.selected_top_paths().len() as u32;
+        let kind = match kind {
+            NodeKind::Parallel { .. } => NodeKind::Parallel { success_threshold: count.max(1) },
+            other => other,
+        };
+        ops::wrap_selection(&mut self.editor, kind)
+    }
+
+    fn step(&mut self) {
+        self.run.playing = false;
+        self.view.bottom_tab = BottomTab::Run;
+        self.run.cursor = None;
+        match self.run.step(self.editor.document()) {
+            Ok(status) => {
+                let tick = self.run.history().last().map_or(0, |record| record.tick);
+                self.info(format!("Tick {tick}: the tree returned {status}."));
+            }
+            Err(error) => {
+                self.error(format!("Cannot run: {error}"));
+                self.view.bottom_tab = BottomTab::Diagnostics;
+            }
+        }
+    }
+
+    fn advance_run(&mut self, dt_secs: f32) {
+        if !self.run.playing {
+            return;
+        }
+        match self.run.advance(self.editor.document(), dt_secs) {
+            Ok(statuses) => {
+                if let Some(status) = statuses.last().filter(|status| status.is_finished()) {
+                    self.info(format!("The tree returned {status} at tick {}.", self.run.history().last().map_or(0, |r| r.tick)));
+                }
+            }
+            Err(error) => {
+                self.run.playing = false;
+                self.error(format!("Cannot run: {error}"));
+                self.view.bottom_tab = BottomTab::Log;
+            }
+        }
+    }
+
+    fn complete_human_action(&mut self, id: NodeId) {
+        if self.run.cell().is_some() {
+            self.info("The cell simulates the human: keep ticking until the human's effects appear.");
+            return;
+        }
+        let model = self.editor.current_tree().get(id).and_then(|node| node.model.clone());
+        match model {
+            Some(model) => {
+                self.run.complete_human_action(&model);
+                self.info("The human task is done: its effects are in the KB; tick to continue.");
+            }
+            None => self.error("This human action has no model, so its effects are unknown."),
+        }
+    }
+
+    fn focus(&mut self, tree: &str, id: NodeId) {
+        if !tree.is_empty() && tree != self.editor.current_tree_name() {
+            self.open_tree(tree);
+        }
+        self.reveal(id);
+        self.editor.select(id);
+        self.canvas.request_center(id);
     }
 
     fn copy(&mut self, ctx: &egui::Context) -> bool {
@@ -276,12 +295,12 @@ impl StudioApp {
         }
         let current = self.editor.current_tree_name().to_owned();
         if self.editor.set_current_tree(name) {
-            self.tree_history.push(current);
+            self.view.tree_history.push(current);
         }
     }
 
     /// Expands collapsed ancestors so `id` is visible.
-    fn reveal(&mut self, id: umbra_engine::NodeId) {
+    fn reveal(&mut self, id: NodeId) {
         let path = self.editor.current_tree().path_to(id);
         for ancestor in path.iter().take(path.len().saturating_sub(1)) {
             if self.editor.is_collapsed(*ancestor) {

@@ -68,6 +68,11 @@ impl History {
         }
     }
 
+    /// `true` if the next edit with the last step's merge key would merge into it.
+    pub fn is_merging(&self) -> bool {
+        self.undo.back().is_some_and(|top| top.merge_key.is_some())
+    }
+
     /// Stops merging into the last step (e.g. when a text field loses focus).
     pub fn seal(&mut self) {
         if let Some(top) = self.undo.back_mut() {
