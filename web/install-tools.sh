@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs (idempotently) what the web build of Umbra Studio needs: the wasm32 target, Trunk and
-# wasm-bindgen-cli at the versions of ../shared/TOOLCHAIN.md. Both are built from crates.io
+# wasm-bindgen-cli at the versions the workspace pins. Both are built from crates.io
 # (nothing downloads a binary). Trunk is built without its update check and without LTO at
 # opt-level 1, which halves its ~11 min cold build; its speed does not matter (it runs cargo).
 # Sourced by scripts/run.sh and scripts/test.sh: defines `install_web_tools`.
@@ -23,7 +23,7 @@ install_web_tools() {
   fi
   if [[ "$(wasm-bindgen --version 2>/dev/null)" != "wasm-bindgen $WASM_BINDGEN_VERSION" ]]; then
     echo "installing wasm-bindgen-cli $WASM_BINDGEN_VERSION (a few minutes, once)"
-    # Not --locked: its lockfile names a crate version the registry lacks (TOOLCHAIN.md).
+    # Not --locked: its lockfile names a crate version the registry lacks.
     "${fast_build[@]}" cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION"
   fi
 }

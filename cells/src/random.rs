@@ -18,7 +18,7 @@ impl SimRng {
     /// The stream `stream` of the run seeded with `seed`.
     pub fn new(seed: u64, stream: &str) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(fnv1a(stream.as_bytes()));
+        rng.set_stream(umbra_engine::hash::fnv1a(stream.as_bytes()));
         Self { rng }
     }
 
@@ -32,11 +32,9 @@ impl SimRng {
         self.uniform(range[0], range[1])
     }
 
-    /// A standard-normal sample (Box–Muller).
+    /// A standard-normal sample (the node library's Box–Muller sampler).
     pub fn standard_normal(&mut self) -> f64 {
-        let u1: f64 = self.rng.random::<f64>().max(f64::MIN_POSITIVE);
-        let u2: f64 = self.rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        umbra_library::synthetic::standard_normal(&mut self.rng)
     }
 
     /// A normal sample with the given mean and standard deviation.
@@ -69,16 +67,6 @@ impl SimRng {
     pub fn next_u64(&mut self) -> u64 {
         self.rng.next_u64()
     }
-}
-
-/// 64-bit FNV-1a of `bytes` (stream names → stream numbers).
-pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut hash = 0xcbf2_9ce4_8422_2325_u64;
-    for &byte in bytes {
-        hash ^= u64::from(byte);
-        hash = hash.wrapping_mul(0x0100_0000_01b3);
-    }
-    hash
 }
 
 #[cfg(test)]

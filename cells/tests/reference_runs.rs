@@ -78,3 +78,50 @@ fn shipped_example_configurations_run_to_completion() {
         assert!(!report.warnings.is_empty() || cell == "screwing", "{cell}: the faults/misses show up as warnings");
     }
 }
+
+/// The reference run of every cell with seed 1, pinned: a change to a cell's physics, its
+/// behaviours or the executor that alters any tick shows up here. When such a change is meant,
+/// update the table with the values this test prints.
+const GOLDEN_RUNS: [(&str, u64, u64); 6] = [
+    ("conveyor", 2031, 0x6a01_1d80_66ac_edd3),
+    ("nut_bolt", 3971, 0x800a_31d6_0aaa_9e4b),
+    ("lamp", 1487, 0xeb44_8cb5_e4a9_3882),
+    ("screwing", 652, 0xe65f_7c44_1eb7_1480),
+    ("pouring", 440, 0x5219_1146_82c6_0a64),
+    ("forging", 29996, 0x0f62_f951_b179_30ad),
+];
+
+#[test]
+fn reference_runs_match_their_golden_digests() {
+    let actual: Vec<(&str, u64, u64)> = cell_entries()
+        .iter()
+        .map(|entry| {
+            let report = run(entry.info().name, 1);
+            (entry.info().name, report.ticks, report.trace_digest)
+        })
+        .collect();
+    let table: Vec<String> = actual.iter().map(|(name, ticks, digest)| format!("    (\"{name}\", {ticks}, {digest:#018x}),")).collect();
+    assert_eq!(actual, GOLDEN_RUNS, "the reference runs changed; if that is meant, pin:\n{}", table.join("\n"));
+}
+
+/// The analysis checks a tree against a cell's catalogue without building the cell: a leaf the
+/// cell does not provide and one with the wrong arguments are errors naming the cell.
+#[test]
+fn the_analysis_reports_leaves_the_cell_does_not_provide() {
+    use umbra_engine::analysis::{AnalysisInput, Code, analyze};
+    use umbra_engine::tree::build::{action, sequence};
+    let document = umbra_engine::TreeDocument::single("T", sequence([action("weld", &["seam"]), action("pick", &["red", "fast"])]).build());
+    let catalogue = find_cell("conveyor").unwrap().behaviours();
+    let mut input = AnalysisInput::new(&document);
+    input.behaviours = Some(&catalogue);
+    let report = analyze(&input);
+    let messages: Vec<(Code, &str)> = report.diagnostics.iter().map(|d| (d.code, d.message.as_str())).collect();
+    assert!(
+        messages.contains(&(Code::UnknownBehaviour, "`weld` is not an action of the conveyor cell; it has pick(colour), place()")),
+        "{messages:?}"
+    );
+    assert!(
+        messages.contains(&(Code::BehaviourArity, "`pick` is given 2 argument(s), but it takes 1 argument(s): pick(colour)")),
+        "{messages:?}"
+    );
+}

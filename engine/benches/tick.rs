@@ -1,4 +1,4 @@
-//! Tick and load benchmarks on the reference tree (DEVELOPERS.md, issue "engine core"):
+//! Tick and load benchmarks on the reference tree:
 //! a full 4-ary tree of depth 5 (341 controls, 1024 condition leaves), Sequence at even depths
 //! and Fallback at odd depths; "all-success" leaves all succeed, "mixed" leaf i succeeds iff
 //! i % 3 ≠ 0. BehaviorTree.CPP 4.10 measured ≈ 17.8 µs per all-success tick and 65 ms to load

@@ -13,6 +13,7 @@
 pub mod analysis;
 pub mod exec;
 pub mod format;
+pub mod hash;
 pub mod kb;
 pub mod limits;
 pub mod logic;

@@ -94,7 +94,8 @@ fn a_numeric_effect_in_between_forgets_the_bound() {
     let refuelled = check(sequence([condition("(< (fuel t1) 3)"), action("refuel", &["t1"]), condition("(> (fuel t1) 5)")]));
     assert_eq!(refuelled, [], "refuel changes the fuel");
     let dead = check(sequence([condition("(< (fuel t1) 3)"), condition("(> (fuel ?t) 5)")]));
-    assert!(dead.is_empty() || dead.iter().all(|d| d.1 != Code::UnsatisfiableGuard), "an unbound ?t is not t1: {dead:#?}");
+    // An unbound ?t is not t1: no unsatisfiable guard, only the unbound variable is reported.
+    assert_eq!(dead.iter().map(|d| d.1).collect::<Vec<_>>(), [Code::UnboundVariable], "{dead:#?}");
     let dead = check(sequence([condition("(< (fuel t1) 3)"), condition("(forall (?t - truck) (> (fuel ?t) 5))")]));
     assert_eq!(dead.iter().map(|d| d.1).collect::<Vec<_>>(), [Code::UnsatisfiableGuard], "{dead:#?}");
 }

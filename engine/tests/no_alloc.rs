@@ -88,5 +88,8 @@ fn steady_state_ticking_does_not_allocate() {
     COUNTING.store(false, Ordering::SeqCst);
     assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "ticking allocated");
     assert!(executor.visited_last_tick() > 100, "the tree was really ticked");
-    assert!(statuses.iter().filter(|&&count| count > 0).count() >= 1);
+    // Statuses by `Status as usize`: the root succeeds every tick — the parallel branch (m = 1)
+    // succeeds through its inverted condition and halts the running durative action each time,
+    // so halting is part of the steady state measured above.
+    assert_eq!(statuses, [100, 0, 0, 0], "root statuses over 100 ticks");
 }

@@ -1,5 +1,5 @@
 //! Synthetic macro games → learn → library JSON → reload → the MSTs are valid engine trees
-//! whose models pass the engine's checks (issue 6, "Done when"), with the recovery of the true
+//! whose models pass the engine's checks (thesis ch. 5), with the recovery of the true
 //! models and the Cybernetics Core caveat. The same chain for the forging demonstrations of the
 //! simulated forging cell is in `cli/tests/learn_end_to_end.rs` (this crate does not depend on
 //! the cells).

@@ -120,8 +120,8 @@ fn type_file_name(harness: &mut egui_kittest::Harness<'static, StudioApp>, text:
 
 #[test]
 fn save_and_load_round_trip_through_the_file_dialog() {
-    let directory = std::env::temp_dir().join(format!("umbra-studio-test-{}", std::process::id()));
-    std::fs::create_dir_all(&directory).unwrap();
+    let scratch = tempfile::tempdir().unwrap();
+    let directory = scratch.path();
     let json = directory.join("cell.json").display().to_string();
     let xml = directory.join("cell.xml").display().to_string();
     let mut harness = common::harness(StudioApp::new());
@@ -161,7 +161,6 @@ fn save_and_load_round_trip_through_the_file_dialog() {
         assert_eq!(root_children(app), ["handle red", "handle green"], "{format}");
         assert_eq!(app.editor.document().node_count(), 13, "{format}");
     }
-    std::fs::remove_dir_all(&directory).unwrap();
 }
 
 #[test]

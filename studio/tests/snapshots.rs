@@ -9,6 +9,7 @@ mod common;
 
 use egui::Key;
 use egui_kittest::kittest::Queryable as _;
+use umbra_engine::analysis::Code;
 use umbra_studio::StudioApp;
 use umbra_studio::actions::Action;
 use umbra_studio::examples::generated_document;
@@ -17,6 +18,9 @@ use umbra_studio::examples::generated_document;
 fn empty_document() {
     let mut harness = common::harness(StudioApp::empty());
     common::settle(&mut harness);
+    let app = harness.state();
+    assert!(app.editor.current_tree().is_empty() && app.diagnostics.all().is_empty());
+    assert_eq!(app.canvas.layout().nodes.len(), 0);
     common::snapshot(&mut harness, "empty");
 }
 
@@ -27,6 +31,11 @@ fn example_tree_dark_theme() {
     common::settle(&mut harness);
     harness.remove_cursor();
     common::settle(&mut harness);
+    let app = harness.state();
+    assert!(app.view.dark_mode);
+    assert_eq!(app.canvas.layout().nodes.len(), 19, "the whole Fig 2.5 tree is laid out");
+    let selected = app.editor.primary().and_then(|id| app.editor.current_tree().get(id)).and_then(|node| node.label.clone());
+    assert_eq!(selected.as_deref(), Some("pick(red)"));
     common::snapshot(&mut harness, "example_tree_dark");
 }
 
@@ -39,6 +48,8 @@ fn example_tree_light_theme() {
     common::settle(&mut harness);
     harness.remove_cursor();
     common::settle(&mut harness);
+    assert!(!harness.state().view.dark_mode);
+    assert!(harness.query_all_by_label_contains("Fallback").next().is_some(), "the inspector shows the fallback");
     common::snapshot(&mut harness, "example_tree_light");
 }
 
@@ -64,7 +75,8 @@ fn diagnostics_shown() {
     common::settle(&mut harness);
     harness.remove_cursor();
     common::settle(&mut harness);
-    assert!(harness.state().diagnostics.all().len() >= 2, "{:?}", harness.state().diagnostics.all());
+    let codes: Vec<Code> = harness.state().diagnostics.all().iter().map(|d| d.code).collect();
+    assert!(codes.contains(&Code::ConditionSyntax) && codes.contains(&Code::Structure), "{codes:?}");
     common::snapshot(&mut harness, "diagnostics");
 }
 
@@ -79,6 +91,9 @@ fn running_with_statuses() {
     common::settle(&mut harness);
     harness.remove_cursor();
     common::settle(&mut harness);
+    let app = harness.state();
+    assert_eq!(app.run.history().len(), 14);
+    assert!(!app.run.shown_statuses(app.editor.current_tree_name()).is_empty(), "statuses are on the canvas");
     common::snapshot(&mut harness, "running");
 }
 
@@ -113,6 +128,8 @@ fn palette_search() {
     common::settle(&mut harness);
     harness.remove_cursor();
     common::settle(&mut harness);
+    assert!(harness.query_all_by_label_contains("Human action").next().is_some(), "the search finds the HAN");
+    assert!(harness.query_all_by_label_contains("Reactive sequence").next().is_none(), "and filters the rest");
     common::snapshot(&mut harness, "palette_search");
 }
 

@@ -10,7 +10,7 @@
 //! bottle's base), `(pose cup)` (the cup's rim centre), `(tilt bottle)` (degrees from upright)
 //! and `(poured cup)` (litres) in the knowledge base for the δ conditions.
 //!
-//! Corrected equations (../shared/ERRATA.md): eq 6.17 projects on the *unit* direction,
+//! Corrected equations (errata of the thesis): eq 6.17 projects on the *unit* direction,
 //! `l'_b = l_b + ((lᵘ_b − l_b)·û) û` with `û = (l_c − l_b)/‖l_c − l_b‖`; eq 6.18/6.19 normalise
 //! the axis `r = L1 × L2` and use Rodrigues' rotation (`nalgebra::Rotation3::from_axis_angle`).
 

@@ -1,5 +1,5 @@
-//! Action models of leaves and inferred models of subtrees (thesis §6.2.3, Alg 3–6 in their
-//! corrected form, see `../shared/ERRATA.md`).
+//! Action models of leaves and inferred models of subtrees (thesis §6.2.3, Alg 3–6 with their
+//! errata corrected, as each function documents).
 
 use std::collections::BTreeSet;
 

@@ -5,7 +5,8 @@
 //! [`KnowledgeBase`]). Ticking then walks the plan without allocating (unless a trace is being
 //! recorded).
 //!
-//! Semantics (thesis Table 2.1 and the corrected Alg 8–10, see `../shared/ERRATA.md`):
+//! Semantics (thesis Table 2.1 and Alg 8–10 with their errata corrected: Alg 9 ticks
+//! `f.children[i]`, Alg 10 ticks every child that is not paused):
 //! - **Sequence** (memory, Alg 8): resumes at the RUNNING/PAUSED child, else starts at the first;
 //!   returns the first status that is not SUCCESS. *Reactive*: starts at the first child every
 //!   tick and halts a later child that was running. *MemoryAcrossFailure* (BT.CPP

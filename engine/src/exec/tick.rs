@@ -72,8 +72,8 @@ impl<W> Ticker<'_, W> {
                 Status::Success => Status::Failure,
                 other => other,
             },
-            PlanOp::Repeat(times) => self.repeat(index, node, times, previous),
-            PlanOp::Retry(attempts) => self.retry(index, node, attempts, previous),
+            PlanOp::Repeat(times) => self.counted_loop(index, node, times, Status::Success, previous),
+            PlanOp::Retry(attempts) => self.counted_loop(index, node, attempts, Status::Failure, previous),
             PlanOp::Timeout(ticks) => self.timeout(index, node, ticks, previous),
             PlanOp::Delta(phase) => {
                 // δ_p(λ) ≙ (s = p) ∧ λ (thesis §6.4.4).
@@ -199,66 +199,44 @@ impl<W> Ticker<'_, W> {
         }
     }
 
-    /// Repeat: the child must succeed `times` times; within one tick a synchronously succeeding
-    /// child is re-ticked (bounded by `times`); `None` repeats forever, one success per tick.
-    fn repeat(&mut self, index: PlanIndex, node: PlanNode, times: Option<u32>, previous: NodeState) -> Status {
+    /// Repeat(n) (`counted_status` = SUCCESS) and RetryUntilSuccess(n) (`counted_status` =
+    /// FAILURE), the same loop with SUCCESS and FAILURE swapped: the child is re-ticked within one
+    /// tick while it returns `counted_status` synchronously, until it did so `limit` times (then
+    /// the decorator returns it); the other finished status ends the loop with that status.
+    /// `None` loops forever, one counted result per tick (RUNNING in between); a limit of 0
+    /// returns `counted_status` at once.
+    fn counted_loop(
+        &mut self,
+        index: PlanIndex,
+        node: PlanNode,
+        limit: Option<u32>,
+        counted_status: Status,
+        previous: NodeState,
+    ) -> Status {
         if !previous.is_active() {
             self.state[index as usize].counter = 0;
         }
-        if times == Some(0) {
-            return Status::Success;
+        if limit == Some(0) {
+            return counted_status;
         }
         loop {
-            match self.tick_only_child(node) {
-                Status::Success => {
-                    let counter = &mut self.state[index as usize].counter;
-                    *counter = counter.saturating_add(1);
-                    match times {
-                        Some(n) if *counter >= n => {
-                            *counter = 0;
-                            return Status::Success;
-                        }
-                        Some(_) => {}
-                        None => return Status::Running,
+            let status = self.tick_only_child(node);
+            if status == counted_status {
+                let counter = &mut self.state[index as usize].counter;
+                *counter = counter.saturating_add(1);
+                match limit {
+                    Some(n) if *counter >= n => {
+                        *counter = 0;
+                        return counted_status;
                     }
+                    Some(_) => {}
+                    None => return Status::Running,
                 }
-                Status::Failure => {
+            } else {
+                if status.is_finished() {
                     self.state[index as usize].counter = 0;
-                    return Status::Failure;
                 }
-                other => return other,
-            }
-        }
-    }
-
-    /// RetryUntilSuccess: re-ticks a failing child up to `attempts` times (bounded within one
-    /// tick); `None` retries forever, one attempt per tick.
-    fn retry(&mut self, index: PlanIndex, node: PlanNode, attempts: Option<u32>, previous: NodeState) -> Status {
-        if !previous.is_active() {
-            self.state[index as usize].counter = 0;
-        }
-        if attempts == Some(0) {
-            return Status::Failure;
-        }
-        loop {
-            match self.tick_only_child(node) {
-                Status::Failure => {
-                    let counter = &mut self.state[index as usize].counter;
-                    *counter = counter.saturating_add(1);
-                    match attempts {
-                        Some(n) if *counter >= n => {
-                            *counter = 0;
-                            return Status::Failure;
-                        }
-                        Some(_) => {}
-                        None => return Status::Running,
-                    }
-                }
-                Status::Success => {
-                    self.state[index as usize].counter = 0;
-                    return Status::Success;
-                }
-                other => return other,
+                return status;
             }
         }
     }

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::plan::PlanIndex;
+use crate::hash::Fnv1a;
 use crate::status::Status;
 
 /// One entry of a tick trace.
@@ -16,7 +17,7 @@ pub struct TraceEvent {
     pub status: Option<Status>,
 }
 
-/// A stable 64-bit FNV-1a digest of a trace, for "same seed ⇒ identical trace" checks.
+/// A stable 64-bit FNV-1a digest ([`crate::hash`]) of a trace, for "same seed ⇒ identical trace" checks.
 pub fn trace_digest(events: &[TraceEvent]) -> u64 {
     let mut hasher = TraceHasher::new();
     for event in events {
@@ -27,37 +28,27 @@ pub fn trace_digest(events: &[TraceEvent]) -> u64 {
 
 /// The digest of [`trace_digest`], fed one event at a time (long simulations need not keep the
 /// whole trace).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TraceHasher {
-    hash: u64,
-}
-
-impl Default for TraceHasher {
-    fn default() -> Self {
-        Self::new()
-    }
+    hash: Fnv1a,
 }
 
 impl TraceHasher {
-    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-    const PRIME: u64 = 0x0100_0000_01b3;
-
     /// The digest of an empty trace.
     pub fn new() -> Self {
-        Self { hash: Self::OFFSET }
+        Self::default()
     }
 
-    /// Adds one event.
+    /// Adds one event: its tick, instance and status letter, little-endian.
     pub fn push(&mut self, event: &TraceEvent) {
         let status = event.status.map_or(0_u8, |s| s.letter() as u8);
-        for byte in event.tick.to_le_bytes().into_iter().chain(event.instance.to_le_bytes()).chain([status]) {
-            self.hash ^= u64::from(byte);
-            self.hash = self.hash.wrapping_mul(Self::PRIME);
-        }
+        self.hash.write(&event.tick.to_le_bytes());
+        self.hash.write(&event.instance.to_le_bytes());
+        self.hash.write(&[status]);
     }
 
     /// The digest so far.
     pub fn digest(&self) -> u64 {
-        self.hash
+        self.hash.finish()
     }
 }

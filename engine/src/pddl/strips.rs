@@ -26,7 +26,7 @@ impl GroundAction {
     /// The ground STRIPS model. A durative action's model is the sequential composition of its
     /// start and end parts: pre = start pre ∪ (end pre not established by the start effects),
     /// add = (add₁ \ del₂) ∪ add₂, del = (del₁ \ add₂) ∪ del₂ (the corrected composition of
-    /// thesis Alg 3, see ERRATA.md).
+    /// thesis Alg 3).
     pub fn strips_model(&self) -> Result<ActionModel, NotStrips> {
         let name = self.to_string();
         let mut pre = BTreeSet::new();

@@ -5,7 +5,7 @@
 //! H(i,j) = max(H(i−1,j−1) + s(aᵢ,bⱼ), H(i−1,j) − G, H(i,j−1) − G, 0) (eq 5.6–5.9), for a
 //! configurable similarity s (positive iff equal, in the thesis) and a linear gap penalty G.
 //!
-//! **Local maxima** (Alg 2 line 3; undefined in the thesis, see `../shared/ERRATA.md`): a cell
+//! **Local maxima** (Alg 2 line 3; the thesis leaves them undefined, so Umbra defines them): a cell
 //! (i, j), i, j ≥ 1, with H(i,j) ≥ `min_score` that is ≥ each of its 8 neighbours and strictly
 //! greater than the neighbours after it in row-major order ((i,j+1), (i+1,j−1), (i+1,j),
 //! (i+1,j+1)), so a plateau yields one maximum, not many. Maxima are visited by descending

@@ -14,8 +14,9 @@ pub mod macro_domain;
 
 use rand::{Rng, RngExt};
 
-/// A standard normal sample (Box–Muller), so no distribution crate is needed.
-pub(crate) fn standard_normal(rng: &mut impl Rng) -> f64 {
+/// A standard normal sample (Box–Muller), so no distribution crate is needed; the simulated
+/// cells draw their noise with it too.
+pub fn standard_normal(rng: &mut impl Rng) -> f64 {
     let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
     let u2: f64 = rng.random::<f64>();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()

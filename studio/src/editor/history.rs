@@ -5,7 +5,8 @@ use std::collections::VecDeque;
 
 use super::command::Command;
 
-/// The default number of undo steps kept (the issue asks for at least 1000).
+/// The default number of undo steps kept: enough for a long editing session, bounded so a
+/// session never grows without limit.
 pub const DEFAULT_UNDO_LIMIT: usize = 10_000;
 
 /// One undoable step.
