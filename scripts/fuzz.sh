@@ -8,10 +8,12 @@
 #
 # Each target starts from its seeds (assets/ and ../shared/testdata, written to a temporary
 # directory by `fuzz-seeds`) and its committed corpus (fuzz/corpus/TARGET/), which it extends;
-# after the run the corpus is minimized (`cargo fuzz cmin`). A crash stops the run with the input
-# in fuzz/artifacts/TARGET/: add it to fuzz/regressions/TARGET/ under a name that says what broke,
-# with a named test in fuzz/tests/regressions.rs, and fix it. At the end the script prints each
-# target's executions per second and coverage (libFuzzer's `cov`/`ft` counters) as a table.
+# after the run the corpus is minimized (`cargo fuzz cmin`). With UMBRA_FUZZ_SCRATCH=1 a scratch
+# copy of the corpus is fuzzed instead and nothing in the repository changes (CI's smoke run).
+# A crash stops the run with the input in fuzz/artifacts/TARGET/: add it to
+# fuzz/regressions/TARGET/ under a name that says what broke, with a named test in
+# fuzz/tests/regressions.rs, and fix it. At the end the script prints each target's executions
+# per second and coverage (libFuzzer's `cov`/`ft` counters) as a table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,19 +33,31 @@ fi
 
 seeds=$(mktemp -d)
 logs=$(mktemp -d)
-trap 'rm -rf "$seeds" "$logs"' EXIT
-cargo run --quiet --locked -p umbra_fuzz --bin fuzz-seeds -- "$seeds"
+corpus_root=fuzz/corpus
+if [[ "${UMBRA_FUZZ_SCRATCH:-0}" == "1" ]]; then
+  corpus_root=$(mktemp -d)
+  cp -r fuzz/corpus/. "$corpus_root/"
+fi
+trap 'rm -rf "$seeds" "$logs"; [[ "$corpus_root" == fuzz/corpus ]] || rm -rf "$corpus_root"' EXIT
+# Built with the whole workspace's features, so it reuses the test build's artifacts.
+cargo build --quiet --locked --workspace --bin fuzz-seeds
+target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+"$target_dir/debug/fuzz-seeds" "$seeds"
 
 export RUSTC_BOOTSTRAP=1
 # No sanitizer: the code under test has no `unsafe` (the workspace denies it), so ASan would
 # only slow the search down; debug assertions and overflow checks stay on.
 flags=(--fuzz-dir fuzz/libfuzzer --sanitizer none --debug-assertions)
+# Short runs (CI's smoke run) build faster with more codegen units; long runs fuzz faster with one.
+if [[ "$seconds" -lt 60 ]]; then
+  flags+=(--codegen-units 16)
+fi
 cargo fuzz build "${flags[@]}"
 
 for target in "${targets[@]}"; do
-  mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
+  mkdir -p "$corpus_root/$target" "fuzz/artifacts/$target"
   echo "==> fuzzing $target for $seconds s"
-  cargo fuzz run "${flags[@]}" "$target" "fuzz/corpus/$target" "$seeds/$target" -- \
+  cargo fuzz run "${flags[@]}" "$target" "$corpus_root/$target" "$seeds/$target" -- \
     -max_total_time="$seconds" -max_len=65536 -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \
     -artifact_prefix="fuzz/artifacts/$target/" 2>&1 | tee "$logs/$target.log" | grep -E '^(#[0-9]+[[:space:]]+(INITED|DONE|pulse)|==|stat::)' || true
   if ! grep -q "^Done [0-9]* runs\|^stat::number_of_executed_units" "$logs/$target.log"; then
@@ -52,7 +66,7 @@ for target in "${targets[@]}"; do
     exit 1
   fi
   if [[ "${UMBRA_FUZZ_MINIMIZE:-1}" == "1" ]]; then
-    cargo fuzz cmin "${flags[@]}" "$target" "fuzz/corpus/$target" >/dev/null 2>&1
+    cargo fuzz cmin "${flags[@]}" "$target" "$corpus_root/$target" >/dev/null 2>&1
   fi
 done
 
@@ -64,6 +78,6 @@ for target in "${targets[@]}"; do
   last=$(grep -E '^#[0-9]+[[:space:]]' "$log" | tail -1 || true)
   cov=$(grep -oE 'cov: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
   ft=$(grep -oE 'ft: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
-  corpus=$(find "fuzz/corpus/$target" -type f | wc -l)
+  corpus=$(find "$corpus_root/$target" -type f | wc -l)
   printf '%-14s %12s %10s %8s %8s %8s\n' "$target" "$execs" "$rate" "$cov" "$ft" "$corpus"
 done

@@ -16,6 +16,13 @@ if [[ "${CI:-}" == "true" ]]; then
   export CARGO_INCREMENTAL=0
 fi
 
+# In CI the shared test data (IPC PDDL, VAL plans, BT.CPP XML beside the clone) must be there:
+# the tests that read it fail rather than skip (tests/support/shared_testdata.rs).
+if [[ "${CI:-}" == "true" && ! -d ../shared/testdata ]]; then
+  echo "error: CI=true but ../shared/testdata is missing" >&2
+  exit 1
+fi
+
 step "toolchain components"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 rustup target add wasm32-unknown-unknown >/dev/null
@@ -74,6 +81,12 @@ rrd="$(mktemp -d)/conveyor.rrd"
 target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
 "$target_dir/debug/umbra" sim conveyor --ticks 500 --save "$rrd" >/dev/null
 python3 -m rerun rrd verify "$rrd"
+
+step "fuzzing: every target for a few seconds (scripts/fuzz.sh 600 for long runs)"
+# The corpora and crash regressions were replayed as ordinary tests above; this checks that the
+# libFuzzer build works and that a short coverage-guided run finds nothing new. It fuzzes a
+# scratch copy of the corpus, so the repository's corpus is left as it is.
+UMBRA_FUZZ_SCRATCH=1 UMBRA_FUZZ_MINIMIZE=0 ./scripts/fuzz.sh 5
 
 step "doc tests"
 cargo test --workspace --doc --locked

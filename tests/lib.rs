@@ -6,7 +6,8 @@
 //! This library holds what they share.
 //!
 //! The binary under test is the one `cargo nextest run --workspace` (the README's test command)
-//! builds into the same target directory as these tests.
+//! builds into the same target directory as these tests: cargo builds a package's binaries for
+//! its own integration tests, and `cli/tests/binary.rs` is one.
 
 #![allow(clippy::unwrap_used, clippy::missing_panics_doc)]
 

@@ -131,11 +131,11 @@ fn the_sat_encoding_is_bounded_by_max_sat_clauses() {
     let full = analyze(&AnalysisInput::new(&document));
     assert!(limit_diagnostics(&full).is_empty());
     let mut input = AnalysisInput::new(&document);
-    input.limits.max_sat_clauses = 3;
+    input.limits.max_sat_clauses = 1;
     let report = analyze(&input);
     let limited = limit_diagnostics(&report);
     assert_eq!(limited.len(), 1, "{report:#?}");
-    assert!(limited[0].contains("(max_sat_clauses); the guards from here on were not checked"), "{limited:?}");
+    assert!(limited[0].contains("(max_sat_clauses); that check was skipped"), "{limited:?}");
     // Nothing is concluded from what was not encoded.
     assert!(report.diagnostics.iter().all(|d| d.code != Code::UnsatisfiableGuard));
 }

@@ -8,8 +8,8 @@
 //!   an undoable command): re-layout, palette entries of the document, run reset (diagnostics
 //!   are debounced, see `diagnostics`);
 //! - `frame/overview`: the frame of a large tree as it opens (collapsed below level 3);
-//! - `diagnostics`: the checks run after an edit (static analysis up to
-//!   `ANALYSIS_MAX_NODES`, then only the linear checks).
+//! - `diagnostics`: the document check after an edit (1k, 10k and 50k nodes), from scratch and
+//!   reusing the previous check's answers (`AnalysisCache`), as the studio does.
 //!
 //! Every tree is fully expanded except in `overview`. Baseline in the same run: `frame/empty`,
 //! the same studio with an empty tree.
@@ -20,7 +20,7 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use egui::{Pos2, RawInput, Rect, Vec2, vec2};
-use umbra_engine::analysis::{CheckWorld, analyze};
+use umbra_engine::analysis::{AnalysisCache, CheckWorld, analyze, analyze_with_cache};
 use umbra_studio::StudioApp;
 use umbra_studio::actions::Action;
 use umbra_studio::examples::generated_document;
@@ -118,15 +118,39 @@ fn bench_frames(c: &mut Criterion) {
     group.finish();
 }
 
+/// The document check after an edit (moving a node among its siblings, as in
+/// `frame/document_edit`): from scratch (`umbra check`'s cost) and incrementally, reusing the
+/// previous check's answers as the studio does. Both give the same report (asserted).
 fn bench_diagnostics(c: &mut Criterion) {
     let mut group = c.benchmark_group("diagnostics");
     group.sample_size(10);
-    for nodes in SIZES {
-        let app = StudioApp::with_document(generated_document(nodes));
-        let document = app.editor.document().clone();
+    for nodes in [1_000, 10_000, 50_000] {
+        let ctx = egui::Context::default();
+        let mut app = StudioApp::with_document(generated_document(nodes));
         let world = CheckWorld::new(app.limits).with_kb(app.run.initial_kb());
-        group.bench_function(BenchmarkId::new("check", nodes), |b| {
-            b.iter(|| black_box(analyze(&world.input(&document, &[])).diagnostics.len()));
+        let moved = app.editor.current_tree().depth_first_from_root()[2];
+        app.editor.select(moved);
+        let mut cache = AnalysisCache::new();
+        let _ = analyze_with_cache(&world.input(app.editor.document(), &[]), &mut cache);
+        let mut right = false;
+        let mut edit = |app: &mut StudioApp| {
+            right = !right;
+            app.perform(Action::Shift(if right { 1 } else { -1 }), &ctx);
+        };
+        edit(&mut app);
+        let incremental = analyze_with_cache(&world.input(app.editor.document(), &[]), &mut cache);
+        assert_eq!(incremental, analyze(&world.input(app.editor.document(), &[])), "the incremental check reports what a fresh one does");
+        group.bench_function(BenchmarkId::new("from_scratch_after_edit", nodes), |b| {
+            b.iter(|| {
+                edit(&mut app);
+                black_box(analyze(&world.input(app.editor.document(), &[])).diagnostics.len())
+            });
+        });
+        group.bench_function(BenchmarkId::new("incremental_after_edit", nodes), |b| {
+            b.iter(|| {
+                edit(&mut app);
+                black_box(analyze_with_cache(&world.input(app.editor.document(), &[]), &mut cache).diagnostics.len())
+            });
         });
     }
     group.finish();

@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use umbra_engine::analysis::{CheckWorld, analyze};
+use umbra_engine::analysis::{AnalysisCache, CheckWorld, analyze_with_cache};
 pub use umbra_engine::analysis::{Code, Diagnostic, Report, Severity};
 use umbra_engine::format::btcpp::ImportWarning;
 use umbra_engine::{NodeId, TreeDocument};
@@ -22,6 +22,9 @@ pub struct Diagnostics {
     pub report: Report,
     /// The world the checks run in, with the key it was built for.
     world: Option<(u64, CheckWorld)>,
+    /// What the last check keeps for the next one in the same world: after an edit only the
+    /// queries the edit changed are solved again.
+    cache: AnalysisCache,
     /// (document revision, world key) of [`Diagnostics::report`].
     checked: Option<(u64, u64)>,
     /// The document revision seen at the end of the last frame, and when it last changed.
@@ -80,9 +83,10 @@ impl Diagnostics {
     ) {
         if self.world.as_ref().is_none_or(|(key, _)| *key != world_key) {
             self.world = Some((world_key, world()));
+            self.cache = AnalysisCache::new();
         }
         if let Some((_, world)) = &self.world {
-            self.report = analyze(&world.input(document, import_warnings));
+            self.report = analyze_with_cache(&world.input(document, import_warnings), &mut self.cache);
         }
         self.checked = Some((document_revision, world_key));
     }

@@ -27,3 +27,7 @@ pub mod run;
 pub mod visuals;
 
 pub use app::StudioApp;
+
+/// The stack the web build reserves (`.cargo/config.toml`): enough for trees of the default
+/// `max_tree_depth`, which the studio's tests check on a thread of this size.
+pub const WASM_STACK_BYTES: usize = 8 * 1024 * 1024;

@@ -1,3 +1,4 @@
+#![allow(dead_code)] // each test crate that includes this uses some of the inputs
 //! Inputs built to exceed a resource budget (included by path from the engine's and the
 //! end-to-end limit tests, so both check the same inputs).
 

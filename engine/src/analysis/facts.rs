@@ -404,7 +404,7 @@ impl Walker<'_, '_> {
         let pre = Prop::and(parts);
         let query =
             self.state.constrain(&pre, reference.clone(), ConstraintKind::Query, format!("its precondition {}", precondition_text(model)));
-        if !self.state.check(context, &[query]).is_sat() {
+        if !self.state.check(context, &[query], reference).is_sat() {
             if let Some(&cause) = self.undone_reported.get(reference) {
                 return Reach { may_succeed: false, may_fail: true, cause: Some(cause) };
             }
@@ -421,7 +421,7 @@ impl Walker<'_, '_> {
                 }
                 let negation = self.state.literal(&literal.negated());
                 let probe = self.state.constrain(&negation, reference.clone(), ConstraintKind::Query, format!("(not {})", literal.atom));
-                if self.state.check(context, &[probe]).is_sat() {
+                if self.state.check(context, &[probe], reference).is_sat() {
                     let message = format!(
                         "{} needs {}, which neither the initial state, an earlier sibling nor a guard on the path establishes",
                         self.describe(reference),

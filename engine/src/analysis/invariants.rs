@@ -59,6 +59,14 @@ pub struct InferredInvariants {
 }
 
 impl InferredInvariants {
+    /// A hash of everything inferred (two analyses may share answers only if it is equal).
+    pub fn fingerprint(&self) -> u64 {
+        use std::hash::{Hash as _, Hasher as _};
+        let mut hasher = rustc_hash::FxHasher::default();
+        (&self.mutexes, &self.unreachable, &self.always_true, &self.reachable, &self.known, &self.vocabulary).hash(&mut hasher);
+        hasher.finish()
+    }
+
     /// `true` if h² found `atom` reachable.
     pub fn is_reachable(&self, atom: &ModelAtom) -> bool {
         self.reachable.contains(atom)

@@ -54,6 +54,8 @@ use crate::limits::Limits;
 use crate::logic::Formula;
 use crate::tree::TreeDocument;
 use invariants::InferredInvariants;
+use prop::Universe;
+use symbolic::SymbolicState;
 
 /// What an analysis looks at.
 pub struct AnalysisInput<'a> {
@@ -132,11 +134,61 @@ pub fn declared_invariants(document: &TreeDocument) -> (Vec<(Formula, String)>, 
     (invariants, problems)
 }
 
+/// What an analysis keeps for the next analysis of another version of the document in the same
+/// world — the studio re-checks after every edit: the interned atoms and constraints and the
+/// answer of every SAT query. Only the queries an edit changes (those of the edited subtrees,
+/// and of the guards downstream whose context it changes) are solved again, and the report is
+/// the one an analysis from scratch gives (each query is decided on its own, in a solver
+/// holding only its constraints and the invariants over their atoms). A cache is dropped when the world changes (universe, invariants, limits) or
+/// when it grows past [`AnalysisCache::MAX_ENTRIES`].
+#[derive(Default)]
+pub struct AnalysisCache {
+    kept: Option<(u64, SymbolicState)>,
+}
+
+impl AnalysisCache {
+    /// The largest state (constraints and atoms) kept between analyses.
+    pub const MAX_ENTRIES: usize = 2_000_000;
+
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The state for `input` (whose declared invariants include the document's): the kept one
+    /// if it was built for the same world, else a new one.
+    fn state_for(&mut self, input: &AnalysisInput<'_>, universe: Universe) -> &mut SymbolicState {
+        use std::hash::{Hash as _, Hasher as _};
+        let mut hasher = rustc_hash::FxHasher::default();
+        universe.fingerprint().hash(&mut hasher);
+        input.inferred_invariants.map(InferredInvariants::fingerprint).hash(&mut hasher);
+        for (_, text) in &input.declared_invariants {
+            text.hash(&mut hasher);
+        }
+        (input.limits.max_ground_atoms, input.limits.max_sat_clauses).hash(&mut hasher);
+        let key = hasher.finish();
+        let reusable = self.kept.as_ref().is_some_and(|(kept, state)| *kept == key && state.size() <= Self::MAX_ENTRIES);
+        if !reusable {
+            self.kept = None;
+        }
+        let (_, state) = self.kept.get_or_insert_with(|| {
+            (key, SymbolicState::new(universe, input.inferred_invariants.cloned(), &input.declared_invariants, &input.limits))
+        });
+        state
+    }
+}
+
 /// Runs every check and returns the diagnostics, errors first: the one document check of every
 /// front end (the `umbra check` command, the studio's diagnostics, the store's publish
 /// validation). Invariants declared in the document's metadata are added to
 /// `input.declared_invariants`.
 pub fn analyze(input: &AnalysisInput<'_>) -> Report {
+    analyze_with_cache(input, &mut AnalysisCache::new())
+}
+
+/// [`analyze`], reusing what an earlier analysis in the same world kept in `cache` (and
+/// keeping this one's for the next).
+pub fn analyze_with_cache(input: &AnalysisInput<'_>, cache: &mut AnalysisCache) -> Report {
     let (declared, mut diagnostics) = declared_invariants(input.document);
     let owned;
     let input = if declared.is_empty() {
@@ -160,7 +212,8 @@ pub fn analyze(input: &AnalysisInput<'_>) -> Report {
         &owned
     };
     diagnostics.extend(structure::check(input));
-    diagnostics.extend(walk::run(input));
+    let universe = input.universe.clone().or_else(|| input.initial_state.map(Universe::from_kb)).unwrap_or_default();
+    diagnostics.extend(walk::run(input, cache.state_for(input, universe)));
     for warning in input.import_warnings {
         let location = TextLocation { file: warning.file.clone(), at: warning.location, span: None };
         diagnostics.push(Diagnostic::in_file(Severity::Warning, Code::ImportWarning, warning.message.clone(), location));

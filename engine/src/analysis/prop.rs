@@ -271,6 +271,14 @@ impl Universe {
         self.by_type.get(ty).is_some_and(|objects| objects.iter().any(|o| o == object))
     }
 
+    /// A hash of the objects by type.
+    pub fn fingerprint(&self) -> u64 {
+        use std::hash::{Hash as _, Hasher as _};
+        let mut hasher = rustc_hash::FxHasher::default();
+        self.by_type.hash(&mut hasher);
+        hasher.finish()
+    }
+
     /// `true` if there are no types at all (no KB was given).
     pub fn is_empty(&self) -> bool {
         self.by_type.is_empty()

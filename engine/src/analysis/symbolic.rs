@@ -5,8 +5,18 @@
 //! A constraint is forgotten as soon as a later node may change an atom it reads ("havoc"),
 //! so every constraint in a context speaks about the state at the ticked node. Forgetting only
 //! ever enlarges the set of states considered: an "unsatisfiable" answer stays sound.
+//!
+//! Every query is decided on its own, in a fresh solver holding only its constraints and the
+//! invariants over the atoms they mention (unit facts, mutexes between those atoms, the order
+//! of their numeric bound points, and the declared invariants that share an atom with them):
+//! a query's answer and its explanation depend on what it asks, never on what was asked
+//! before or on the order of the walk. So answers can be kept across analyses of successive
+//! versions of a document ([`super::AnalysisCache`]), and an analysis that reuses them reports
+//! exactly what one from scratch reports.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
+
+use rustc_hash::FxHashMap;
 
 use super::invariants::InferredInvariants;
 use super::prop::{AtomTable, Prop, StateKey, Universe, Var, ground};
@@ -20,7 +30,7 @@ use crate::model::{Literal, ModelAtom};
 pub type ConstraintId = u32;
 
 /// Why a constraint holds.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ConstraintKind {
     /// A condition (or pure-condition subtree) succeeded.
     GuardSucceeded,
@@ -37,7 +47,7 @@ pub enum ConstraintKind {
 /// A constraint: a propositional formula over the state with its origin.
 #[derive(Clone, Debug)]
 pub struct Constraint {
-    group: Group,
+    prop: Prop,
     reads: Vec<ModelAtom>,
     /// The node it comes from.
     pub origin: NodeRef,
@@ -51,9 +61,9 @@ pub struct Constraint {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Touched {
     /// Atoms and fluents it may change.
-    pub atoms: std::collections::BTreeSet<ModelAtom>,
+    pub atoms: BTreeSet<ModelAtom>,
     /// Predicates (or functions) all of whose atoms it may change, e.g. `pose` for a SCAN.
-    pub predicates: std::collections::BTreeSet<String>,
+    pub predicates: BTreeSet<String>,
     /// It may change anything (an action without a model).
     pub everything: bool,
 }
@@ -87,66 +97,73 @@ pub const ANY_STATE: &str = "*";
 /// A context: the constraints holding when a node is ticked.
 pub type Context = Vec<ConstraintId>;
 
-/// The solver, the atoms, the constraints and the invariants of one analysis.
-pub struct SymbolicState<'a> {
+/// An invariant of a query: its proposition and how it is explained.
+struct Invariant {
+    prop: Prop,
+    explanation: Explanation,
+}
+
+/// A declared invariant, grounded once.
+struct Declared {
+    prop: Prop,
+    variables: Vec<Var>,
+    explanation: Explanation,
+}
+
+/// The atoms, the constraints, the invariants and the answers of the queries over them. It
+/// outlives one analysis when kept in an [`super::AnalysisCache`]: constraints are interned by
+/// what they say, answers by the constraints they are about.
+pub struct SymbolicState {
     universe: Universe,
     atoms: AtomTable,
-    solver: SatSolver,
     constraints: Vec<Constraint>,
-    inferred: Option<&'a InferredInvariants>,
-    /// Invariant groups (always assumed) and their explanations.
-    invariant_groups: Vec<(Group, Explanation)>,
-    synced_atoms: usize,
-    group_owner: BTreeMap<Group, Owner>,
+    interned: FxHashMap<(Prop, NodeRef, ConstraintKind, String), ConstraintId>,
+    inferred: Option<InferredInvariants>,
+    declared: Vec<Declared>,
+    /// Satisfiability of each query asked, by its sorted constraints.
+    answers: FxHashMap<Vec<ConstraintId>, bool>,
     /// [`Limits::max_ground_atoms`] and [`Limits::max_sat_clauses`].
     max_ground_atoms: usize,
     max_sat_clauses: usize,
-    /// Set once the encoding is over [`Limits::max_sat_clauses`]: nothing more is encoded and
-    /// every query answers "satisfiable" (nothing is reported on what was not checked).
-    exhausted: bool,
-    /// Budgets hit, with the node concerned (`None`: a declared invariant).
+    /// Budgets hit in the current analysis, with the node concerned.
     limit_notes: Vec<(Option<NodeRef>, LimitExceeded)>,
+    /// Budgets the declared invariants hit (reported by every analysis).
+    declared_notes: Vec<(Option<NodeRef>, LimitExceeded)>,
+    /// Ground formulas by their text and bindings.
+    grounded: FxHashMap<(String, BTreeMap<String, String>), Prop>,
 }
 
-/// The group of constraints that were not encoded because the budget was spent (never assumed:
-/// queries answer before reaching the solver).
-const UNENCODED: Group = Group(u32::MAX);
-
-#[derive(Clone, Copy, Debug)]
-enum Owner {
-    Constraint(ConstraintId),
-    Invariant(usize),
-}
-
-impl<'a> SymbolicState<'a> {
+impl SymbolicState {
     /// A state over `universe` with inferred and declared invariants, within the grounding and
     /// SAT budgets of `limits`.
-    pub fn new(universe: Universe, inferred: Option<&'a InferredInvariants>, declared: &[(Formula, String)], limits: &Limits) -> Self {
+    pub fn new(universe: Universe, inferred: Option<InferredInvariants>, declared: &[(Formula, String)], limits: &Limits) -> Self {
         let mut state = Self {
             universe,
             atoms: AtomTable::default(),
-            solver: SatSolver::new(),
             constraints: Vec::new(),
+            interned: FxHashMap::default(),
             inferred,
-            invariant_groups: Vec::new(),
-            synced_atoms: 0,
-            group_owner: BTreeMap::new(),
+            declared: Vec::new(),
+            answers: FxHashMap::default(),
             max_ground_atoms: limits.max_ground_atoms,
             max_sat_clauses: limits.max_sat_clauses,
-            exhausted: false,
             limit_notes: Vec::new(),
+            declared_notes: Vec::new(),
+            grounded: FxHashMap::default(),
         };
         for (formula, text) in declared {
             let Some(prop) = state.ground_within_budget(formula, &BTreeMap::new(), None, text) else { continue };
-            let group = state.add_group(&prop);
-            let index = state.invariant_groups.len();
-            state
-                .invariant_groups
-                .push((group, Explanation { text: text.clone(), node: None, source: ExplanationSource::DeclaredInvariant }));
-            state.group_owner.insert(group, Owner::Invariant(index));
+            let variables = prop.variables();
+            let explanation = Explanation { text: text.clone(), node: None, source: ExplanationSource::DeclaredInvariant };
+            state.declared.push(Declared { prop, variables, explanation });
         }
-        state.sync_invariants();
+        state.declared_notes = std::mem::take(&mut state.limit_notes);
         state
+    }
+
+    /// How many constraints the state holds (kept states are dropped when this grows large).
+    pub fn size(&self) -> usize {
+        self.constraints.len() + self.atoms.len()
     }
 
     /// Grounds a formula of node `origin` (free variables from `bindings`). A formula over
@@ -154,12 +171,17 @@ impl<'a> SymbolicState<'a> {
     /// concluded from it) and is reported.
     pub fn ground(&mut self, formula: &Formula, bindings: &BTreeMap<String, String>, origin: &NodeRef) -> Prop {
         let text = formula.to_string();
-        let prop = match self.ground_within_budget(formula, bindings, Some(origin), &text) {
-            Some(prop) => prop,
-            None => Prop::Var(self.atoms.opaque(text, vec![ModelAtom { predicate: ANY_STATE.to_owned(), args: Vec::new() }])),
-        };
-        self.sync_invariants();
-        prop
+        let key = (text, bindings.clone());
+        if let Some(prop) = self.grounded.get(&key) {
+            return prop.clone();
+        }
+        match self.ground_within_budget(formula, bindings, Some(origin), &key.0) {
+            Some(prop) => {
+                self.grounded.insert(key, prop.clone());
+                prop
+            }
+            None => Prop::Var(self.atoms.opaque(key.0, vec![ModelAtom { predicate: ANY_STATE.to_owned(), args: Vec::new() }])),
+        }
     }
 
     fn ground_within_budget(
@@ -186,44 +208,22 @@ impl<'a> SymbolicState<'a> {
         }
     }
 
-    /// The budgets hit so far, as diagnostics (`None` node: not about a node).
+    /// The budgets hit since the last call, and those of the declared invariants, with the
+    /// node concerned (`None`: not about a node).
     pub fn take_limit_notes(&mut self) -> Vec<(Option<NodeRef>, LimitExceeded)> {
-        std::mem::take(&mut self.limit_notes)
-    }
-
-    /// Encodes `prop` as a group, unless the clause budget is spent.
-    fn add_group(&mut self, prop: &Prop) -> Group {
-        if self.exhausted {
-            return UNENCODED;
-        }
-        let group = self.solver.add_group(prop);
-        let clauses = self.solver.clause_count();
-        if clauses > self.max_sat_clauses {
-            self.exhausted = true;
-            let exceeded = LimitExceeded {
-                limit: Limit::SatClauses,
-                what: "the SAT encoding of the guard checks".to_owned(),
-                found: clauses as u64,
-                maximum: self.max_sat_clauses as u64,
-                chain: Vec::new(),
-            };
-            self.limit_notes.push((None, exceeded));
-        }
-        group
+        let mut notes = self.declared_notes.clone();
+        notes.append(&mut self.limit_notes);
+        notes
     }
 
     /// The variable of a ground atom.
     pub fn atom(&mut self, atom: &ModelAtom) -> Var {
-        let var = self.atoms.atom(atom);
-        self.sync_invariants();
-        var
+        self.atoms.atom(atom)
     }
 
     /// A variable for a test the encoder cannot decide, invalidated when `reads` change.
     pub fn opaque(&mut self, text: String, reads: Vec<ModelAtom>) -> Var {
-        let var = self.atoms.opaque(text, reads);
-        self.sync_invariants();
-        var
+        self.atoms.opaque(text, reads)
     }
 
     /// The propositional form of a literal.
@@ -232,20 +232,18 @@ impl<'a> SymbolicState<'a> {
         if literal.positive { var } else { var.negate() }
     }
 
-    /// Adds a constraint and returns its id.
+    /// The constraint saying `prop` (from `origin`, for `kind`, explained by `text`); the same
+    /// constraint asked for again is the same id.
     pub fn constrain(&mut self, prop: &Prop, origin: NodeRef, kind: ConstraintKind, text: String) -> ConstraintId {
-        let reads = self.reads_of(prop);
-        let was_exhausted = self.exhausted;
-        let group = self.add_group(prop);
-        let id = self.constraints.len() as ConstraintId;
-        if self.exhausted
-            && !was_exhausted
-            && let Some((node @ None, _)) = self.limit_notes.last_mut()
-        {
-            *node = Some(origin.clone());
+        let key = (prop.clone(), origin, kind, text);
+        if let Some(&id) = self.interned.get(&key) {
+            return id;
         }
-        self.constraints.push(Constraint { group, reads, origin, kind, text });
-        self.group_owner.insert(group, Owner::Constraint(id));
+        let reads = self.reads_of(prop);
+        let id = self.constraints.len() as ConstraintId;
+        let (prop, origin, kind, text) = key.clone();
+        self.constraints.push(Constraint { prop, reads, origin, kind, text });
+        self.interned.insert(key, id);
         id
     }
 
@@ -260,41 +258,160 @@ impl<'a> SymbolicState<'a> {
         context.iter().copied().filter(|&id| !self.constraints[id as usize].reads.iter().any(|atom| touched.changes(atom))).collect()
     }
 
-    /// Is `context` plus the extra constraints satisfiable (with all invariants)? Once the
-    /// clause budget is spent, always "satisfiable" (nothing is concluded).
-    pub fn check(&mut self, context: &Context, extra: &[ConstraintId]) -> Answer {
-        if self.exhausted {
+    /// Is `context` plus the extra constraints satisfiable, with the invariants over their
+    /// atoms? Answers are kept: the same question is decided once. A question whose encoding
+    /// is over [`Limits::max_sat_clauses`] answers "satisfiable" (nothing is concluded) and
+    /// is reported once, at `at`.
+    pub fn check(&mut self, context: &Context, extra: &[ConstraintId], at: &NodeRef) -> Answer {
+        let mut key: Vec<ConstraintId> = context.iter().chain(extra).copied().collect();
+        key.sort_unstable();
+        key.dedup();
+        if let Some(&satisfiable) = self.answers.get(&key) {
+            return if satisfiable { Answer::Satisfiable } else { Answer::Unsatisfiable(Vec::new()) };
+        }
+        let ordered: Vec<ConstraintId> = context.iter().chain(extra).copied().collect();
+        let invariants = self.invariants_of(&ordered);
+        let mut solver = SatSolver::new();
+        let mut groups = Vec::with_capacity(ordered.len() + invariants.len());
+        for prop in ordered.iter().map(|&id| &self.constraints[id as usize].prop).chain(invariants.iter().map(|invariant| &invariant.prop))
+        {
+            groups.push(solver.add_group(prop));
+        }
+        if solver.clause_count() > self.max_sat_clauses {
+            self.note_sat_budget(solver.clause_count(), at);
             return Answer::Satisfiable;
         }
-        let mut groups: Vec<Group> = self.invariant_groups.iter().map(|(group, _)| *group).collect();
-        groups.extend(context.iter().chain(extra).map(|&id| self.constraints[id as usize].group));
-        self.solver.solve(&groups)
+        let answer = solver.solve(&groups);
+        self.answers.insert(key, answer.is_sat());
+        answer
     }
 
-    /// Explains an unsatisfiable answer: the constraints and invariants of a minimal core.
+    /// Explains an unsatisfiable question: the constraints and invariants of a minimal core,
+    /// found by deletion in the order of the context, then the invariants by their text — so
+    /// the explanation is a function of the question.
     pub fn explain(&mut self, context: &Context, extra: &[ConstraintId]) -> Vec<Explanation> {
-        if self.exhausted {
+        let mut ordered: Vec<ConstraintId> = Vec::with_capacity(context.len() + extra.len());
+        for &id in context.iter().chain(extra) {
+            if !ordered.contains(&id) {
+                ordered.push(id);
+            }
+        }
+        let invariants = self.invariants_of(&ordered);
+        let mut solver = SatSolver::new();
+        let mut groups: Vec<Group> = Vec::with_capacity(ordered.len() + invariants.len());
+        for prop in ordered.iter().map(|&id| &self.constraints[id as usize].prop).chain(invariants.iter().map(|invariant| &invariant.prop))
+        {
+            groups.push(solver.add_group(prop));
+        }
+        if solver.clause_count() > self.max_sat_clauses {
             return Vec::new();
         }
-        let mut groups: Vec<Group> = self.invariant_groups.iter().map(|(group, _)| *group).collect();
-        groups.extend(context.iter().chain(extra).map(|&id| self.constraints[id as usize].group));
-        let Answer::Unsatisfiable(core) = self.solver.solve_minimal(&groups) else { return Vec::new() };
+        let Answer::Unsatisfiable(core) = solver.solve_minimal(&groups) else { return Vec::new() };
         core.iter()
-            .filter_map(|group| match self.group_owner.get(group)? {
-                Owner::Constraint(id) => {
-                    let constraint = &self.constraints[*id as usize];
-                    let source = match constraint.kind {
-                        ConstraintKind::GuardSucceeded => ExplanationSource::GuardSucceeded,
-                        ConstraintKind::GuardFailed => ExplanationSource::GuardFailed,
-                        ConstraintKind::Precondition => ExplanationSource::Precondition,
-                        ConstraintKind::Effect => ExplanationSource::Effect,
-                        ConstraintKind::Query => ExplanationSource::Query,
-                    };
-                    Some(Explanation { text: constraint.text.clone(), node: Some(constraint.origin.clone()), source })
+            .filter_map(|group| {
+                let index = groups.iter().position(|g| g == group)?;
+                match ordered.get(index) {
+                    Some(&id) => {
+                        let constraint = &self.constraints[id as usize];
+                        let source = match constraint.kind {
+                            ConstraintKind::GuardSucceeded => ExplanationSource::GuardSucceeded,
+                            ConstraintKind::GuardFailed => ExplanationSource::GuardFailed,
+                            ConstraintKind::Precondition => ExplanationSource::Precondition,
+                            ConstraintKind::Effect => ExplanationSource::Effect,
+                            ConstraintKind::Query => ExplanationSource::Query,
+                        };
+                        Some(Explanation { text: constraint.text.clone(), node: Some(constraint.origin.clone()), source })
+                    }
+                    None => Some(invariants[index - ordered.len()].explanation.clone()),
                 }
-                Owner::Invariant(index) => Some(self.invariant_groups[*index].1.clone()),
             })
             .collect()
+    }
+
+    fn note_sat_budget(&mut self, clauses: usize, at: &NodeRef) {
+        if self.limit_notes.iter().any(|(_, note)| note.limit == Limit::SatClauses) {
+            return;
+        }
+        let exceeded = LimitExceeded {
+            limit: Limit::SatClauses,
+            what: "the SAT encoding of a guard check".to_owned(),
+            found: clauses as u64,
+            maximum: self.max_sat_clauses as u64,
+            chain: Vec::new(),
+        };
+        self.limit_notes.push((Some(at.clone()), exceeded));
+    }
+
+    /// The invariants over the atoms the constraints mention, in a canonical order (by their
+    /// text): whether each atom is never or always true, the mutexes between them, the order of
+    /// the bound points of each numeric quantity they compare, and the declared invariants
+    /// sharing an atom with them (whose atoms then count too).
+    fn invariants_of(&mut self, constraints: &[ConstraintId]) -> Vec<Invariant> {
+        let mut variables: BTreeSet<Var> = constraints.iter().flat_map(|&id| self.constraints[id as usize].prop.variables()).collect();
+        let mut invariants: Vec<Invariant> = Vec::new();
+        let mut taken = vec![false; self.declared.len()];
+        loop {
+            let mut grew = false;
+            for (index, declared) in self.declared.iter().enumerate() {
+                if !taken[index] && declared.variables.iter().any(|var| variables.contains(var)) {
+                    taken[index] = true;
+                    variables.extend(declared.variables.iter().copied());
+                    invariants.push(Invariant { prop: declared.prop.clone(), explanation: declared.explanation.clone() });
+                    grew = true;
+                }
+            }
+            if !grew {
+                break;
+            }
+        }
+        let inferred = |source: ExplanationSource, text: String| Explanation { text, node: None, source };
+        let mut atoms: Vec<(Var, &ModelAtom)> = Vec::new();
+        let mut points: BTreeMap<&str, BTreeMap<super::numeric::BoundPoint, Var>> = BTreeMap::new();
+        for &var in &variables {
+            match self.atoms.key(var) {
+                Some(StateKey::Atom(atom)) => atoms.push((var, atom)),
+                Some(StateKey::Bound { quantity, point }) => {
+                    points.entry(quantity.as_str()).or_default().insert(*point, var);
+                }
+                _ => {}
+            }
+        }
+        if let Some(facts) = &self.inferred {
+            for &(var, atom) in &atoms {
+                if facts.never_true(atom) {
+                    let text = format!("{atom} is never true (unreachable, h²)");
+                    invariants.push(Invariant {
+                        prop: Prop::Var(var).negate(),
+                        explanation: inferred(ExplanationSource::InferredInvariant, text),
+                    });
+                } else if facts.always_true.contains(atom) {
+                    let text = format!("{atom} is always true (no action deletes it)");
+                    invariants.push(Invariant { prop: Prop::Var(var), explanation: inferred(ExplanationSource::InferredInvariant, text) });
+                }
+            }
+            for (position, &(var, atom)) in atoms.iter().enumerate() {
+                for &(other, partner) in &atoms[position + 1..] {
+                    if facts.are_mutex(atom, partner) {
+                        let (first, second) = if atom <= partner { (atom, partner) } else { (partner, atom) };
+                        let text = format!("not both {first} and {second} (inferred mutex, h²)");
+                        let prop = Prop::or(vec![Prop::Var(var).negate(), Prop::Var(other).negate()]);
+                        invariants.push(Invariant { prop, explanation: inferred(ExplanationSource::InferredInvariant, text) });
+                    }
+                }
+            }
+        }
+        // A higher bound point of a quantity implies the next lower one present.
+        for chain in points.values() {
+            let ordered: Vec<Var> = chain.values().copied().collect();
+            for pair in ordered.windows(2) {
+                let (lower, higher) = (pair[0], pair[1]);
+                let text = format!("{} implies {} (order of numbers)", self.atoms.describe(higher), self.atoms.describe(lower));
+                let prop = Prop::or(vec![Prop::Var(higher).negate(), Prop::Var(lower)]);
+                invariants.push(Invariant { prop, explanation: inferred(ExplanationSource::NumericOrder, text) });
+            }
+        }
+        invariants.sort_by(|a, b| a.explanation.text.cmp(&b.explanation.text));
+        invariants
     }
 
     fn reads_of(&self, prop: &Prop) -> Vec<ModelAtom> {
@@ -311,73 +428,5 @@ impl<'a> SymbolicState<'a> {
         reads.sort();
         reads.dedup();
         reads
-    }
-
-    /// Adds invariant groups for variables allocated since the last call: for atoms, fixed
-    /// values and mutexes with every atom known so far; for numeric bound points, their links
-    /// in the quantity's order chain ([`super::numeric`]).
-    fn sync_invariants(&mut self) {
-        while self.synced_atoms < self.atoms.len() {
-            let var = self.synced_atoms as Var;
-            self.synced_atoms += 1;
-            match self.atoms.key(var).cloned() {
-                Some(StateKey::Atom(atom)) => {
-                    if let Some(inferred) = self.inferred {
-                        self.add_atom_invariants(inferred, var, &atom);
-                    }
-                }
-                Some(StateKey::Bound { .. }) => self.add_order_links(var),
-                _ => {}
-            }
-        }
-    }
-
-    /// Order-chain links of a new bound point with its nearest lower and upper neighbours:
-    /// a higher point implies a lower one.
-    fn add_order_links(&mut self, var: Var) {
-        let (lower, upper) = self.atoms.bound_neighbours(var);
-        for (higher, lower) in [(Some(var), lower), (upper, Some(var))] {
-            let (Some(higher), Some(lower)) = (higher, lower) else { continue };
-            let clause = Prop::or(vec![Prop::Var(higher).negate(), Prop::Var(lower)]);
-            let text = format!("{} implies {} (order of numbers)", self.atoms.describe(higher), self.atoms.describe(lower));
-            self.add_invariant(&clause, text, ExplanationSource::NumericOrder);
-        }
-    }
-
-    fn add_atom_invariants(&mut self, inferred: &InferredInvariants, var: Var, atom: &ModelAtom) {
-        if inferred.never_true(atom) {
-            self.add_invariant(
-                &Prop::Var(var).negate(),
-                format!("{atom} is never true (unreachable, h²)"),
-                ExplanationSource::InferredInvariant,
-            );
-        } else if inferred.always_true.contains(atom) {
-            self.add_invariant(
-                &Prop::Var(var),
-                format!("{atom} is always true (no action deletes it)"),
-                ExplanationSource::InferredInvariant,
-            );
-        }
-        let partners: Vec<ModelAtom> = inferred.mutex_partners(atom).cloned().collect();
-        for partner in partners {
-            let Some(other) = self.atoms.lookup_atom(&partner) else { continue };
-            if other >= var {
-                continue;
-            }
-            let clause = Prop::or(vec![Prop::Var(var).negate(), Prop::Var(other).negate()]);
-            let (first, second) = if *atom <= partner { (atom, &partner) } else { (&partner, atom) };
-            self.add_invariant(
-                &clause,
-                format!("not both {first} and {second} (inferred mutex, h²)"),
-                ExplanationSource::InferredInvariant,
-            );
-        }
-    }
-
-    fn add_invariant(&mut self, prop: &Prop, text: String, source: ExplanationSource) {
-        let group = self.add_group(prop);
-        let index = self.invariant_groups.len();
-        self.invariant_groups.push((group, Explanation { text, node: None, source }));
-        self.group_owner.insert(group, Owner::Invariant(index));
     }
 }

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use super::AnalysisInput;
 use super::models::NodeModel;
-use super::prop::{Prop, Universe};
+use super::prop::Prop;
 use super::report::{Code, Diagnostic, Explanation, NodeRef, Severity};
 use super::symbolic::{ConstraintKind, Context, SymbolicState, Touched};
 use crate::limits::Expansion;
@@ -28,7 +28,7 @@ impl Reach {
 /// The walker: symbolic state, memoised node facts and the diagnostics found.
 pub(super) struct Walker<'i, 'a> {
     pub input: &'i AnalysisInput<'a>,
-    pub state: SymbolicState<'a>,
+    pub state: &'i mut SymbolicState,
     pub diagnostics: Vec<Diagnostic>,
     pub models: BTreeMap<NodeRef, NodeModel>,
     pub touched: BTreeMap<NodeRef, Touched>,
@@ -43,9 +43,7 @@ pub(super) struct Walker<'i, 'a> {
 /// Walks every tree that is executed on its own (the main tree, or every tree no other tree
 /// references) and is within the depth and SubTree-instance budgets (the walk recurses on the
 /// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead.
-pub(super) fn run(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
-    let universe = input.universe.clone().or_else(|| input.initial_state.map(Universe::from_kb)).unwrap_or_default();
-    let state = SymbolicState::new(universe, input.inferred_invariants, &input.declared_invariants, &input.limits);
+pub(super) fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState) -> Vec<Diagnostic> {
     let expansion = Expansion::of(input.document, &input.libraries);
     let mut walker = Walker {
         input,
@@ -76,7 +74,7 @@ pub(super) fn run(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
     for (node, exceeded) in walker.state.take_limit_notes() {
         let Some(node) = node.or_else(|| fallback.clone()) else { continue };
         let message = match exceeded.limit {
-            crate::limits::Limit::SatClauses => format!("{exceeded}; the guards from here on were not checked"),
+            crate::limits::Limit::SatClauses => format!("{exceeded}; that check was skipped"),
             _ => format!("{exceeded}; the guard checks leave it out"),
         };
         let path = vec![node.clone()];
@@ -291,8 +289,8 @@ impl<'a> Walker<'_, 'a> {
             ConstraintKind::Query,
             format!("the condition {formula_text} failing"),
         );
-        let may_succeed = self.state.check(context, &[query]).is_sat();
-        let may_fail = self.state.check(context, &[negated]).is_sat();
+        let may_succeed = self.state.check(context, &[query], reference).is_sat();
+        let may_fail = self.state.check(context, &[negated], reference).is_sat();
         let mut cause = None;
         if !may_succeed {
             let id = self.diagnose(
@@ -326,7 +324,8 @@ impl<'a> Walker<'_, 'a> {
 
     /// A dead context: an explanation diagnostic index when `context` is unsatisfiable.
     fn unreachable(&mut self, context: &Context) -> Option<usize> {
-        if self.state.check(context, &[]).is_sat() {
+        let at = self.path.last().cloned()?;
+        if self.state.check(context, &[], &at).is_sat() {
             return None;
         }
         let explanation = self.state.explain(context, &[]);

@@ -150,15 +150,22 @@ impl KnowledgeBase {
         if symbol == self.object_type {
             return Ok(symbol);
         }
+        if let std::collections::hash_map::Entry::Vacant(entry) = self.type_parent.entry(symbol) {
+            // A new type has no subtypes and no objects yet: no cycle is possible and the
+            // index only gains an empty entry (so a chain of n types loads in O(n)).
+            entry.insert(parent_symbol);
+            self.type_order.push(symbol);
+            self.objects_by_type.insert(symbol, Vec::new());
+            self.bump();
+            return Ok(symbol);
+        }
         if self.is_subtype(parent_symbol, symbol) {
             return Err(KbError::TypeCycle { child: name.to_lowercase(), parent: self.name(parent_symbol).to_owned() });
         }
         if self.type_parent.get(&symbol) == Some(&parent_symbol) {
             return Ok(symbol);
         }
-        if self.type_parent.insert(symbol, parent_symbol).is_none() {
-            self.type_order.push(symbol);
-        }
+        self.type_parent.insert(symbol, parent_symbol);
         self.rebuild_type_index();
         self.bump();
         Ok(symbol)
