@@ -28,7 +28,9 @@ fi
 
 if [[ "$(cargo fuzz --version 2>/dev/null)" != "cargo-fuzz $CARGO_FUZZ_VERSION" ]]; then
   echo "installing cargo-fuzz $CARGO_FUZZ_VERSION (once)"
-  cargo install --locked cargo-fuzz --version "$CARGO_FUZZ_VERSION"
+  # Unoptimised: it only starts cargo and the fuzzer, and builds in a fraction of the time.
+  CARGO_PROFILE_RELEASE_OPT_LEVEL=0 CARGO_PROFILE_RELEASE_CODEGEN_UNITS=256 \
+    env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS cargo install --locked cargo-fuzz --version "$CARGO_FUZZ_VERSION"
 fi
 
 seeds=$(mktemp -d)
@@ -39,8 +41,9 @@ if [[ "${UMBRA_FUZZ_SCRATCH:-0}" == "1" ]]; then
   cp -r fuzz/corpus/. "$corpus_root/"
 fi
 trap 'rm -rf "$seeds" "$logs"; [[ "$corpus_root" == fuzz/corpus ]] || rm -rf "$corpus_root"' EXIT
-# Built with the whole workspace's features, so it reuses the test build's artifacts.
-cargo build --quiet --locked --workspace --bin fuzz-seeds
+# Built with the whole workspace's features and the test profile (whose output is `debug/`), so
+# it reuses the test build's artifacts.
+cargo build --quiet --locked --workspace --profile test --bin fuzz-seeds
 target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
 "$target_dir/debug/fuzz-seeds" "$seeds"
 
@@ -48,10 +51,14 @@ export RUSTC_BOOTSTRAP=1
 # No sanitizer: the code under test has no `unsafe` (the workspace denies it), so ASan would
 # only slow the search down; debug assertions and overflow checks stay on.
 flags=(--fuzz-dir fuzz/libfuzzer --sanitizer none --debug-assertions)
-# Short runs (CI's smoke run) build faster with more codegen units; long runs fuzz faster with one.
+# Short runs (CI's smoke run) use the dev profile at opt-level 1, which builds in about half the
+# time of the optimised build; long runs fuzz several times faster fully optimised.
 if [[ "$seconds" -lt 60 ]]; then
-  flags+=(--codegen-units 16)
+  flags+=(--dev)
+  export CARGO_PROFILE_DEV_OPT_LEVEL=1
 fi
+# The fuzzing workspace is built without a clippy wrapper the caller may have set.
+unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
 cargo fuzz build "${flags[@]}"
 
 for target in "${targets[@]}"; do

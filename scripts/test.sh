@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Runs every check CI runs: formatting, clippy (native and wasm32), the whole test suite, the
-# wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's web build
-# with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32 target,
-# rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk and
-# wasm-bindgen-cli (cargo install), playwright-core (npm).
+# Runs every check CI runs: formatting, clippy (native and wasm32), the whole test suite, a
+# recorded simulation checked by the rerun viewer's tooling, a few seconds of fuzzing per fuzz
+# target, the wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's
+# web build with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32
+# target, rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk,
+# wasm-bindgen-cli and cargo-fuzz (cargo install), rerun-sdk (pip), playwright-core (npm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,6 +15,14 @@ step() { printf "\n==> [%4d s] %s (%s free)\n" "$SECONDS" "$*" "$(df -h --output
 # incremental settings are kept.
 if [[ "${CI:-}" == "true" ]]; then
   export CARGO_INCREMENTAL=0
+  # CI checks out a clean clone each time; the build goes to a target directory outside it, so a
+  # machine that keeps $HOME between runs builds only what changed (cargo's fingerprints keep it
+  # correct). A directory grown past 40 GB by old artifacts starts over.
+  export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/umbra/target}"
+  mkdir -p "$CARGO_TARGET_DIR"
+  if [[ "$(du -s --block-size=1G "$CARGO_TARGET_DIR" | cut -f1)" -gt 40 ]]; then
+    rm -rf "$CARGO_TARGET_DIR" && mkdir -p "$CARGO_TARGET_DIR"
+  fi
 fi
 
 # In CI the shared test data (IPC PDDL, VAL plans, BT.CPP XML beside the clone) must be there:
@@ -43,9 +52,6 @@ WASM_CRATES=(umbra_engine umbra_library)
 step "cargo fmt --check"
 cargo fmt --all --check
 
-step "clippy (native, all targets)"
-cargo clippy --workspace --all-targets --locked -- -D warnings
-
 # The studio and the cells (without their rerun feature) also build for the browser.
 step "clippy (wasm32) for ${WASM_CRATES[*]} umbra_cells umbra_studio"
 cargo clippy "${WASM_CRATES[@]/#/-p=}" -p umbra_cells -p umbra_studio --target wasm32-unknown-unknown \
@@ -66,8 +72,19 @@ for crate in "${WASM_CRATES[@]}"; do
   fi
 done
 
-step "tests (nextest)"
+# From here on clippy lints the workspace while cargo compiles it (`cargo clippy` works the same
+# way: clippy-driver as the workspace's rustc wrapper, lints denied through CLIPPY_ARGS), so the
+# dependencies are compiled once, for the tests, instead of also being checked for clippy. Every
+# later cargo command keeps the wrapper, so it reuses this build; `cargo install` and the fuzzing
+# build drop it (they build other workspaces).
+export RUSTC_WORKSPACE_WRAPPER=clippy-driver
+export CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
+
+step "tests (nextest), linted by clippy: libraries, binaries, unit and integration tests"
 cargo nextest run --workspace --locked --no-fail-fast
+
+step "clippy (native): benchmarks"
+cargo test --workspace --benches --no-run --locked
 
 step "cells: a recorded simulation opens in the rerun viewer 0.36.3 (rerun rrd verify)"
 # The viewer tooling comes from PyPI (CPython and pip are on the machine); idempotent.
@@ -100,7 +117,7 @@ step "studio: web build (Trunk, release) and headless-Chromium smoke test"
 # shellcheck source=../web/install-tools.sh
 source web/install-tools.sh
 install_web_tools
-env "${WEB_BUILD_ENV[@]}" trunk build --release --offline
+env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS "${WEB_BUILD_ENV[@]}" trunk build --release --offline
 wasm=$(ls dist/*.wasm)
 echo "wasm bundle: $(stat -c %s "$wasm") bytes raw, $(gzip -9 -c "$wasm" | wc -c) bytes gzip"
 if [[ ! -d web/node_modules/playwright-core ]]; then

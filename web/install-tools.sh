@@ -16,10 +16,14 @@ WEB_BUILD_ENV=(CARGO_PROFILE_RELEASE_LTO=true CARGO_PROFILE_RELEASE_CODEGEN_UNIT
 
 install_web_tools() {
   rustup target add wasm32-unknown-unknown >/dev/null
-  local fast_build=(env CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_OPT_LEVEL=1)
+  # Tools are built outside this workspace: without a clippy wrapper the caller may have set.
+  local fast_build=(env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_OPT_LEVEL=1)
   if [[ "$(trunk --version 2>/dev/null)" != "trunk $TRUNK_VERSION" ]]; then
     echo "installing trunk $TRUNK_VERSION (a few minutes, once)"
-    "${fast_build[@]}" cargo install --locked trunk --version "$TRUNK_VERSION" --no-default-features --features rustls
+    # Unoptimised: Trunk only starts cargo and wasm-bindgen and copies files, and its ~300
+    # dependencies build in a fraction of the time.
+    env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=256 \
+      CARGO_PROFILE_RELEASE_OPT_LEVEL=0 cargo install --locked trunk --version "$TRUNK_VERSION" --no-default-features --features rustls
   fi
   if [[ "$(wasm-bindgen --version 2>/dev/null)" != "wasm-bindgen $WASM_BINDGEN_VERSION" ]]; then
     echo "installing wasm-bindgen-cli $WASM_BINDGEN_VERSION (a few minutes, once)"

@@ -27,7 +27,7 @@ pub struct LimitArgs {
     /// Most atom occurrences of one formula after quantifier expansion (analysis).
     #[arg(long, global = true, value_name = "N", default_value_t = Limits::default().max_ground_atoms as u64)]
     max_ground_atoms: u64,
-    /// Most clauses of the analysis's SAT encoding.
+    /// Most clauses of one SAT query of the analysis (a query over it is skipped and reported).
     #[arg(long, global = true, value_name = "N", default_value_t = Limits::default().max_sat_clauses as u64)]
     max_sat_clauses: u64,
     /// Most objects of a PDDL problem or knowledge base.

@@ -52,7 +52,8 @@ pub struct Limits {
     pub max_include_depth: usize,
     /// Most atom occurrences of one formula after quantifier expansion (analysis).
     pub max_ground_atoms: usize,
-    /// Most clauses of the analysis's SAT encoding.
+    /// Most clauses of one SAT query of the analysis (a guard, precondition or dead-branch check
+    /// with its context and invariants); a query over it is skipped and reported.
     pub max_sat_clauses: usize,
     /// Most objects and constants of a PDDL problem.
     pub max_pddl_objects: usize,
