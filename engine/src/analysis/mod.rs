@@ -137,10 +137,11 @@ pub fn declared_invariants(document: &TreeDocument) -> (Vec<(Formula, String)>, 
 /// What an analysis keeps for the next analysis of another version of the document in the same
 /// world — the studio re-checks after every edit: the interned atoms and constraints and the
 /// answer of every SAT query. Only the queries an edit changes (those of the edited subtrees,
-/// and of the guards downstream whose context it changes) are solved again, and the report is
-/// the one an analysis from scratch gives (each query is decided on its own, in a solver
-/// holding only its constraints and the invariants over their atoms). A cache is dropped when the world changes (universe, invariants, limits) or
-/// when it grows past [`AnalysisCache::MAX_ENTRIES`].
+/// and of the guards downstream whose context it changes) are solved again; the walk over the
+/// tree itself runs again in full. The report is the one an analysis from scratch gives (each
+/// query is decided on its own, in a solver holding only its constraints and the invariants
+/// over their atoms). A cache is dropped when the world changes (universe, invariants, limits)
+/// or when it grows past [`AnalysisCache::MAX_ENTRIES`].
 #[derive(Default)]
 pub struct AnalysisCache {
     kept: Option<(u64, SymbolicState)>,
