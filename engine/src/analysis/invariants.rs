@@ -45,7 +45,7 @@ pub struct StripsTask {
 }
 
 /// What the analysis found to hold in every reachable state.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct InferredInvariants {
     /// Pairs of reachable atoms never true together (each pair once, in sorted order).
     pub mutexes: BTreeSet<(ModelAtom, ModelAtom)>,
@@ -59,14 +59,6 @@ pub struct InferredInvariants {
 }
 
 impl InferredInvariants {
-    /// A hash of everything inferred (two analyses may share answers only if it is equal).
-    pub fn fingerprint(&self) -> u64 {
-        use std::hash::{Hash as _, Hasher as _};
-        let mut hasher = rustc_hash::FxHasher::default();
-        (&self.mutexes, &self.unreachable, &self.always_true, &self.reachable, &self.known, &self.vocabulary).hash(&mut hasher);
-        hasher.finish()
-    }
-
     /// `true` if h² found `atom` reachable.
     pub fn is_reachable(&self, atom: &ModelAtom) -> bool {
         self.reachable.contains(atom)
@@ -82,19 +74,6 @@ impl InferredInvariants {
     pub fn are_mutex(&self, a: &ModelAtom, b: &ModelAtom) -> bool {
         let pair = if a <= b { (a.clone(), b.clone()) } else { (b.clone(), a.clone()) };
         self.mutexes.contains(&pair)
-    }
-
-    /// The atoms mutex with `atom`.
-    pub fn mutex_partners<'a>(&'a self, atom: &'a ModelAtom) -> impl Iterator<Item = &'a ModelAtom> + 'a {
-        self.mutexes.iter().filter_map(move |(a, b)| {
-            if a == atom {
-                Some(b)
-            } else if b == atom {
-                Some(a)
-            } else {
-                None
-            }
-        })
     }
 }
 

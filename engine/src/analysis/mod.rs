@@ -161,8 +161,8 @@ impl AnalysisCache {
     fn state_for(&mut self, input: &AnalysisInput<'_>, universe: Universe) -> &mut SymbolicState {
         use std::hash::{Hash as _, Hasher as _};
         let mut hasher = rustc_hash::FxHasher::default();
-        universe.fingerprint().hash(&mut hasher);
-        input.inferred_invariants.map(InferredInvariants::fingerprint).hash(&mut hasher);
+        universe.hash(&mut hasher);
+        input.inferred_invariants.hash(&mut hasher);
         for (_, text) in &input.declared_invariants {
             text.hash(&mut hasher);
         }

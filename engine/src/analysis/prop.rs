@@ -142,19 +142,12 @@ pub struct AtomTable {
     index: FxHashMap<StateKey, Var>,
     /// For opaque and numeric variables: the fluent terms (as atoms named `(f args)`) they read.
     reads: BTreeMap<Var, Vec<ModelAtom>>,
-    /// The bound points of each quantity with their variables, in order.
-    bounds: BTreeMap<String, BTreeMap<BoundPoint, Var>>,
 }
 
 impl AtomTable {
     /// The variable of a ground atom (allocated on first use).
     pub fn atom(&mut self, atom: &ModelAtom) -> Var {
         self.intern(StateKey::Atom(atom.clone()))
-    }
-
-    /// The variable of an already-known atom.
-    pub fn lookup_atom(&self, atom: &ModelAtom) -> Option<Var> {
-        self.index.get(&StateKey::Atom(atom.clone())).copied()
     }
 
     /// An opaque variable for a test the encoder cannot decide (numeric comparisons,
@@ -170,7 +163,6 @@ impl AtomTable {
     pub fn bound(&mut self, quantity: &str, point: BoundPoint, reads: Vec<ModelAtom>) -> Var {
         let var = self.intern(StateKey::Bound { quantity: quantity.to_owned(), point });
         self.reads.entry(var).or_insert(reads);
-        self.bounds.entry(quantity.to_owned()).or_default().insert(point, var);
         var
     }
 
@@ -179,16 +171,6 @@ impl AtomTable {
         let var = self.intern(StateKey::Defined { quantity: quantity.to_owned() });
         self.reads.entry(var).or_insert(reads);
         var
-    }
-
-    /// For a bound variable: its nearest neighbours among the points of the same quantity
-    /// allocated before it (lower, upper), the pairs the order chain links.
-    pub fn bound_neighbours(&self, var: Var) -> (Option<Var>, Option<Var>) {
-        let Some(StateKey::Bound { quantity, point }) = self.key(var) else { return (None, None) };
-        let Some(points) = self.bounds.get(quantity) else { return (None, None) };
-        let lower = points.range(..*point).rev().map(|(_, &other)| other).find(|&other| other < var);
-        let upper = points.range(*point..).map(|(_, &other)| other).find(|&other| other < var);
-        (lower, upper)
     }
 
     /// What `var` stands for.
@@ -234,7 +216,7 @@ impl AtomTable {
 }
 
 /// The finite universe quantifiers range over: objects by type (including subtypes).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Hash)]
 pub struct Universe {
     by_type: BTreeMap<String, Vec<String>>,
 }
@@ -269,14 +251,6 @@ impl Universe {
     /// `true` if the object belongs to `ty`.
     pub fn has(&self, ty: &str, object: &str) -> bool {
         self.by_type.get(ty).is_some_and(|objects| objects.iter().any(|o| o == object))
-    }
-
-    /// A hash of the objects by type.
-    pub fn fingerprint(&self) -> u64 {
-        use std::hash::{Hash as _, Hasher as _};
-        let mut hasher = rustc_hash::FxHasher::default();
-        self.by_type.hash(&mut hasher);
-        hasher.finish()
     }
 
     /// `true` if there are no types at all (no KB was given).

@@ -270,17 +270,13 @@ impl SymbolicState {
             return if satisfiable { Answer::Satisfiable } else { Answer::Unsatisfiable(Vec::new()) };
         }
         let ordered: Vec<ConstraintId> = context.iter().chain(extra).copied().collect();
-        let invariants = self.invariants_of(&ordered);
-        let mut solver = SatSolver::new();
-        let mut groups = Vec::with_capacity(ordered.len() + invariants.len());
-        for prop in ordered.iter().map(|&id| &self.constraints[id as usize].prop).chain(invariants.iter().map(|invariant| &invariant.prop))
-        {
-            groups.push(solver.add_group(prop));
-        }
-        if solver.clause_count() > self.max_sat_clauses {
-            self.note_sat_budget(solver.clause_count(), at);
-            return Answer::Satisfiable;
-        }
+        let (mut solver, groups, _) = match self.encode(&ordered) {
+            Ok(encoded) => encoded,
+            Err(clauses) => {
+                self.note_sat_budget(clauses, at);
+                return Answer::Satisfiable;
+            }
+        };
         let answer = solver.solve(&groups);
         self.answers.insert(key, answer.is_sat());
         answer
@@ -296,16 +292,7 @@ impl SymbolicState {
                 ordered.push(id);
             }
         }
-        let invariants = self.invariants_of(&ordered);
-        let mut solver = SatSolver::new();
-        let mut groups: Vec<Group> = Vec::with_capacity(ordered.len() + invariants.len());
-        for prop in ordered.iter().map(|&id| &self.constraints[id as usize].prop).chain(invariants.iter().map(|invariant| &invariant.prop))
-        {
-            groups.push(solver.add_group(prop));
-        }
-        if solver.clause_count() > self.max_sat_clauses {
-            return Vec::new();
-        }
+        let Ok((mut solver, groups, invariants)) = self.encode(&ordered) else { return Vec::new() };
         let Answer::Unsatisfiable(core) = solver.solve_minimal(&groups) else { return Vec::new() };
         core.iter()
             .filter_map(|group| {
@@ -326,6 +313,23 @@ impl SymbolicState {
                 }
             })
             .collect()
+    }
+
+    /// A fresh solver holding `ordered` then the invariants over their atoms, one group each
+    /// (in that order), with those invariants; or the clause count if it is over
+    /// [`Limits::max_sat_clauses`].
+    fn encode(&mut self, ordered: &[ConstraintId]) -> Result<(SatSolver, Vec<Group>, Vec<Invariant>), usize> {
+        let invariants = self.invariants_of(ordered);
+        let mut solver = SatSolver::new();
+        let mut groups: Vec<Group> = Vec::with_capacity(ordered.len() + invariants.len());
+        for prop in ordered.iter().map(|&id| &self.constraints[id as usize].prop).chain(invariants.iter().map(|invariant| &invariant.prop))
+        {
+            groups.push(solver.add_group(prop));
+        }
+        if solver.clause_count() > self.max_sat_clauses {
+            return Err(solver.clause_count());
+        }
+        Ok((solver, groups, invariants))
     }
 
     fn note_sat_budget(&mut self, clauses: usize, at: &NodeRef) {
