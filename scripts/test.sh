@@ -4,7 +4,7 @@
 # target, the wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's
 # web build with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32
 # target, rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk,
-# wasm-bindgen-cli and cargo-fuzz (cargo install), rerun-sdk (pip), playwright-core (npm).
+# wasm-bindgen-cli (cargo install), rerun-sdk (pip), playwright-core (npm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -52,11 +52,6 @@ WASM_CRATES=(umbra_engine umbra_library)
 step "cargo fmt --check"
 cargo fmt --all --check
 
-# The studio and the cells (without their rerun feature) also build for the browser.
-step "clippy (wasm32) for ${WASM_CRATES[*]} umbra_cells umbra_studio"
-cargo clippy "${WASM_CRATES[@]/#/-p=}" -p umbra_cells -p umbra_studio --target wasm32-unknown-unknown \
-  --locked -- -D warnings
-
 step "dependency guard: no GUI/rerun/threads/fs in ${WASM_CRATES[*]}"
 forbidden='^(egui|eframe|epaint|winit|wgpu|rerun|re_[a-z_]+|tokio|rayon|crossbeam[a-z_-]*|mio|notify|walkdir) '
 for crate in "${WASM_CRATES[@]}"; do
@@ -74,17 +69,19 @@ done
 
 # From here on clippy lints the workspace while cargo compiles it (`cargo clippy` works the same
 # way: clippy-driver as the workspace's rustc wrapper, lints denied through CLIPPY_ARGS), so the
-# dependencies are compiled once, for the tests, instead of also being checked for clippy. Every
-# later cargo command keeps the wrapper, so it reuses this build; `cargo install` and the fuzzing
-# build drop it (they build other workspaces).
+# dependencies are compiled once, for the tests and for the web build, instead of also being
+# checked for clippy. Every later cargo command keeps the wrapper, so it reuses this build;
+# `cargo install` and the fuzzing build drop it (they build other workspaces).
 export RUSTC_WORKSPACE_WRAPPER=clippy-driver
 export CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
 
-step "tests (nextest), linted by clippy: libraries, binaries, unit and integration tests"
-cargo nextest run --workspace --locked --no-fail-fast
+step "build, linted by clippy (native): libraries, binaries, unit and integration tests, benchmarks"
+# One cargo invocation for every target keeps both cores busy to the end; nextest then reuses it.
+# `--timings` leaves the time of every crate in target/cargo-timings/.
+cargo test --workspace --all-targets --no-run --locked --timings
 
-step "clippy (native): benchmarks"
-cargo test --workspace --benches --no-run --locked
+step "tests (nextest)"
+cargo nextest run --workspace --locked --no-fail-fast
 
 step "cells: a recorded simulation opens in the rerun viewer 0.36.3 (rerun rrd verify)"
 # The viewer tooling comes from PyPI (CPython and pip are on the machine); idempotent.
@@ -108,21 +105,16 @@ UMBRA_FUZZ_SCRATCH=1 UMBRA_FUZZ_MINIMIZE=0 ./scripts/fuzz.sh 5
 step "doc tests"
 cargo test --workspace --doc --locked
 
-step "wasm32 build of ${WASM_CRATES[*]}"
-for crate in "${WASM_CRATES[@]}"; do
-  cargo check -p "$crate" --target wasm32-unknown-unknown --locked
-done
-
-step "studio: web build (Trunk, release) and headless-Chromium smoke test"
+step "studio: web build (Trunk, release), linted by clippy (wasm32), and headless-Chromium smoke test"
+# The release build compiles the studio, the cells and ${WASM_CRATES[*]} for wasm32 under the
+# clippy wrapper: that is both the wasm32 build check and the wasm32 lint, without a separate
+# `cargo clippy --target wasm32-unknown-unknown` compiling the dependencies a second time.
 # shellcheck source=../web/install-tools.sh
 source web/install-tools.sh
 install_web_tools
-env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS "${WEB_BUILD_ENV[@]}" trunk build --release --offline
+env "${WEB_BUILD_ENV[@]}" trunk build --release --offline
 wasm=$(ls dist/*.wasm)
 echo "wasm bundle: $(stat -c %s "$wasm") bytes raw, $(gzip -9 -c "$wasm" | wc -c) bytes gzip"
-if [[ ! -d web/node_modules/playwright-core ]]; then
-  npm ci --prefix web --no-audit --no-fund --loglevel=error
-fi
 smoke_port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 python3 -m http.server "$smoke_port" --bind 127.0.0.1 --directory dist >/dev/null 2>&1 &
 smoke_server=$!

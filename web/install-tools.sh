@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
 # Installs (idempotently) what the web build of Umbra Studio needs: the wasm32 target, Trunk and
-# wasm-bindgen-cli at the versions the workspace pins. Both are built from crates.io
-# (nothing downloads a binary). Trunk is built without its update check and without LTO at
-# opt-level 1, which halves its ~11 min cold build; its speed does not matter (it runs cargo).
+# wasm-bindgen-cli at the versions the workspace pins, and from npm (web/package-lock.json)
+# binaryen's wasm-opt, which Trunk runs on the module (`data-wasm-opt` in web/index.html; npm's
+# binaryen is the upstream build compiled to wasm and run by Node.js — Debian's binaryen 108
+# produces a module Chromium rejects), and playwright-core for the browser tests. Both are built from crates.io
+# (nothing downloads a binary), without TLS: everything they fetch or serve is local (Trunk runs
+# `--offline` and serves on 127.0.0.1), and rustls with its `ring` C build is a large part of
+# their build. Trunk is also built without its update check, unoptimised (its speed does not
+# matter: it runs cargo); wasm-bindgen at opt-level 1, without LTO.
 # Sourced by scripts/run.sh and scripts/test.sh: defines `install_web_tools`.
 
 TRUNK_VERSION=0.21.14
@@ -23,11 +28,19 @@ install_web_tools() {
     # Unoptimised: Trunk only starts cargo and wasm-bindgen and copies files, and its ~300
     # dependencies build in a fraction of the time.
     env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=256 \
-      CARGO_PROFILE_RELEASE_OPT_LEVEL=0 cargo install --locked trunk --version "$TRUNK_VERSION" --no-default-features --features rustls
+      CARGO_PROFILE_RELEASE_OPT_LEVEL=0 cargo install --locked trunk --version "$TRUNK_VERSION" --no-default-features
   fi
   if [[ "$(wasm-bindgen --version 2>/dev/null)" != "wasm-bindgen $WASM_BINDGEN_VERSION" ]]; then
     echo "installing wasm-bindgen-cli $WASM_BINDGEN_VERSION (a few minutes, once)"
-    # Not --locked: its lockfile names a crate version the registry lacks.
-    "${fast_build[@]}" cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION"
+    # Not --locked: its lockfile names a crate version the registry lacks. Without TLS (only its
+    # test runner talks HTTP, to a local WebDriver).
+    "${fast_build[@]}" cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION" --no-default-features
   fi
+  local web_dir
+  web_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+  if ! (cd "$web_dir" && npm ls --silent >/dev/null 2>&1); then
+    npm ci --prefix "$web_dir" --no-audit --no-fund --loglevel=error
+  fi
+  # Trunk finds wasm-opt on the PATH.
+  export PATH="$web_dir/node_modules/.bin:$PATH"
 }

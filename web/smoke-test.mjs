@@ -2,7 +2,7 @@
 // studio served from dist/ on 127.0.0.1, and the test fails on any console error, page error or
 // panic, or if the canvas stays blank; then it opens `?cell=conveyor` and steps the tree in the
 // simulated conveyor cell, again failing on any console error or panic. Headless Chromium has no
-// WebGPU here, so wgpu runs on WebGL through SwiftShader.
+// WebGPU here; the studio renders with WebGL 2 (glow) on SwiftShader.
 //
 // Usage: node web/smoke-test.mjs URL SCREENSHOT.png
 import { chromium } from 'playwright-core';

@@ -18,6 +18,7 @@ pub mod canvas;
 pub mod diagnostics;
 pub mod editor;
 pub mod examples;
+pub mod fonts;
 pub mod inspector;
 pub mod layout;
 pub mod models;

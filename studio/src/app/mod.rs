@@ -352,7 +352,7 @@ impl StudioApp {
     pub fn show(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
         if !self.panels.fonts_installed {
-            visuals::install_fonts(&ctx);
+            crate::fonts::install(&ctx);
             self.panels.fonts_installed = true;
         }
         if self.panels.theme_applied != Some(self.view.dark_mode) {
