@@ -4,7 +4,7 @@
 # target, the wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's
 # web build with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32
 # target, rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk,
-# wasm-bindgen-cli (cargo install), rerun-sdk (pip), playwright-core (npm).
+# wasm-bindgen-cli (cargo install), rerun-sdk (pip), binaryen and playwright-core (npm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# Installs (idempotently) what the web build of Umbra Studio needs: the wasm32 target, Trunk and
-# wasm-bindgen-cli at the versions the workspace pins, and from npm (web/package-lock.json)
-# binaryen's wasm-opt, which Trunk runs on the module (`data-wasm-opt` in web/index.html; npm's
-# binaryen is the upstream build compiled to wasm and run by Node.js — Debian's binaryen 108
-# produces a module Chromium rejects), and playwright-core for the browser tests. Both are built from crates.io
-# (nothing downloads a binary), without TLS: everything they fetch or serve is local (Trunk runs
-# `--offline` and serves on 127.0.0.1), and rustls with its `ring` C build is a large part of
-# their build. Trunk is also built without its update check, unoptimised (its speed does not
-# matter: it runs cargo); wasm-bindgen at opt-level 1, without LTO.
+# Installs (idempotently) what the web build of Umbra Studio needs: the wasm32 target; Trunk and
+# wasm-bindgen-cli at the versions the workspace pins, built from crates.io (nothing downloads a
+# binary); and from npm (web/package-lock.json) binaryen's wasm-opt, which Trunk runs on the
+# module (`data-wasm-opt` in web/index.html; npm's binaryen is the upstream build compiled to
+# wasm and run by Node.js — Debian's binaryen 108 produces a module Chromium rejects), and
+# playwright-core for the browser tests. Trunk and wasm-bindgen-cli are built without TLS:
+# everything they fetch or serve is local (Trunk runs `--offline` and serves on 127.0.0.1), and
+# rustls with its `ring` C build is a large part of their build. Trunk is also built without its
+# update check, unoptimised (its speed does not matter: it runs cargo); wasm-bindgen at
+# opt-level 1, without LTO.
 # Sourced by scripts/run.sh and scripts/test.sh: defines `install_web_tools`.
 
 TRUNK_VERSION=0.21.14
