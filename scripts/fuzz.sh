@@ -17,6 +17,8 @@
 # per second and coverage (libFuzzer's `cov`/`ft` counters) as a table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=lib.sh
+source scripts/lib.sh
 
 seconds="${1:-600}"
 shift || true
@@ -37,7 +39,7 @@ trap 'rm -rf "$seeds" "$logs"; [[ "$corpus_root" == fuzz/corpus ]] || rm -rf "$c
 # Built with the whole workspace's features and the test profile (whose output is `debug/`), so
 # it reuses the test build's artifacts.
 cargo build --quiet --locked --workspace --profile test --bin fuzz-seeds
-target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+target_dir=$(cargo_target_dir)
 "$target_dir/debug/fuzz-seeds" "$seeds"
 
 # SanitizerCoverage for libFuzzer: inline 8-bit edge counters with their PC table, comparison
@@ -73,14 +75,16 @@ fi
 # The fuzzing workspace is built without a clippy wrapper the caller may have set.
 unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
 RUSTFLAGS="${rustflags[*]} ${RUSTFLAGS:-}" "${build[@]}"
-fuzz_target_dir=$(cargo metadata --format-version 1 --no-deps --locked --manifest-path "$manifest" | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+fuzz_target_dir=$(cargo_target_dir "$manifest")
 bin_dir="$fuzz_target_dir/$host/$profile_dir"
+# The bounds of one input, for fuzzing and minimizing alike.
+input_limits=(-max_len=65536 -timeout=20 -rss_limit_mb=4096)
 
 for target in "${targets[@]}"; do
   mkdir -p "$corpus_root/$target" "fuzz/artifacts/$target"
   echo "==> fuzzing $target for $seconds s"
   "$bin_dir/$target" "$corpus_root/$target" "$seeds/$target" \
-    -max_total_time="$seconds" -max_len=65536 -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \
+    -max_total_time="$seconds" "${input_limits[@]}" -print_final_stats=1 \
     -artifact_prefix="fuzz/artifacts/$target/" 2>&1 | tee "$logs/$target.log" | grep -E '^(#[0-9]+[[:space:]]+(INITED|DONE|pulse)|==|stat::)' || true
   if ! grep -q "^Done [0-9]* runs\|^stat::number_of_executed_units" "$logs/$target.log"; then
     echo "error: fuzzing $target failed; the input is in fuzz/artifacts/$target/" >&2
@@ -92,7 +96,7 @@ for target in "${targets[@]}"; do
     # inputs that add coverage, then put the result in its place.
     minimized="$logs/$target.min"
     mkdir "$minimized"
-    "$bin_dir/$target" -merge=1 -max_len=65536 -timeout=20 -rss_limit_mb=4096 "$minimized" "$corpus_root/$target" >/dev/null 2>&1
+    "$bin_dir/$target" -merge=1 "${input_limits[@]}" "$minimized" "$corpus_root/$target" >/dev/null 2>&1
     rm -rf "${corpus_root:?}/$target" && mv "$minimized" "$corpus_root/$target"
   fi
 done

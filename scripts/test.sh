@@ -7,6 +7,8 @@
 # wasm-bindgen-cli (cargo install), rerun-sdk (pip), binaryen and playwright-core (npm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=lib.sh
+source scripts/lib.sh
 
 step() { printf "\n==> [%4d s] %s (%s free)\n" "$SECONDS" "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')"; }
 
@@ -92,7 +94,7 @@ python3 -m rerun analytics disable >/dev/null
 rrd="$(mktemp -d)/conveyor.rrd"
 # The binary the test build made (`cargo run -p umbra` would resolve features for one package
 # and rebuild half the dependency graph).
-target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+target_dir=$(cargo_target_dir)
 "$target_dir/debug/umbra" sim conveyor --ticks 500 --save "$rrd" >/dev/null
 python3 -m rerun rrd verify "$rrd"
 
@@ -115,7 +117,7 @@ install_web_tools
 env "${WEB_BUILD_ENV[@]}" trunk build --release --offline
 wasm=$(ls dist/*.wasm)
 echo "wasm bundle: $(stat -c %s "$wasm") bytes raw, $(gzip -9 -c "$wasm" | wc -c) bytes gzip"
-smoke_port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+smoke_port=$(free_port)
 python3 -m http.server "$smoke_port" --bind 127.0.0.1 --directory dist >/dev/null 2>&1 &
 smoke_server=$!
 trap 'kill "$smoke_server" 2>/dev/null || true' EXIT

@@ -12,6 +12,8 @@
 #   scripts/wasm-size.sh [RUNS]      default: 5 page loads per build
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=lib.sh
+source scripts/lib.sh
 runs="${1:-5}"
 # shellcheck source=../web/install-tools.sh
 source web/install-tools.sh
@@ -21,7 +23,7 @@ unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
 work=$(mktemp -d)
 servers=()
 trap 'kill "${servers[@]}" 2>/dev/null || true; rm -rf "$work"' EXIT
-target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+target_dir=$(cargo_target_dir)
 
 # The hello-worlds: one with eframe's default features (as `cargo add eframe` gives: wgpu), the
 # named baseline, and one with the studio's web renderer (glow, WebGL 2); one window with a
@@ -119,7 +121,7 @@ for name in "${builds[@]}"; do
   wasm=$(ls "$work/$name-dist"/*.wasm)
   raw[$name]=$(stat -c %s "$wasm")
   gzip[$name]=$(gzip -9 -c "$wasm" | wc -c)
-  port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+  port=$(free_port)
   python3 -m http.server "$port" --bind 127.0.0.1 --directory "$work/$name-dist" >/dev/null 2>&1 &
   servers+=($!)
   sleep 0.5

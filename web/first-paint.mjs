@@ -6,7 +6,7 @@
 // object: the times in milliseconds, their median, minimum and maximum.
 //
 // Usage: node web/first-paint.mjs URL [RUNS]
-import { chromium } from 'playwright-core';
+import { launchChromium } from './chromium.mjs';
 
 const [url, runsArg] = process.argv.slice(2);
 if (!url) {
@@ -14,10 +14,7 @@ if (!url) {
   process.exit(2);
 }
 const runs = Number(runsArg ?? 5);
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader-webgl', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-});
+const browser = await launchChromium();
 const times = [];
 try {
   for (let run = 0; run < runs; run++) {

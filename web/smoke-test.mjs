@@ -5,7 +5,7 @@
 // WebGPU here; the studio renders with WebGL 2 (glow) on SwiftShader.
 //
 // Usage: node web/smoke-test.mjs URL SCREENSHOT.png
-import { chromium } from 'playwright-core';
+import { launchChromium } from './chromium.mjs';
 
 const [url, screenshotPath] = process.argv.slice(2);
 if (!url || !screenshotPath) {
@@ -13,10 +13,7 @@ if (!url || !screenshotPath) {
   process.exit(2);
 }
 
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader-webgl', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-});
+const browser = await launchChromium();
 const problems = [];
 
 // Opens the studio at `pageUrl` in a new page, recording console errors, page errors and crashes

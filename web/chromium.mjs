@@ -1,0 +1,11 @@
+// Debian's Chromium, headless, driven by playwright-core, as the browser tests start it: WebGL
+// on SwiftShader (the machine has no GPU and headless Chromium no WebGPU here), no sandbox (CI
+// runs as root). CHROMIUM overrides the executable.
+import { chromium } from 'playwright-core';
+
+export function launchChromium() {
+  return chromium.launch({
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader-webgl', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+  });
+}
