@@ -96,9 +96,17 @@ def crate_of(name):
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    data = open(sys.argv[1], "rb").read()
+    try:
+        data = open(sys.argv[1], "rb").read()
+    except OSError as error:
+        sys.exit(f"error: cannot read {sys.argv[1]}: {error.strerror}")
+    if len(sys.argv) > 2 and not sys.argv[2].isdigit():
+        sys.exit(f"error: TOP must be a number of crates, got {sys.argv[2]!r}")
     top = int(sys.argv[2]) if len(sys.argv) > 2 else 30
-    sections, bodies, names = read_module(data)
+    try:
+        sections, bodies, names = read_module(data)
+    except (IndexError, UnicodeDecodeError) as error:
+        sys.exit(f"error: {sys.argv[1]} is not a well-formed wasm module ({error})")
     print(f"{sys.argv[1]}: {len(data)} bytes")
     for name, size in sorted(sections, key=lambda s: -s[1]):
         if size >= 1000:

@@ -15,6 +15,10 @@ cd "$(dirname "$0")/.."
 # shellcheck source=lib.sh
 source scripts/lib.sh
 runs="${1:-5}"
+if [[ ! "$runs" =~ ^[1-9][0-9]*$ ]]; then
+  echo "error: RUNS must be a whole number of page loads (1 or more), got '$runs'" >&2
+  exit 2
+fi
 # shellcheck source=../web/install-tools.sh
 source web/install-tools.sh
 install_web_tools

@@ -14,6 +14,10 @@ if (!url) {
   process.exit(2);
 }
 const runs = Number(runsArg ?? 5);
+if (!Number.isInteger(runs) || runs < 1) {
+  console.error(`first-paint: RUNS must be a whole number of page loads (1 or more), got ${JSON.stringify(runsArg)}`);
+  process.exit(2);
+}
 const browser = await launchChromium();
 const times = [];
 try {
