@@ -198,3 +198,39 @@ fn json_errors_are_clear() {
         {"id": 4000000000, "kind": {"type": "action", "name": "a"}}]}}}"#;
     assert!(from_json(huge_id).err().unwrap().to_string().contains("ids must be compact"));
 }
+
+#[test]
+fn a_nodes_stamp_changes_with_its_subtree_and_only_then() {
+    let (mut tree, root) = Tree::with_root(NodeKind::Sequence { mode: SequenceMode::Memory });
+    let left = tree.insert_kind(Position::append(root), NodeKind::Sequence { mode: SequenceMode::Memory }).unwrap();
+    let leaf = tree.insert_kind(Position::append(left), NodeKind::Action(LeafCall::new("pick", &[]))).unwrap();
+    let right = tree.insert_kind(Position::append(root), NodeKind::Action(LeafCall::new("place", &[]))).unwrap();
+    let stamps = |tree: &Tree| [root, left, leaf, right].map(|id| tree.stamp(id).unwrap());
+    let before = stamps(&tree);
+    assert_eq!(stamps(&tree), before, "reading changes nothing");
+
+    tree.get_mut(leaf).unwrap().label = Some("grab".to_owned());
+    let after = stamps(&tree);
+    assert!(after[0] != before[0] && after[1] != before[1] && after[2] != before[2], "the leaf and its ancestors");
+    assert_eq!(after[3], before[3], "a node outside the edited path keeps its stamp");
+
+    // Stamps are not part of the value, and copies diverge with different stamps.
+    let mut copy = tree.clone();
+    assert_eq!(copy, tree);
+    assert_eq!(stamps(&copy), stamps(&tree));
+    copy.get_mut(right).unwrap().label = Some("drop".to_owned());
+    tree.get_mut(right).unwrap().label = Some("put".to_owned());
+    assert_ne!(copy.stamp(right), tree.stamp(right), "different content, different stamps");
+    assert_ne!(copy, tree);
+
+    // A structural edit stamps the old and the new parent's paths; a removed node has none.
+    let mid = stamps(&tree);
+    tree.move_node(leaf, Position::append(root)).unwrap();
+    let moved = stamps(&tree);
+    assert!(moved[0] != mid[0] && moved[1] != mid[1] && moved[2] != mid[2]);
+    assert_eq!(moved[3], mid[3]);
+    tree.remove(leaf).unwrap();
+    assert_eq!(tree.stamp(leaf), None);
+    let read = from_json(&to_json(&TreeDocument::single("T", tree.clone()))).unwrap();
+    assert!(read.main().unwrap().stamp(root).is_some_and(|stamp| Some(stamp) != tree.stamp(root)), "a tree read back gets its own stamps");
+}

@@ -1,6 +1,6 @@
-//! CPU time per studio frame for generated trees of 1k and 10k nodes, headless (no GPU):
+//! CPU time per studio frame for generated trees of 1k, 10k and 50k nodes, headless (no GPU):
 //! - `layout/scratch` and `layout/incremental`: the tidy layout alone, from nothing and after
-//!   one node changed (the cache reuses every untouched subtree);
+//!   one node's size changed (the cache reuses the shape of every untouched subtree);
 //! - `frame/fit`, `frame/zoom1`: a whole studio frame (all panels, the canvas culled to the
 //!   view) plus tessellation, with the tree fitted into the window or at 1:1 around the root;
 //! - `frame/edit`: a frame right after a view change (collapse toggled), so it re-lays out the tree;
@@ -26,7 +26,7 @@ use umbra_studio::actions::Action;
 use umbra_studio::examples::generated_document;
 use umbra_studio::layout::{LayoutCache, LayoutParams, tidy_layout};
 
-const SIZES: [usize; 2] = [1_000, 10_000];
+const SIZES: [usize; 3] = [1_000, 10_000, 50_000];
 
 fn input() -> RawInput {
     RawInput { screen_rect: Some(Rect::from_min_size(Pos2::ZERO, vec2(1600.0, 1000.0))), ..RawInput::default() }
@@ -71,11 +71,13 @@ fn bench_layout(c: &mut Criterion) {
         let mut cache = LayoutCache::default();
         let leaf = tree.depth_first_from_root().last().copied().unwrap();
         let mut wide = false;
+        let mut view_revision = 0;
         group.bench_with_input(BenchmarkId::new("incremental", nodes), &tree, |b, tree| {
             b.iter(|| {
                 wide = !wide;
+                view_revision += 1;
                 let size = |id| if id == leaf && wide { Vec2::new(200.0, 50.0) } else { Vec2::new(140.0, 50.0) };
-                black_box(cache.layout(tree, &size, &|_| false, LayoutParams::default()))
+                black_box(cache.layout(tree, view_revision, &size, &|_| false, LayoutParams::default()))
             });
         });
     }

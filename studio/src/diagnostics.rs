@@ -3,6 +3,11 @@
 //! PDDL domain with the loaded problem or the run's knowledge base as the initial state, the
 //! picked cell's behaviours, the warnings of the last import. The engine owns every check; this
 //! module decides when to run it and keeps the result.
+//!
+//! Natively the check can run off the UI thread ([`Diagnostics::start_worker`]): the frame after
+//! the debounce only hands a copy of the document to a worker thread, which keeps the world
+//! and the [`AnalysisCache`] and wakes the UI when the report is ready; the last report stays
+//! shown meanwhile. In the browser (no threads) the check runs in the frame.
 
 use std::collections::HashMap;
 
@@ -29,6 +34,8 @@ pub struct Diagnostics {
     checked: Option<(u64, u64)>,
     /// The document revision seen at the end of the last frame, and when it last changed.
     seen: Option<(u64, f64)>,
+    /// The thread checking in the background, if started (never in the browser).
+    worker: Option<background::Worker>,
 }
 
 impl Diagnostics {
@@ -91,6 +98,46 @@ impl Diagnostics {
         self.checked = Some((document_revision, world_key));
     }
 
+    /// Starts the worker thread that [`Diagnostics::check_in_background`] hands checks to;
+    /// `wake` is called (from that thread) when a report is ready, e.g. to request a repaint.
+    ///
+    /// # Errors
+    /// The thread could not be spawned.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn start_worker(&mut self, wake: impl Fn() + Send + 'static) -> std::io::Result<()> {
+        self.worker = Some(background::Worker::spawn(Box::new(wake))?);
+        Ok(())
+    }
+
+    /// Hands the check of `document` to the worker thread (see [`Diagnostics::check`]);
+    /// `false` (nothing done) without a worker. The report arrives through
+    /// [`Diagnostics::receive`]; asking again for the same revision and world does nothing.
+    pub fn check_in_background(
+        &mut self,
+        document: &TreeDocument,
+        import_warnings: &[ImportWarning],
+        document_revision: u64,
+        world_key: u64,
+        world: impl FnOnce() -> CheckWorld,
+    ) -> bool {
+        let Some(worker) = &mut self.worker else { return false };
+        worker.submit(document, import_warnings, document_revision, world_key, world);
+        true
+    }
+
+    /// Takes the newest report the worker finished, if any; `true` if the report changed.
+    pub fn receive(&mut self) -> bool {
+        let Some(done) = self.worker.as_mut().and_then(background::Worker::receive) else { return false };
+        self.report = done.report;
+        self.checked = Some((done.document_revision, done.world_key));
+        true
+    }
+
+    /// `true` while the worker checks a revision the report is not for yet.
+    pub fn is_checking(&self) -> bool {
+        self.worker.as_ref().and_then(background::Worker::submitted).is_some_and(|submitted| Some(submitted) != self.checked)
+    }
+
     /// The diagnostics, errors first.
     pub fn all(&self) -> &[Diagnostic] {
         &self.report.diagnostics
@@ -111,5 +158,157 @@ impl Diagnostics {
             }
         }
         marks
+    }
+}
+
+/// A check the worker finished.
+// The browser has no worker, so nothing constructs it there.
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+struct Done {
+    report: Report,
+    document_revision: u64,
+    world_key: u64,
+}
+
+/// In the browser there are no threads, so never a worker.
+#[cfg(target_arch = "wasm32")]
+mod background {
+    use umbra_engine::TreeDocument;
+    use umbra_engine::analysis::CheckWorld;
+    use umbra_engine::format::btcpp::ImportWarning;
+
+    use super::Done;
+
+    /// Has no values.
+    pub(super) enum Worker {}
+
+    impl Worker {
+        pub fn submit(&mut self, _: &TreeDocument, _: &[ImportWarning], _: u64, _: u64, _: impl FnOnce() -> CheckWorld) {
+            match *self {}
+        }
+
+        pub fn receive(&mut self) -> Option<Done> {
+            match *self {}
+        }
+
+        pub fn submitted(&self) -> Option<(u64, u64)> {
+            match *self {}
+        }
+    }
+}
+
+/// The worker thread of [`Diagnostics::check_in_background`].
+#[cfg(not(target_arch = "wasm32"))]
+mod background {
+    use std::sync::mpsc::{Receiver, Sender, channel};
+    use std::thread::JoinHandle;
+
+    use umbra_engine::TreeDocument;
+    use umbra_engine::analysis::{AnalysisCache, CheckWorld, analyze_with_cache};
+    use umbra_engine::format::btcpp::ImportWarning;
+
+    use super::Done;
+
+    /// A check to run: a copy of the document, and the world when it changed.
+    struct Job {
+        document: TreeDocument,
+        import_warnings: Vec<ImportWarning>,
+        document_revision: u64,
+        world_key: u64,
+        world: Option<CheckWorld>,
+    }
+
+    /// The thread and its two channels. Dropping it closes the job channel, which ends the
+    /// thread after its current check.
+    pub(super) struct Worker {
+        jobs: Option<Sender<Job>>,
+        done: Receiver<Done>,
+        /// (document revision, world key) of the last job sent, and the world key the worker
+        /// has a world for.
+        submitted: Option<(u64, u64)>,
+        world_sent: Option<u64>,
+        thread: Option<JoinHandle<()>>,
+    }
+
+    impl Worker {
+        pub fn spawn(wake: Box<dyn Fn() + Send>) -> std::io::Result<Self> {
+            let (jobs, incoming) = channel::<Job>();
+            let (finished, done) = channel::<Done>();
+            let thread =
+                std::thread::Builder::new().name("umbra-diagnostics".to_owned()).spawn(move || run(&incoming, &finished, &*wake))?;
+            Ok(Self { jobs: Some(jobs), done, submitted: None, world_sent: None, thread: Some(thread) })
+        }
+
+        pub fn submit(
+            &mut self,
+            document: &TreeDocument,
+            import_warnings: &[ImportWarning],
+            document_revision: u64,
+            world_key: u64,
+            world: impl FnOnce() -> CheckWorld,
+        ) {
+            if self.submitted == Some((document_revision, world_key)) {
+                return;
+            }
+            let world = (self.world_sent != Some(world_key)).then(world);
+            let job = Job { document: document.clone(), import_warnings: import_warnings.to_vec(), document_revision, world_key, world };
+            if let Some(jobs) = &self.jobs
+                && jobs.send(job).is_ok()
+            {
+                self.submitted = Some((document_revision, world_key));
+                self.world_sent = Some(world_key);
+            }
+        }
+
+        /// The newest finished check, if any.
+        pub fn receive(&mut self) -> Option<Done> {
+            let mut newest = None;
+            while let Ok(done) = self.done.try_recv() {
+                newest = Some(done);
+            }
+            newest
+        }
+
+        pub fn submitted(&self) -> Option<(u64, u64)> {
+            self.submitted
+        }
+    }
+
+    impl Drop for Worker {
+        fn drop(&mut self) {
+            self.jobs = None;
+            if let Some(thread) = self.thread.take() {
+                let _ = thread.join();
+            }
+        }
+    }
+
+    /// Checks jobs until the job channel closes; of jobs that queued up meanwhile only the
+    /// newest is checked (with the newest world among them).
+    fn run(incoming: &Receiver<Job>, finished: &Sender<Done>, wake: &dyn Fn()) {
+        let mut world: Option<(u64, CheckWorld)> = None;
+        let mut cache = AnalysisCache::new();
+        while let Ok(mut job) = incoming.recv() {
+            let mut new_world = job.world.take().map(|world| (job.world_key, world));
+            while let Ok(mut newer) = incoming.try_recv() {
+                if let Some(world) = newer.world.take() {
+                    new_world = Some((newer.world_key, world));
+                }
+                job = newer;
+            }
+            if let Some(new_world) = new_world {
+                world = Some(new_world);
+                cache = AnalysisCache::new();
+            }
+            let Some((key, world)) = &world else { continue };
+            if *key != job.world_key {
+                continue;
+            }
+            let report = analyze_with_cache(&world.input(&job.document, &job.import_warnings), &mut cache);
+            if finished.send(Done { report, document_revision: job.document_revision, world_key: job.world_key }).is_err() {
+                return;
+            }
+            wake();
+        }
     }
 }

@@ -34,7 +34,32 @@ pub struct Inspector {
     add: String,
     del: String,
     model_error: Option<String>,
-    inferred: Option<(u64, String, NodeId, Option<NodeModel>)>,
+    inferred: Option<InferredModel>,
+}
+
+/// The model inferred for the selected node, and what it was inferred from: the node's
+/// subtree (by its stamp) and, when the subtree holds SubTree nodes, every tree of the document
+/// (by their roots' stamps), since the inference follows them.
+struct InferredModel {
+    tree: String,
+    node: NodeId,
+    stamp: u64,
+    tree_stamps: Option<Vec<u64>>,
+    model: Option<NodeModel>,
+}
+
+impl InferredModel {
+    fn is_for(&self, editor: &Editor, node: NodeId, stamp: u64) -> bool {
+        self.tree == editor.current_tree_name()
+            && self.node == node
+            && self.stamp == stamp
+            && self.tree_stamps.as_ref().is_none_or(|stamps| *stamps == tree_stamps(editor))
+    }
+}
+
+/// The stamp of each tree of the document (its root's), in name order.
+fn tree_stamps(editor: &Editor) -> Vec<u64> {
+    editor.document().trees.values().map(|tree| tree.root().and_then(|root| tree.stamp(root)).unwrap_or_default()).collect()
 }
 
 fn lines(items: impl Iterator<Item = String>) -> String {
@@ -164,10 +189,15 @@ impl Inspector {
         }
         ui.add_space(6.0);
         if data.model.is_none() {
-            let key = (editor.revision(), editor.current_tree_name().to_owned(), id);
-            if self.inferred.as_ref().is_none_or(|(revision, tree, node, _)| (*revision, tree.clone(), *node) != key) {
-                let model = node_model(editor.document(), &key.1, id, Some(run.initial_kb_ref()));
-                self.inferred = Some((key.0, key.1, key.2, model));
+            let tree = editor.current_tree();
+            let stamp = tree.stamp(id).unwrap_or_default();
+            let current = self.inferred.as_ref().is_some_and(|inferred| inferred.is_for(editor, id, stamp));
+            if !current {
+                let model = node_model(editor.document(), editor.current_tree_name(), id, Some(run.initial_kb_ref()));
+                let references_trees =
+                    tree.depth_first(id).iter().any(|&node| matches!(tree.get(node).map(|n| &n.kind), Some(NodeKind::SubTree { .. })));
+                let tree_stamps = references_trees.then(|| tree_stamps(editor));
+                self.inferred = Some(InferredModel { tree: editor.current_tree_name().to_owned(), node: id, stamp, tree_stamps, model });
             }
         }
         if let NodeKind::Fallback { .. } = node.kind
@@ -175,7 +205,7 @@ impl Inspector {
         {
             field = "inference strategy";
         }
-        let inferred = self.inferred.as_ref().and_then(|(_, _, node, model)| if *node == id { model.clone() } else { None });
+        let inferred = self.inferred.as_ref().and_then(|inferred| if inferred.node == id { inferred.model.clone() } else { None });
         if self.model_section(ui, &mut data, node.kind.class(), inferred.as_ref()) {
             field = "model";
         }

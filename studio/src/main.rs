@@ -11,7 +11,19 @@ fn main() -> eframe::Result {
             .with_min_inner_size([800.0, 500.0]),
         ..Default::default()
     };
-    eframe::run_native("umbra-studio", options, Box::new(|cc| Ok(Box::new(umbra_studio::StudioApp::from_creation_context(cc)))))
+    eframe::run_native(
+        "umbra-studio",
+        options,
+        Box::new(|cc| {
+            let mut app = umbra_studio::StudioApp::from_creation_context(cc);
+            // Diagnostics of large trees are checked off the UI thread.
+            let ctx = cc.egui_ctx.clone();
+            if let Err(error) = app.diagnostics.start_worker(move || ctx.request_repaint()) {
+                app.error(format!("diagnostics are checked in the frame: no worker thread ({error})"));
+            }
+            Ok(Box::new(app))
+        }),
+    )
 }
 
 #[cfg(target_arch = "wasm32")]

@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use egui::{Color32, Id, LayerId, Order, RichText, Sense, Ui};
+use rustc_hash::{FxHashMap, FxHashSet};
 use umbra_engine::tree::{FallbackMode, LeafCall, SequenceMode};
 use umbra_engine::{ActionModel, KnowledgeBase, Node, NodeKind, Tree, TreeDocument};
 
@@ -192,39 +193,48 @@ pub const MAX_GROUND_ACTIONS: usize = 40;
 /// Entries for the document's domain (actions with their models, predicates of models and of
 /// the KB) and SubTree references to its other trees.
 pub fn document_entries(document: &TreeDocument, kb: &KnowledgeBase, current_tree: &str) -> Vec<PaletteEntry> {
-    let mut actions: BTreeMap<String, Node> = BTreeMap::new();
-    let mut predicates: BTreeSet<(String, usize)> = BTreeSet::new();
+    // One pass without formatting: the studio rebuilds these after every edit.
+    let mut distinct_calls: FxHashSet<&LeafCall> = FxHashSet::default();
+    let mut first_of_call: Vec<(&LeafCall, &Node)> = Vec::new();
+    let mut first_of_name: FxHashMap<&str, &Node> = FxHashMap::default();
+    let mut model_predicates: BTreeSet<(&str, usize)> = BTreeSet::new();
     for tree in document.trees.values() {
         for (_, node) in tree.iter() {
             if let NodeKind::Action(call) = &node.kind {
-                let key = call.to_string();
-                actions.entry(key).or_insert_with(|| {
-                    let mut copy = Node::new(node.kind.clone());
-                    copy.label.clone_from(&node.label);
-                    copy.description.clone_from(&node.description);
-                    copy.model.clone_from(&node.model);
-                    copy
-                });
+                if distinct_calls.len() <= MAX_GROUND_ACTIONS && distinct_calls.insert(call) {
+                    first_of_call.push((call, node));
+                }
+                first_of_name.entry(call.name.as_str()).or_insert(node);
             }
             if let Some(model) = &node.model {
                 for atom in model.pre.iter().map(|literal| &literal.atom).chain(&model.add).chain(&model.del) {
-                    predicates.insert((atom.predicate.clone(), atom.args.len()));
+                    model_predicates.insert((atom.predicate.as_str(), atom.args.len()));
                 }
             }
         }
     }
+    let mut predicates: BTreeSet<(String, usize)> = model_predicates.into_iter().map(|(name, arity)| (name.to_owned(), arity)).collect();
     for (predicate, args) in kb.true_atoms() {
         predicates.insert((predicate, args.len()));
     }
-    // A large tree has many ground calls of few actions: then offer each action once.
-    if actions.len() > MAX_GROUND_ACTIONS {
-        let mut by_name: BTreeMap<String, Node> = BTreeMap::new();
-        for node in actions.into_values() {
-            let name = node.kind.call().map(|call| call.name.clone()).unwrap_or_default();
-            by_name.entry(name).or_insert(node);
+    // A large tree has many ground calls of few actions: then offer each action once, as it is
+    // first used.
+    let actions: BTreeMap<String, &Node> = if distinct_calls.len() > MAX_GROUND_ACTIONS {
+        first_of_name.into_iter().map(|(name, node)| (name.to_owned(), node)).collect()
+    } else {
+        let mut by_call = BTreeMap::new();
+        for (call, node) in first_of_call {
+            by_call.entry(call.to_string()).or_insert(node);
         }
-        actions = by_name;
-    }
+        by_call
+    };
+    let actions = actions.into_iter().map(|(title, node)| {
+        let mut copy = Node::new(node.kind.clone());
+        copy.label.clone_from(&node.label);
+        copy.description.clone_from(&node.description);
+        copy.model.clone_from(&node.model);
+        (title, copy)
+    });
     let mut entries = Vec::new();
     for (title, node) in actions {
         let detail = match &node.model {

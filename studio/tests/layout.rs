@@ -86,14 +86,15 @@ fn incremental_layout_equals_the_layout_from_scratch() {
     let document = generated_document(2_000);
     let mut tree = document.main().unwrap().clone();
     let mut cache = LayoutCache::default();
-    let first = cache.layout(&tree, &size, &|_| false, LayoutParams::default());
+    let first = cache.layout(&tree, 0, &size, &|_| false, LayoutParams::default());
     assert_eq!(first, layout(&tree));
     let total = cache.last_computed;
     // Widen one deep leaf: only its ancestors' shapes are recomputed.
     let leaf = tree.depth_first_from_root()[700];
     let depth = tree.depth(leaf);
     let wide = |id: NodeId| if id == leaf { Vec2::new(300.0, 50.0) } else { size(id) };
-    let second = cache.layout(&tree, &wide, &|_| false, LayoutParams::default());
+    // The size of an unchanged node changed: a new view revision.
+    let second = cache.layout(&tree, 1, &wide, &|_| false, LayoutParams::default());
     assert_eq!(second, tidy_layout(&tree, &wide, &|_| false, LayoutParams::default()));
     assert!(
         cache.last_computed <= depth + 1,
@@ -103,8 +104,26 @@ fn incremental_layout_equals_the_layout_from_scratch() {
     // A structural edit: remove a subtree.
     let victim = tree.depth_first_from_root()[40];
     tree.remove(victim).unwrap();
-    let third = cache.layout(&tree, &size, &|_| false, LayoutParams::default());
+    let third = cache.layout(&tree, 2, &size, &|_| false, LayoutParams::default());
     assert_eq!(third, layout(&tree));
+    // Reorder a deep node among its siblings in the same view: only the nodes whose subtree
+    // changed (the moved node and its ancestors) are visited, the rest is copied.
+    let moved = tree.depth_first_from_root()[900];
+    let parent = tree.parent(moved).unwrap();
+    tree.move_node(moved, umbra_engine::tree::Position::at(parent, 0)).unwrap();
+    let fourth = cache.layout(&tree, 2, &size, &|_| false, LayoutParams::default());
+    assert_eq!(fourth, layout(&tree));
+    assert!(
+        cache.last_visited <= tree.depth(moved) + 1,
+        "visited {} nodes for a move at depth {} of a {}-node tree",
+        cache.last_visited,
+        tree.depth(moved),
+        tree.len()
+    );
+    // Collapsing a node under a new view revision hides its subtree.
+    let collapsed = tree.depth_first_from_root()[10];
+    let fifth = cache.layout(&tree, 3, &size, &|id| id == collapsed, LayoutParams::default());
+    assert_eq!(fifth, tidy_layout(&tree, &size, &|id| id == collapsed, LayoutParams::default()));
 }
 
 #[test]

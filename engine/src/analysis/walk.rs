@@ -2,7 +2,9 @@
 //! asks the SAT solver what the node can return there, and reports unsatisfiable and
 //! tautological guards, dead branches, subtrees that never succeed and precondition problems.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
+
+use rustc_hash::FxHashMap;
 
 use super::AnalysisInput;
 use super::models::NodeModel;
@@ -30,13 +32,13 @@ pub(super) struct Walker<'i, 'a> {
     pub input: &'i AnalysisInput<'a>,
     pub state: &'i mut SymbolicState,
     pub diagnostics: Vec<Diagnostic>,
-    pub models: BTreeMap<NodeRef, NodeModel>,
-    pub touched: BTreeMap<NodeRef, Touched>,
-    pub pure: BTreeMap<NodeRef, Option<Prop>>,
+    pub models: FxHashMap<NodeRef, NodeModel>,
+    pub touched: FxHashMap<NodeRef, Touched>,
+    pub pure: FxHashMap<NodeRef, Option<Prop>>,
     /// Trees being expanded (SubTree recursion guard).
     pub stack: Vec<String>,
     /// Nodes whose precondition conflict (a) was already reported, with that diagnostic.
-    pub undone_reported: BTreeMap<NodeRef, usize>,
+    pub undone_reported: FxHashMap<NodeRef, usize>,
     pub path: Vec<NodeRef>,
 }
 
@@ -49,11 +51,11 @@ pub(super) fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState) -> Vec<D
         input,
         state,
         diagnostics: Vec::new(),
-        models: BTreeMap::new(),
-        touched: BTreeMap::new(),
-        pure: BTreeMap::new(),
+        models: FxHashMap::default(),
+        touched: FxHashMap::default(),
+        pure: FxHashMap::default(),
         stack: Vec::new(),
-        undone_reported: BTreeMap::new(),
+        undone_reported: FxHashMap::default(),
         path: Vec::new(),
     };
     for name in entry_trees(input) {

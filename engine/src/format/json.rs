@@ -258,7 +258,16 @@ fn build_tree(name: &str, file: TreeFile) -> Result<Tree, JsonError> {
             }
         }
     }
-    let mut tree = Tree { slots, root: file.root, description: file.description, metadata: file.metadata, origin: file.origin };
+    let stamps = slots.iter().map(|_| crate::tree::fresh_stamp()).collect();
+    let mut tree = Tree {
+        slots,
+        stamps,
+        batch: crate::tree::StampBatch::default(),
+        root: file.root,
+        description: file.description,
+        metadata: file.metadata,
+        origin: file.origin,
+    };
     match file.root {
         Some(root) => {
             if !tree.contains(root) {

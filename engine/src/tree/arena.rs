@@ -1,6 +1,7 @@
 //! [`Tree`]: an arena of nodes with stable ids, and read-only queries over it.
 
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::node::{Node, NodeClass, NodeId, NodeKind};
 
@@ -11,9 +12,18 @@ use super::node::{Node, NodeClass, NodeId, NodeKind};
 /// [`Tree::insert`], [`Tree::remove`], [`Tree::move_node`], [`Tree::wrap`],
 /// [`Tree::replace_kind`] and their kin, which keep every decorator at ≤ 1 child and every
 /// leaf at none.
-#[derive(Clone, Debug, Default, PartialEq)]
+///
+/// Each node carries a *stamp* ([`Tree::stamp`]) that changes whenever the node or anything
+/// below it may have changed, so views derived from a node or its subtree (the studio's node
+/// cards, the inspector's inferred model) redo only what changed. Stamps are not part of a
+/// tree's value: two trees with the same nodes are equal whatever their stamps.
+#[derive(Clone, Debug, Default)]
 pub struct Tree {
     pub(crate) slots: Vec<Option<Node>>,
+    /// The stamp of each slot (same length as `slots`).
+    pub(crate) stamps: Vec<u64>,
+    /// The stamp the mutations since the last read of a stamp share.
+    pub(crate) batch: StampBatch,
     pub(crate) root: Option<NodeId>,
     /// Free-text description of the tree.
     pub description: Option<String>,
@@ -22,6 +32,61 @@ pub struct Tree {
     /// Where the tree came from when it was pulled in by a BT.CPP `<include path>`; exporters
     /// write the include instead of the tree.
     pub origin: Option<String>,
+}
+
+impl PartialEq for Tree {
+    fn eq(&self, other: &Self) -> bool {
+        self.slots == other.slots
+            && self.root == other.root
+            && self.description == other.description
+            && self.metadata == other.metadata
+            && self.origin == other.origin
+    }
+}
+
+/// The source of node stamps: one counter for the whole process, so a stamp names one version
+/// of one node's data even across trees that were cloned from each other and then diverged.
+static NEXT_STAMP: AtomicU64 = AtomicU64::new(1);
+
+/// The stamp of a freed slot (never handed out).
+const REMOVED: u64 = 0;
+
+/// A stamp never handed out before.
+pub(crate) fn fresh_stamp() -> u64 {
+    NEXT_STAMP.fetch_add(1, Ordering::Relaxed)
+}
+
+/// The stamp shared by a tree's mutations until a stamp is read (0: take a fresh one at the
+/// next mutation). Sharing it makes a mutation stop walking up at the first ancestor that
+/// already has it, so building a chain of n nodes costs O(n), not O(n²); no stamp anyone has
+/// seen is ever given to other content. Cloning a tree ends the batch of both copies.
+#[derive(Debug, Default)]
+pub(crate) struct StampBatch(AtomicU64);
+
+impl StampBatch {
+    fn end(&self) {
+        if self.0.load(Ordering::Relaxed) != 0 {
+            self.0.store(0, Ordering::Relaxed);
+        }
+    }
+
+    fn current(&self) -> u64 {
+        match self.0.load(Ordering::Relaxed) {
+            0 => {
+                let stamp = fresh_stamp();
+                self.0.store(stamp, Ordering::Relaxed);
+                stamp
+            }
+            stamp => stamp,
+        }
+    }
+}
+
+impl Clone for StampBatch {
+    fn clone(&self) -> Self {
+        self.end();
+        Self::default()
+    }
 }
 
 impl Tree {
@@ -48,11 +113,50 @@ impl Tree {
         self.slots.get(id.index()).and_then(Option::as_ref)
     }
 
-    /// Mutable access to a node's non-structural data (kind, label, metadata, model).
+    /// Mutable access to a node's non-structural data (kind, label, metadata, model). The
+    /// node and its ancestors get a new [`Tree::stamp`].
     ///
     /// Changing the kind here is not validated; use [`Tree::replace_kind`] for that.
     pub fn get_mut(&mut self, id: NodeId) -> Option<&mut Node> {
+        self.get(id)?;
+        self.touch(id);
         self.slots.get_mut(id.index()).and_then(Option::as_mut)
+    }
+
+    /// The stamp of the subtree at `id`: equal stamps (of this tree, or of any tree in the
+    /// process) mean the node and its descendants are the same — every mutable access to a
+    /// node gives it and its ancestors a stamp never used before. `None` for unknown ids. Reads
+    /// no node, so scanning every id's stamp is cheap.
+    pub fn stamp(&self, id: NodeId) -> Option<u64> {
+        self.batch.end();
+        self.stamps.get(id.index()).copied().filter(|&stamp| stamp != REMOVED)
+    }
+
+    /// Gives `id` and its ancestors the stamp of the current batch.
+    fn touch(&mut self, id: NodeId) {
+        let stamp = self.batch.current();
+        let mut next = Some(id);
+        // At most one step per slot, even if a malformed tree had a parent cycle.
+        for _ in 0..self.slots.len() {
+            let Some(current) = next else { break };
+            let Some(slot) = self.stamps.get_mut(current.index()) else { break };
+            if *slot == stamp {
+                // Its ancestors got this stamp with it.
+                break;
+            }
+            *slot = stamp;
+            next = self.parent(current);
+        }
+    }
+
+    /// Frees the slot of a removed node.
+    pub(crate) fn free(&mut self, id: NodeId) {
+        if let Some(slot) = self.slots.get_mut(id.index()) {
+            *slot = None;
+        }
+        if let Some(stamp) = self.stamps.get_mut(id.index()) {
+            *stamp = REMOVED;
+        }
     }
 
     /// `true` if a node with this id exists.
@@ -185,6 +289,7 @@ impl Tree {
     pub(crate) fn alloc(&mut self, node: Node) -> NodeId {
         let id = NodeId(self.slots.len() as u32);
         self.slots.push(Some(node));
+        self.stamps.push(fresh_stamp());
         id
     }
 }

@@ -148,7 +148,7 @@ impl Tree {
             None => self.root = None,
         }
         for descendant in self.depth_first(id) {
-            self.slots[descendant.index()] = None;
+            self.free(descendant);
         }
         Ok(detached)
     }
@@ -267,7 +267,7 @@ impl Tree {
                 self.node_mut(child)?.parent = None;
             }
         }
-        self.slots[id.index()] = None;
+        self.free(id);
         Ok(children)
     }
 

@@ -319,6 +319,20 @@ impl StudioApp {
         self.diagnostics = diagnostics;
     }
 
+    /// Hands the check to the diagnostics worker thread if there is one (natively), else
+    /// checks now.
+    fn check_diagnostics_off_the_frame(&mut self) {
+        let (revision, world_key) = (self.editor.document_revision(), self.world_key());
+        let mut diagnostics = std::mem::take(&mut self.diagnostics);
+        let handed_over =
+            diagnostics
+                .check_in_background(self.editor.document(), &self.sources.import_warnings, revision, world_key, || self.check_world());
+        self.diagnostics = diagnostics;
+        if !handed_over {
+            self.refresh_diagnostics();
+        }
+    }
+
     fn marks(&self) -> HashMap<NodeId, Severity> {
         self.diagnostics.marks(self.editor.current_tree_name())
     }
@@ -360,6 +374,7 @@ impl StudioApp {
             self.panels.theme_applied = Some(self.view.dark_mode);
         }
         let mut actions = Vec::new();
+        self.diagnostics.receive();
         self.collect_input(&ctx, &mut actions);
         let now = ctx.input(|input| input.time);
         if self.run.playing {
@@ -410,7 +425,7 @@ impl StudioApp {
         if !self.diagnostics.is_current(self.editor.document_revision(), self.world_key()) {
             let wait = self.diagnostics.wait_secs(self.editor.document_revision(), now);
             if wait <= 0.0 {
-                self.refresh_diagnostics();
+                self.check_diagnostics_off_the_frame();
             } else {
                 ctx.request_repaint_after_secs(wait as f32);
             }

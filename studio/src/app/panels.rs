@@ -41,11 +41,14 @@ pub fn status_bar(ui: &mut Ui, app: &StudioApp) {
 pub fn bottom_panel(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     let (errors, warnings, infos) = app.diagnostics.counts();
     ui.horizontal(|ui| {
-        let diagnostics = if errors + warnings + infos == 0 {
+        let mut diagnostics = if errors + warnings + infos == 0 {
             "✔ Diagnostics".to_owned()
         } else {
             format!("⚠ Diagnostics ({})", errors + warnings + infos)
         };
+        if app.diagnostics.is_checking() {
+            diagnostics.push_str(" (checking)");
+        }
         let tabs = [
             (BottomTab::Diagnostics, diagnostics),
             (BottomTab::Run, "▶ Run & knowledge base".to_owned()),

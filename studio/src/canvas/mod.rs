@@ -10,7 +10,6 @@ mod minimap;
 pub mod paint;
 
 use std::collections::HashMap;
-use std::hash::{Hash, Hasher};
 
 use egui::emath::TSTransform;
 use egui::{Align2, Color32, FontId, Id, PointerButton, Pos2, Rect, Sense, Stroke, StrokeKind, Ui, Vec2, vec2};
@@ -52,7 +51,9 @@ pub struct Canvas {
     center_request: Option<NodeId>,
     reveal_request: Option<NodeId>,
     cache: LayoutCache,
-    texts: HashMap<NodeId, (u64, NodeText, Vec2)>,
+    /// The texts and measured size of each node's card by its id's index, with the node's
+    /// stamp they were made for: after an edit only changed nodes are measured again.
+    texts: Vec<Option<CardText>>,
     layout: TreeLayout,
     layout_key: Option<(u64, String)>,
     box_start: Option<Pos2>,
@@ -74,7 +75,7 @@ impl Default for Canvas {
             center_request: None,
             reveal_request: None,
             cache: LayoutCache::default(),
-            texts: HashMap::new(),
+            texts: Vec::new(),
             layout: TreeLayout::default(),
             layout_key: None,
             box_start: None,
@@ -87,12 +88,13 @@ impl Default for Canvas {
     }
 }
 
-fn text_hash(node: &umbra_engine::Node) -> u64 {
-    let mut hasher = std::collections::hash_map::DefaultHasher::new();
-    node.label.hash(&mut hasher);
-    node.kind.summary().hash(&mut hasher);
-    node.kind.type_name().hash(&mut hasher);
-    hasher.finish()
+/// A node card's texts and size, and the stamp of the node they were made for
+/// ([`Tree::stamp`]: stamps are unique across trees; a node's stamp also changes when its
+/// subtree does, which re-measures the edited node's ancestors too).
+struct CardText {
+    stamp: u64,
+    text: NodeText,
+    size: Vec2,
 }
 
 impl Canvas {
@@ -137,18 +139,27 @@ impl Canvas {
         }
         let tree = editor.current_tree();
         let mut texts = std::mem::take(&mut self.texts);
-        texts.retain(|id, _| tree.contains(*id));
-        for (id, node) in tree.iter() {
-            let hash = text_hash(node);
-            if texts.get(&id).is_none_or(|(old, _, _)| *old != hash) {
+        texts.resize_with(texts.len().max(tree.id_bound() as usize), || None);
+        // Only the stamps are read for unchanged nodes (a large tree does not fit in the CPU's
+        // caches; its nodes are not touched again after an edit).
+        for index in 0..tree.id_bound() {
+            let id = NodeId(index);
+            let Some(stamp) = tree.stamp(id) else { continue };
+            let entry = &mut texts[id.index()];
+            if entry.as_ref().is_none_or(|entry| entry.stamp != stamp)
+                && let Some(node) = tree.get(id)
+            {
                 let text = paint::node_text(node);
                 let size = paint::measure(painter, node, &text);
-                texts.insert(id, (hash, text, size));
+                *entry = Some(CardText { stamp, text, size });
             }
         }
         let collapsed = editor.collapsed_in_current();
-        let size_of = |id: NodeId| texts.get(&id).map_or(vec2(paint::MIN_NODE_WIDTH, paint::NODE_HEIGHT), |entry| entry.2);
-        self.layout = self.cache.layout(tree, &size_of, &|id| collapsed.contains(&id), LayoutParams::default());
+        let size_of = |id: NodeId| {
+            texts.get(id.index()).and_then(Option::as_ref).map_or(vec2(paint::MIN_NODE_WIDTH, paint::NODE_HEIGHT), |entry| entry.size)
+        };
+        // Card sizes follow the nodes' stamps; only collapsing changes the view of an unchanged node.
+        self.layout = self.cache.layout(tree, editor.collapse_revision(), &size_of, &|id| collapsed.contains(&id), LayoutParams::default());
         self.texts = texts;
         if self.layout_key.as_ref().is_none_or(|(_, tree)| *tree != key.1) {
             self.fit_requested = true;
@@ -236,7 +247,11 @@ impl Canvas {
                 let screen_rect = self.to_screen * placed.rect;
                 let id = Id::unique(("tree_node", editor.current_tree_name(), placed.id));
                 let response = ui.interact(screen_rect.intersect(canvas), id, Sense::click_and_drag());
-                let text = self.texts.get(&placed.id).map_or_else(|| paint::node_text(node), |entry| entry.1.clone());
+                let text = self
+                    .texts
+                    .get(placed.id.index())
+                    .and_then(Option::as_ref)
+                    .map_or_else(|| paint::node_text(node), |entry| entry.text.clone());
                 let title = crate::visuals::kind_title(&node.kind);
                 let label = if text.header.is_empty() { format!("{title} node") } else { format!("{} ({title})", text.body) };
                 response.widget_info(|| egui::WidgetInfo::selected(egui::Role::Button, true, look.selected, &label));

@@ -28,6 +28,8 @@ pub struct Editor {
     selection: BTreeSet<NodeId>,
     primary: Option<NodeId>,
     collapsed: HashSet<(String, NodeId)>,
+    /// Counts changes of `collapsed`.
+    collapse_revision: u64,
     revision: u64,
     document_revision: u64,
     saved_state: Option<u64>,
@@ -53,6 +55,7 @@ impl Editor {
             selection: BTreeSet::new(),
             primary: None,
             collapsed: HashSet::new(),
+            collapse_revision: 0,
             revision: 0,
             document_revision: 0,
             saved_state: Some(0),
@@ -80,6 +83,7 @@ impl Editor {
         self.selection.clear();
         self.primary = None;
         self.collapsed.clear();
+        self.collapse_revision += 1;
         self.current_tree.clear();
         self.file_name = file_name;
         self.file_format = file_format;
@@ -221,7 +225,13 @@ impl Editor {
         let changed = if collapsed { self.collapsed.insert(key) } else { self.collapsed.remove(&key) };
         if changed {
             self.revision += 1;
+            self.collapse_revision += 1;
         }
+    }
+
+    /// Counts changes of which nodes are collapsed (in any tree).
+    pub fn collapse_revision(&self) -> u64 {
+        self.collapse_revision
     }
 
     /// Collapses every node of the current tree at `depth` that has children (an overview of a
