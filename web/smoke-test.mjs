@@ -1,7 +1,9 @@
 // Smoke test of the web build: headless Chromium (Debian's, driven by playwright-core) loads the
 // studio served from dist/ on 127.0.0.1, and the test fails on any console error, page error or
 // panic, or if the canvas stays blank; then it opens `?cell=conveyor` and steps the tree in the
-// simulated conveyor cell, again failing on any console error or panic. Headless Chromium has no
+// simulated conveyor cell, again failing on any console error or panic; then it opens a
+// generated 10,000-node tree and fails unless its diagnostics were checked in slices of about
+// 4 ms per frame (median; none as long as 50 ms). Headless Chromium has no
 // WebGPU here; the studio renders with WebGL 2 (glow) on SwiftShader.
 //
 // Usage: node web/smoke-test.mjs URL SCREENSHOT.png
@@ -17,8 +19,9 @@ const browser = await launchChromium();
 const problems = [];
 
 // Opens the studio at `pageUrl` in a new page, recording console errors, page errors and crashes
-// (tagged with `label`), and waits until eframe has started.
-async function openStudio(pageUrl, label) {
+// (tagged with `label`), and waits until eframe has started; `listen` sees the page before it
+// loads.
+async function openStudio(pageUrl, label, listen = () => {}) {
   const tag = label ? ` (${label})` : '';
   const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
   page.on('console', (message) => {
@@ -26,6 +29,7 @@ async function openStudio(pageUrl, label) {
   });
   page.on('pageerror', (error) => problems.push(`page error${tag}: ${error.message}`));
   page.on('crash', () => problems.push(`the page crashed${tag}`));
+  listen(page);
   await page.goto(pageUrl, { waitUntil: 'load', timeout: 120_000 });
   // main.rs removes the loading message once eframe started (or replaces it with the error).
   await page.waitForFunction(() => !document.getElementById('umbra_loading'), null, { timeout: 120_000 }).catch(async () => {
@@ -82,6 +86,51 @@ try {
   const cellPage = await openStudio(cellUrl.href, 'cell');
   await stepRun(cellPage, { settleMs: 2_000, ticks: 20, pauseMs: 100 });
   await cellPage.screenshot({ path: screenshotPath.replace(/\.png$/, '-cell.png') });
+
+  // A 10,000-node tree (`?generated=10000`) is checked in slices of about 4 ms per frame: the
+  // studio logs how each check went when it is done. The first check of a fresh page also runs
+  // the analysis code for the first time (V8 compiles it then), so the test edits the tree
+  // (selects the root's first child and moves it right) and looks at the check after the edit
+  // too. In both the median slice must keep to the budget, and no slice may block the page for
+  // 50 ms (a "long task").
+  const largeUrl = new URL(url);
+  largeUrl.searchParams.set('generated', '10000');
+  const summaryPattern =
+    /^diagnostics: checked (\d+) nodes in (\d+) frames \((\d+) steps\), slices of ([\d.]+) ms \(median\) to ([\d.]+) ms, ([\d.]+) ms in all; longest step ([\d.]+) ms \(step (\d+)\)$/;
+  const summaries = [];
+  const largePage = await openStudio(largeUrl.href, 'large tree', (page) => {
+    page.on('console', (message) => {
+      const match = summaryPattern.exec(message.text());
+      if (match) summaries.push(match.slice(1).map(Number));
+    });
+  });
+  const waitForSummaries = async (count) => {
+    const deadline = Date.now() + 180_000;
+    while (summaries.length < count && Date.now() < deadline) await largePage.waitForTimeout(250);
+    return summaries.length >= count;
+  };
+  if (await waitForSummaries(1)) {
+    await largePage.mouse.click(700, 120);
+    for (const key of ['Escape', 'ArrowDown', 'ArrowDown', 'Alt+ArrowRight']) {
+      await largePage.keyboard.press(key);
+      await largePage.waitForTimeout(300);
+    }
+    await waitForSummaries(2);
+  }
+  for (const [index, label] of ['first check', 'check after an edit'].entries()) {
+    if (!summaries[index]) {
+      problems.push(`the 10,000-node tree: no ${label} within 180 s`);
+      continue;
+    }
+    const [nodes, frames, steps, medianMs, longestMs, totalMs, stepMs, step] = summaries[index];
+    console.log(
+      `large tree, ${label}: ${nodes} nodes in ${frames} frames (${steps} steps), slices of ${medianMs} ms (median) to ` +
+        `${longestMs} ms, ${totalMs} ms in all; longest step ${stepMs} ms (step ${step})`,
+    );
+    if (nodes < 10_000 || frames < 2) problems.push(`${label} of the large tree was not sliced: ${nodes} nodes, ${frames} frames`);
+    if (medianMs > 6) problems.push(`${label}: the median frame spent ${medianMs} ms on diagnostics (budget 3 ms and a step)`);
+    if (longestMs >= 50) problems.push(`${label}: a frame spent ${longestMs} ms on diagnostics`);
+  }
 } finally {
   await browser.close();
 }

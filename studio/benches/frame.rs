@@ -8,8 +8,9 @@
 //!   an undoable command): re-layout, palette entries of the document, run reset (diagnostics
 //!   are debounced, see `diagnostics`);
 //! - `frame/overview`: the frame of a large tree as it opens (collapsed below level 3);
-//! - `diagnostics`: the document check after an edit (1k, 10k and 50k nodes), from scratch and
-//!   reusing the previous check's answers (`AnalysisCache`), as the studio does.
+//! - `diagnostics`: the document check after an edit (1k, 10k and 50k nodes), from scratch,
+//!   reusing the previous check's answers (`AnalysisCache`) as the studio does, and the same in
+//!   slices (`SlicedAnalysis`, all steps of it), as the studio runs it in the browser.
 //!
 //! Every tree is fully expanded except in `overview`. Baseline in the same run: `frame/empty`,
 //! the same studio with an empty tree.
@@ -17,10 +18,11 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use std::hint::black_box;
+use std::rc::Rc;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use egui::{Pos2, RawInput, Rect, Vec2, vec2};
-use umbra_engine::analysis::{AnalysisCache, CheckWorld, analyze, analyze_with_cache};
+use umbra_engine::analysis::{AnalysisCache, CheckWorld, SlicedAnalysis, Step, analyze, analyze_with_cache};
 use umbra_studio::StudioApp;
 use umbra_studio::actions::Action;
 use umbra_studio::examples::generated_document;
@@ -152,6 +154,24 @@ fn bench_diagnostics(c: &mut Criterion) {
             b.iter(|| {
                 edit(&mut app);
                 black_box(analyze_with_cache(&world.input(app.editor.document(), &[]), &mut cache).diagnostics.len())
+            });
+        });
+        let sliced_world = Rc::new(CheckWorld::new(app.limits).with_kb(app.run.initial_kb()));
+        let mut sliced_cache = Some(std::mem::take(&mut cache));
+        group.bench_function(BenchmarkId::new("sliced_after_edit", nodes), |b| {
+            b.iter(|| {
+                edit(&mut app);
+                let cache = sliced_cache.take().unwrap_or_default();
+                let mut analysis = SlicedAnalysis::new(Rc::clone(&sliced_world), app.editor.shared_document(), Vec::new(), cache);
+                loop {
+                    match analysis.step() {
+                        Step::Running(next) => analysis = next,
+                        Step::Done { report, cache, .. } => {
+                            sliced_cache = Some(cache);
+                            break black_box(report.diagnostics.len());
+                        }
+                    }
+                }
             });
         });
     }

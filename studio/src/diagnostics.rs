@@ -7,17 +7,24 @@
 //! Natively the check can run off the UI thread ([`Diagnostics::start_worker`]): the frame after
 //! the debounce only hands a copy of the document to a worker thread, which keeps the world
 //! and the [`AnalysisCache`] and wakes the UI when the report is ready; the last report stays
-//! shown meanwhile. In the browser (no threads) the check runs in the frame.
+//! shown meanwhile. In the browser (no threads) the check runs in slices
+//! ([`Diagnostics::check_in_slices`]): a few milliseconds of it per frame, until it is done.
 
 use std::collections::HashMap;
+use std::rc::Rc;
 
-use umbra_engine::analysis::{AnalysisCache, CheckWorld, analyze_with_cache};
+use umbra_engine::analysis::{AnalysisCache, CheckWorld, SlicedAnalysis, Step, analyze_with_cache};
 pub use umbra_engine::analysis::{Code, Diagnostic, Report, Severity};
 use umbra_engine::format::btcpp::ImportWarning;
 use umbra_engine::{NodeId, TreeDocument};
 
 /// How long after the last edit diagnostics are recomputed.
 pub const DIAGNOSTICS_DEBOUNCE_SECS: f64 = 0.3;
+
+/// How much of a frame a check in slices takes ([`Diagnostics::check_in_slices`]) before its
+/// last step: with that step, about 4 ms, a quarter of a 60 Hz frame, so editing stays smooth
+/// while a large tree is checked.
+pub const SLICE_BUDGET_SECS: f64 = 0.003;
 
 /// The diagnostics of the document, what they were computed for, and when to compute them
 /// next.
@@ -26,7 +33,7 @@ pub struct Diagnostics {
     /// The last report, errors first.
     pub report: Report,
     /// The world the checks run in, with the key it was built for.
-    world: Option<(u64, CheckWorld)>,
+    world: Option<(u64, Rc<CheckWorld>)>,
     /// What the last check keeps for the next one in the same world: after an edit only the
     /// queries the edit changed are solved again.
     cache: AnalysisCache,
@@ -36,6 +43,58 @@ pub struct Diagnostics {
     seen: Option<(u64, f64)>,
     /// The thread checking in the background, if started (never in the browser).
     worker: Option<background::Worker>,
+    /// The check running in slices, if any (it holds the cache meanwhile).
+    sliced: Option<Sliced>,
+    /// How the last check in slices went.
+    pub last_sliced: Option<SlicedStats>,
+}
+
+/// A check running in slices, and what it checks.
+struct Sliced {
+    analysis: SlicedAnalysis,
+    document_revision: u64,
+    world_key: u64,
+    stats: SlicedStats,
+    /// The time the check took in each frame so far.
+    slices_secs: Vec<f64>,
+}
+
+/// How a check in slices went: what a front end reports to show that the frames stayed short.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlicedStats {
+    /// Nodes in the checked document.
+    pub nodes: usize,
+    /// Frames the check ran in.
+    pub frames: u32,
+    /// Steps of the engine's [`SlicedAnalysis`].
+    pub steps: u64,
+    /// The longest time the check took in one frame.
+    pub longest_slice_secs: f64,
+    /// The median time it took in a frame.
+    pub median_slice_secs: f64,
+    /// The time it took in all frames together.
+    pub total_secs: f64,
+    /// The longest step (what a frame may exceed its budget by), and its index.
+    pub longest_step_secs: f64,
+    /// The index of that step (0 is the first).
+    pub longest_step: u64,
+}
+
+impl SlicedStats {
+    /// One line for the log: nodes, frames, steps, the longest and the total time.
+    pub fn summary(&self) -> String {
+        format!(
+            "diagnostics: checked {} nodes in {} frames ({} steps), slices of {:.1} ms (median) to {:.1} ms, {:.1} ms in all; longest step {:.1} ms (step {})",
+            self.nodes,
+            self.frames,
+            self.steps,
+            self.median_slice_secs * 1e3,
+            self.longest_slice_secs * 1e3,
+            self.total_secs * 1e3,
+            self.longest_step_secs * 1e3,
+            self.longest_step
+        )
+    }
 }
 
 impl Diagnostics {
@@ -88,24 +147,102 @@ impl Diagnostics {
         world_key: u64,
         world: impl FnOnce() -> CheckWorld,
     ) {
-        if self.world.as_ref().is_none_or(|(key, _)| *key != world_key) {
-            self.world = Some((world_key, world()));
-            self.cache = AnalysisCache::new();
-        }
-        if let Some((_, world)) = &self.world {
-            self.report = analyze_with_cache(&world.input(document, import_warnings), &mut self.cache);
-        }
+        let world = self.world_for(world_key, world);
+        self.report = analyze_with_cache(&world.input(document, import_warnings), &mut self.cache);
         self.checked = Some((document_revision, world_key));
     }
 
-    /// Starts the worker thread that [`Diagnostics::check_in_background`] hands checks to;
-    /// `wake` is called (from that thread) when a report is ready, e.g. to request a repaint.
+    /// The world for `world_key`, built by `world` (and the cache emptied) when the key changed.
+    fn world_for(&mut self, world_key: u64, world: impl FnOnce() -> CheckWorld) -> Rc<CheckWorld> {
+        match &self.world {
+            Some((key, kept)) if *key == world_key => Rc::clone(kept),
+            _ => {
+                let built = Rc::new(world());
+                self.world = Some((world_key, Rc::clone(&built)));
+                self.cache = AnalysisCache::new();
+                built
+            }
+        }
+    }
+
+    /// Checks `document` in slices, for a front end without threads: runs the check until
+    /// `clock()` (seconds) is `budget_secs` past the call, and carries on with it at the next
+    /// call. A check that started runs to its end even if the document changes meanwhile (it
+    /// holds the cache the next one reuses); then, if its report is not current, the next call
+    /// checks the current revision. Returns `true` while more calls are needed (ask for another
+    /// frame).
+    #[allow(clippy::too_many_arguments, reason = "the arguments of `check`, the clock and the budget")]
+    pub fn check_in_slices(
+        &mut self,
+        document: &Rc<TreeDocument>,
+        import_warnings: &[ImportWarning],
+        document_revision: u64,
+        world_key: u64,
+        world: impl FnOnce() -> CheckWorld,
+        clock: impl Fn() -> f64,
+        budget_secs: f64,
+    ) -> bool {
+        let started_secs = clock();
+        let mut sliced = match self.sliced.take() {
+            Some(sliced) => sliced,
+            None if self.is_current(document_revision, world_key) => return false,
+            None => {
+                let world = self.world_for(world_key, world);
+                let cache = std::mem::take(&mut self.cache);
+                let analysis = SlicedAnalysis::new(world, Rc::clone(document), import_warnings.to_vec(), cache);
+                let stats = SlicedStats { nodes: document.node_count(), ..SlicedStats::default() };
+                Sliced { analysis, document_revision, world_key, stats, slices_secs: Vec::new() }
+            }
+        };
+        let mut analysis = sliced.analysis;
+        let mut step_started_secs = clock();
+        let finished = loop {
+            let step = analysis.step();
+            let now_secs = clock();
+            if now_secs - step_started_secs > sliced.stats.longest_step_secs {
+                sliced.stats.longest_step_secs = now_secs - step_started_secs;
+                sliced.stats.longest_step = sliced.stats.steps;
+            }
+            sliced.stats.steps += 1;
+            step_started_secs = now_secs;
+            match step {
+                Step::Running(next) if now_secs - started_secs >= budget_secs => break Err(next),
+                Step::Running(next) => analysis = next,
+                Step::Done { report, cache, .. } => break Ok((report, cache)),
+            }
+        };
+        let slice_secs = clock() - started_secs;
+        sliced.stats.frames += 1;
+        sliced.stats.longest_slice_secs = sliced.stats.longest_slice_secs.max(slice_secs);
+        sliced.stats.total_secs += slice_secs;
+        sliced.slices_secs.push(slice_secs);
+        match finished {
+            Err(running) => {
+                self.sliced = Some(Sliced { analysis: running, ..sliced });
+                true
+            }
+            Ok((report, cache)) => {
+                self.report = report;
+                self.cache = cache;
+                self.checked = Some((sliced.document_revision, sliced.world_key));
+                sliced.slices_secs.sort_by(f64::total_cmp);
+                let median_slice_secs = sliced.slices_secs[sliced.slices_secs.len() / 2];
+                self.last_sliced = Some(SlicedStats { median_slice_secs, ..sliced.stats });
+                !self.is_current(document_revision, world_key)
+            }
+        }
+    }
+
+    /// Starts the worker thread that [`Diagnostics::check_in_background`] hands checks to, with
+    /// a stack of `stack_bytes` (the walk recurses once per tree level: see
+    /// [`umbra_engine::Limits::stack_bytes`]); `wake` is called (from that thread) when a report
+    /// is ready, e.g. to request a repaint.
     ///
     /// # Errors
     /// The thread could not be spawned.
     #[cfg(not(target_arch = "wasm32"))]
-    pub fn start_worker(&mut self, wake: impl Fn() + Send + 'static) -> std::io::Result<()> {
-        self.worker = Some(background::Worker::spawn(Box::new(wake))?);
+    pub fn start_worker(&mut self, stack_bytes: usize, wake: impl Fn() + Send + 'static) -> std::io::Result<()> {
+        self.worker = Some(background::Worker::spawn(stack_bytes, Box::new(wake))?);
         Ok(())
     }
 
@@ -133,9 +270,16 @@ impl Diagnostics {
         true
     }
 
-    /// `true` while the worker checks a revision the report is not for yet.
+    /// `true` while a check runs in slices ([`Diagnostics::check_in_slices`]).
+    pub fn is_slicing(&self) -> bool {
+        self.sliced.is_some()
+    }
+
+    /// `true` while the worker, or a check in slices, checks a revision the report is not for
+    /// yet.
     pub fn is_checking(&self) -> bool {
-        self.worker.as_ref().and_then(background::Worker::submitted).is_some_and(|submitted| Some(submitted) != self.checked)
+        self.sliced.is_some()
+            || self.worker.as_ref().and_then(background::Worker::submitted).is_some_and(|submitted| Some(submitted) != self.checked)
     }
 
     /// The diagnostics, errors first.
@@ -231,11 +375,13 @@ mod background {
     }
 
     impl Worker {
-        pub fn spawn(wake: Box<dyn Fn() + Send>) -> std::io::Result<Self> {
+        pub fn spawn(stack_bytes: usize, wake: Box<dyn Fn() + Send>) -> std::io::Result<Self> {
             let (jobs, incoming) = channel::<Job>();
             let (finished, done) = channel::<Done>();
-            let thread =
-                std::thread::Builder::new().name("umbra-diagnostics".to_owned()).spawn(move || run(&incoming, &finished, &*wake))?;
+            let thread = std::thread::Builder::new()
+                .name("umbra-diagnostics".to_owned())
+                .stack_size(stack_bytes)
+                .spawn(move || run(&incoming, &finished, &*wake))?;
             Ok(Self { jobs: Some(jobs), done, submitted: None, world_sent: None, thread: Some(thread) })
         }
 

@@ -18,7 +18,7 @@ fn main() -> eframe::Result {
             let mut app = umbra_studio::StudioApp::from_creation_context(cc);
             // Diagnostics of large trees are checked off the UI thread.
             let ctx = cc.egui_ctx.clone();
-            if let Err(error) = app.diagnostics.start_worker(move || ctx.request_repaint()) {
+            if let Err(error) = app.diagnostics.start_worker(app.limits.stack_bytes(), move || ctx.request_repaint()) {
                 app.error(format!("diagnostics are checked in the frame: no worker thread ({error})"));
             }
             Ok(Box::new(app))
@@ -46,6 +46,14 @@ fn main() {
                     // `?cell=NAME` links straight to running a simulated cell.
                     if let Some(name) = query_parameter("cell") {
                         app.open_cell(&name, &cc.egui_ctx);
+                    }
+                    // `?generated=NODES` opens a generated work line of about NODES nodes, to try
+                    // the studio on a large tree.
+                    if let Some(nodes) = query_parameter("generated") {
+                        match nodes.parse() {
+                            Ok(nodes) => app.perform(umbra_studio::actions::Action::LoadGenerated(nodes), &cc.egui_ctx),
+                            Err(_) => app.error(format!("?generated={nodes}: expected a number of nodes")),
+                        }
                     }
                     Ok(Box::new(app))
                 }),

@@ -41,7 +41,7 @@ fn the_worker_thread_reports_what_the_check_in_the_frame_reports() {
     let mut app = StudioApp::with_document(document);
     let (wake, woken) = mpsc::channel();
     app.diagnostics
-        .start_worker(move || {
+        .start_worker(app.limits.stack_bytes(), move || {
             let _ = wake.send(());
         })
         .unwrap();

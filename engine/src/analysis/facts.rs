@@ -10,6 +10,7 @@ use super::models::{
 };
 use super::prop::Prop;
 use super::report::{Code, NodeRef, Severity};
+use super::settle::Fact;
 use super::symbolic::{ANY_STATE, ConstraintKind, Context, Touched};
 use super::walk::{Reach, Walker};
 use crate::logic::{POSE_FUNCTION, parse_formula};
@@ -30,7 +31,7 @@ impl Walker<'_, '_> {
         model
     }
 
-    fn compute_model(&mut self, reference: &NodeRef) -> NodeModel {
+    pub(super) fn compute_model(&mut self, reference: &NodeRef) -> NodeModel {
         let Some(node) = self.node(reference) else { return NodeModel::unknown(ModelOrigin::Unknown) };
         let inferred = self.infer_model(reference);
         // A designer-given model overrides inference (the checks of inference still ran).
@@ -237,8 +238,23 @@ impl Walker<'_, '_> {
         if let Some(touched) = self.touched.get(reference) {
             return touched.clone();
         }
-        self.touched.insert(reference.clone(), Touched { everything: true, ..Touched::default() });
-        let Some(node) = self.node(reference) else { return Touched::default() };
+        // Placeholder against SubTree cycles.
+        self.touched.insert(reference.clone(), Touched::EVERYTHING);
+        let Some(touched) = self.compute_touched(reference) else { return Touched::default() };
+        self.touched.insert(reference.clone(), touched.clone());
+        touched
+    }
+
+    /// [`Walker::touched_by`] of a subtree of any size, with pause points.
+    pub(super) async fn touched(&mut self, reference: &NodeRef) -> Touched {
+        self.settle(Fact::Touched, reference).await;
+        self.touched_by(reference)
+    }
+
+    /// What the node may change, from its model or its children's; `None` for a node that does
+    /// not exist.
+    pub(super) fn compute_touched(&mut self, reference: &NodeRef) -> Option<Touched> {
+        let node = self.node(reference)?;
         let mut touched = Touched::default();
         match &node.kind {
             NodeKind::Action(_) | NodeKind::HumanAction(_) => {
@@ -257,8 +273,7 @@ impl Walker<'_, '_> {
                 }
             }
         }
-        self.touched.insert(reference.clone(), touched.clone());
-        touched
+        Some(touched)
     }
 
     /// The success formula of a subtree that only tests the state (conditions under
@@ -317,7 +332,8 @@ impl Walker<'_, '_> {
     }
 
     /// The context after `reference` succeeded in `context`.
-    pub(super) fn after_success(&mut self, reference: &NodeRef, context: &Context) -> Context {
+    pub(super) async fn after_success(&mut self, reference: &NodeRef, context: &Context) -> Context {
+        self.pause_point().await;
         if let Some(success) = self.pure_success(reference) {
             let text = self.guard_text(reference, true);
             let id = self.state.constrain(&success, reference.clone(), ConstraintKind::GuardSucceeded, text);
@@ -329,7 +345,7 @@ impl Walker<'_, '_> {
         match &node.kind {
             NodeKind::Action(_) | NodeKind::HumanAction(_) => {
                 let model = self.model_of(reference);
-                let touched = self.touched_by(reference);
+                let touched = self.touched(reference).await;
                 let mut next = self.state.havoc(context, &touched);
                 for literal in &model.model.pre {
                     if !touched.changes(&literal.atom) {
@@ -350,12 +366,12 @@ impl Walker<'_, '_> {
             NodeKind::Sequence { .. } => {
                 let mut next = context.clone();
                 for child in self.children(reference) {
-                    next = self.after_success(&child, &next);
+                    next = Box::pin(self.after_success(&child, &next)).await;
                 }
                 next
             }
             NodeKind::Inverter => match self.children(reference).first() {
-                Some(child) => self.after_failure(child, context),
+                Some(child) => Box::pin(self.after_failure(child, context)).await,
                 None => context.clone(),
             },
             NodeKind::Repeat { .. }
@@ -365,19 +381,19 @@ impl Walker<'_, '_> {
             | NodeKind::SubTree { .. } => {
                 // They succeed exactly when their child's last run succeeded.
                 match self.children(reference).first() {
-                    Some(child) => self.after_success(child, context),
+                    Some(child) => Box::pin(self.after_success(child, context)).await,
                     None => context.clone(),
                 }
             }
             _ => {
-                let touched = self.touched_by(reference);
+                let touched = self.touched(reference).await;
                 self.state.havoc(context, &touched)
             }
         }
     }
 
     /// The context after `reference` failed in `context`.
-    pub(super) fn after_failure(&mut self, reference: &NodeRef, context: &Context) -> Context {
+    pub(super) async fn after_failure(&mut self, reference: &NodeRef, context: &Context) -> Context {
         if let Some(success) = self.pure_success(reference) {
             let text = self.guard_text(reference, false);
             let id = self.state.constrain(&success.negate(), reference.clone(), ConstraintKind::GuardFailed, text);
@@ -388,9 +404,9 @@ impl Walker<'_, '_> {
         if let Some(NodeKind::Inverter) = self.node(reference).map(|n| &n.kind)
             && let Some(child) = self.children(reference).first()
         {
-            return self.after_success(child, context);
+            return Box::pin(self.after_success(child, context)).await;
         }
-        let touched = self.touched_by(reference);
+        let touched = self.touched(reference).await;
         self.state.havoc(context, &touched)
     }
 

@@ -36,6 +36,8 @@ pub mod numeric;
 pub mod prop;
 mod report;
 pub mod sat;
+mod settle;
+mod sliced;
 mod structure;
 mod symbolic;
 mod walk;
@@ -45,6 +47,7 @@ pub use models::{ActionCatalog, FallbackStrategy, NoCatalog, NodeModel};
 pub use report::{
     Code, Diagnostic, Explanation, ExplanationSource, NodeLocations, NodeRef, Report, Severity, TextLocation, describe_node, describe_path,
 };
+pub use sliced::{SlicedAnalysis, Step, UNITS_PER_STEP};
 pub use world::CheckWorld;
 
 use crate::exec::BehaviourCatalogue;
@@ -190,6 +193,13 @@ pub fn analyze(input: &AnalysisInput<'_>) -> Report {
 /// [`analyze`], reusing what an earlier analysis in the same world kept in `cache` (and
 /// keeping this one's for the next).
 pub fn analyze_with_cache(input: &AnalysisInput<'_>, cache: &mut AnalysisCache) -> Report {
+    sliced::run_to_end(analyze_in_slices(input, cache, None))
+}
+
+/// [`analyze_with_cache`] as a future that, with `pause_every`, is pending after that many units
+/// of work (a node visited, a node's model or effects inferred) and continues where it stopped
+/// when polled again; without it, it is ready at the first poll.
+async fn analyze_in_slices(input: &AnalysisInput<'_>, cache: &mut AnalysisCache, pause_every: Option<u32>) -> Report {
     let (declared, mut diagnostics) = declared_invariants(input.document);
     let owned;
     let input = if declared.is_empty() {
@@ -213,8 +223,11 @@ pub fn analyze_with_cache(input: &AnalysisInput<'_>, cache: &mut AnalysisCache) 
         &owned
     };
     diagnostics.extend(structure::check(input));
+    sliced::pause_if(pause_every.is_some()).await;
     let universe = input.universe.clone().or_else(|| input.initial_state.map(Universe::from_kb)).unwrap_or_default();
-    diagnostics.extend(walk::run(input, cache.state_for(input, universe)));
+    let state = cache.state_for(input, universe);
+    sliced::pause_if(pause_every.is_some()).await;
+    diagnostics.extend(walk::run(input, state, pause_every).await);
     for warning in input.import_warnings {
         let location = TextLocation { file: warning.file.clone(), at: warning.location, span: None };
         diagnostics.push(Diagnostic::in_file(Severity::Warning, Code::ImportWarning, warning.message.clone(), location));

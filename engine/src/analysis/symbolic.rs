@@ -69,6 +69,9 @@ pub struct Touched {
 }
 
 impl Touched {
+    /// What a node that may change anything touches.
+    pub const EVERYTHING: Touched = Touched { atoms: BTreeSet::new(), predicates: BTreeSet::new(), everything: true };
+
     /// Adds everything `other` touches.
     pub fn extend(&mut self, other: &Touched) {
         self.everything |= other.everything;

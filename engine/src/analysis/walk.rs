@@ -10,6 +10,8 @@ use super::AnalysisInput;
 use super::models::NodeModel;
 use super::prop::Prop;
 use super::report::{Code, Diagnostic, Explanation, NodeRef, Severity};
+use super::settle::Fact;
+use super::sliced::Pause;
 use super::symbolic::{ConstraintKind, Context, SymbolicState, Touched};
 use crate::limits::Expansion;
 use crate::tree::{Node, NodeKind, Tree};
@@ -40,12 +42,19 @@ pub(super) struct Walker<'i, 'a> {
     /// Nodes whose precondition conflict (a) was already reported, with that diagnostic.
     pub undone_reported: FxHashMap<NodeRef, usize>,
     pub path: Vec<NodeRef>,
+    /// Pause after this many units of work (a node visited by the walk, a node's model or
+    /// effects inferred); `None` never pauses.
+    pub pause_every: Option<u32>,
+    /// Units of work since the last pause.
+    pub since_pause: u32,
 }
 
 /// Walks every tree that is executed on its own (the main tree, or every tree no other tree
 /// references) and is within the depth and SubTree-instance budgets (the walk recurses on the
-/// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead.
-pub(super) fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState) -> Vec<Diagnostic> {
+/// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead. With
+/// `pause_every`, the walk is pending after that many units of work and goes on where it
+/// stopped when polled again.
+pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pause_every: Option<u32>) -> Vec<Diagnostic> {
     let expansion = Expansion::of(input.document, &input.libraries);
     let mut walker = Walker {
         input,
@@ -57,6 +66,8 @@ pub(super) fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState) -> Vec<D
         stack: Vec::new(),
         undone_reported: FxHashMap::default(),
         path: Vec::new(),
+        pause_every,
+        since_pause: 0,
     };
     for name in entry_trees(input) {
         let Some(root) = walker.tree(&name).and_then(Tree::root) else { continue };
@@ -67,7 +78,7 @@ pub(super) fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState) -> Vec<D
             continue;
         }
         walker.stack.push(root.tree.clone());
-        walker.walk(&root, &Context::new());
+        walker.walk(&root, &Context::new()).await;
         walker.goal_promises(&root);
         walker.stack.clear();
     }
@@ -92,7 +103,9 @@ pub(super) fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState) -> Vec<D
         let suffix = format!("; so {} can never be ticked", names.join(", "));
         walker.diagnostics[index].message.push_str(&suffix);
     }
-    walker.diagnostics
+    let diagnostics = std::mem::take(&mut walker.diagnostics);
+    walker.release().await;
+    diagnostics
 }
 
 fn entry_trees(input: &AnalysisInput<'_>) -> Vec<String> {
@@ -140,13 +153,46 @@ impl<'a> Walker<'_, 'a> {
         format!("`{name}` {}", reference.node)
     }
 
+    /// Frees what the walk memoised of each node, when it pauses, a few hundred entries per
+    /// pause point: else the last step of a sliced analysis of a large tree spends as long
+    /// freeing them as a hundred steps of walking.
+    async fn release(&mut self) {
+        const ENTRIES_PER_UNIT: usize = 64;
+        if self.pause_every.is_none() {
+            return;
+        }
+        let mut models = std::mem::take(&mut self.models).into_iter();
+        let mut touched = std::mem::take(&mut self.touched).into_iter();
+        let mut pure = std::mem::take(&mut self.pure).into_iter();
+        loop {
+            let freed = models.by_ref().take(ENTRIES_PER_UNIT).count()
+                + touched.by_ref().take(ENTRIES_PER_UNIT).count()
+                + pure.by_ref().take(ENTRIES_PER_UNIT).count();
+            if freed == 0 {
+                return;
+            }
+            self.pause_point().await;
+        }
+    }
+
+    /// Counts one unit of work, and pauses the analysis once per `pause_every` units.
+    pub async fn pause_point(&mut self) {
+        let Some(every) = self.pause_every else { return };
+        self.since_pause += 1;
+        if self.since_pause >= every {
+            self.since_pause = 0;
+            Pause::default().await;
+        }
+    }
+
     /// Visits `reference` ticked in `context`.
-    pub fn walk(&mut self, reference: &NodeRef, context: &Context) -> Reach {
+    pub async fn walk(&mut self, reference: &NodeRef, context: &Context) -> Reach {
+        self.pause_point().await;
         let Some(node) = self.node(reference) else { return Reach::ANY };
         self.path.push(reference.clone());
         if node.kind.max_children() > 1 {
             // Infer composite models first: it reports conflicts (a), (c), (d).
-            self.model_of(reference);
+            self.settle(Fact::Model, reference).await;
         }
         let entered_subtree = if let NodeKind::SubTree { tree, .. } = &node.kind { Some(tree.clone()) } else { None };
         let children = self.children(reference);
@@ -154,10 +200,10 @@ impl<'a> Walker<'_, 'a> {
             self.stack.push(tree.clone());
         }
         let reach = match &node.kind {
-            NodeKind::Sequence { .. } => self.walk_sequence(reference, &children, context),
-            NodeKind::Fallback { .. } => self.walk_fallback(reference, &children, context),
-            NodeKind::Parallel { success_threshold } => self.walk_concurrent(&children, context, Some(*success_threshold)),
-            NodeKind::DynamicSequence => self.walk_concurrent(&children, context, None),
+            NodeKind::Sequence { .. } => self.walk_sequence(reference, &children, context).await,
+            NodeKind::Fallback { .. } => self.walk_fallback(reference, &children, context).await,
+            NodeKind::Parallel { success_threshold } => self.walk_concurrent(&children, context, Some(*success_threshold)).await,
+            NodeKind::DynamicSequence => self.walk_concurrent(&children, context, None).await,
             NodeKind::Condition { formula } => self.walk_condition(reference, formula, context),
             NodeKind::Action(_) | NodeKind::HumanAction(_) => self.walk_action(reference, context),
             NodeKind::SharedControl(_) => Reach { may_succeed: true, may_fail: false, cause: None },
@@ -165,11 +211,11 @@ impl<'a> Walker<'_, 'a> {
             NodeKind::CustomControl(_) | NodeKind::CustomDecorator(_) => {
                 let havocked = Context::new();
                 for child in &children {
-                    self.walk(child, &havocked);
+                    Box::pin(self.walk(child, &havocked)).await;
                 }
                 Reach::ANY
             }
-            _ => self.walk_decorator(node, &children, context),
+            _ => self.walk_decorator(node, &children, context).await,
         };
         if entered_subtree.is_some() {
             self.stack.pop();
@@ -178,9 +224,9 @@ impl<'a> Walker<'_, 'a> {
         reach
     }
 
-    fn walk_decorator(&mut self, node: &Node, children: &[NodeRef], context: &Context) -> Reach {
+    async fn walk_decorator(&mut self, node: &Node, children: &[NodeRef], context: &Context) -> Reach {
         let Some(child) = children.first() else { return Reach::ANY };
-        let inner = self.walk(child, context);
+        let inner = Box::pin(self.walk(child, context)).await;
         match &node.kind {
             NodeKind::Inverter => Reach { may_succeed: inner.may_fail, may_fail: inner.may_succeed, cause: inner.cause },
             NodeKind::ForceSuccess | NodeKind::Repeat { times: Some(0) } => Reach { may_succeed: true, may_fail: false, cause: None },
@@ -195,13 +241,13 @@ impl<'a> Walker<'_, 'a> {
     }
 
     /// Sequence: child i is ticked only after children 0..i succeeded.
-    fn walk_sequence(&mut self, reference: &NodeRef, children: &[NodeRef], context: &Context) -> Reach {
+    async fn walk_sequence(&mut self, reference: &NodeRef, children: &[NodeRef], context: &Context) -> Reach {
         let mut current = context.clone();
         let mut may_fail = false;
         for (index, child) in children.iter().enumerate() {
             if index > 0 {
                 let previous = current.clone();
-                current = self.after_success(&children[index - 1], &current);
+                current = self.after_success(&children[index - 1], &current).await;
                 if current.iter().any(|id| !previous.contains(id))
                     && let Some(cause) = self.unreachable(&current)
                 {
@@ -209,7 +255,7 @@ impl<'a> Walker<'_, 'a> {
                     return Reach { may_succeed: false, may_fail, cause: Some(cause) };
                 }
             }
-            let reach = self.walk(child, &current);
+            let reach = Box::pin(self.walk(child, &current)).await;
             may_fail |= reach.may_fail;
             if !reach.may_succeed {
                 if index + 1 < children.len() {
@@ -222,13 +268,13 @@ impl<'a> Walker<'_, 'a> {
     }
 
     /// Fallback: child i is ticked only after children 0..i failed.
-    fn walk_fallback(&mut self, reference: &NodeRef, children: &[NodeRef], context: &Context) -> Reach {
+    async fn walk_fallback(&mut self, reference: &NodeRef, children: &[NodeRef], context: &Context) -> Reach {
         let mut current = context.clone();
         let mut may_succeed = false;
         for (index, child) in children.iter().enumerate() {
             if index > 0 {
                 let previous = current.clone();
-                current = self.after_failure(&children[index - 1], &current);
+                current = self.after_failure(&children[index - 1], &current).await;
                 if current.iter().any(|id| !previous.contains(id))
                     && let Some(cause) = self.unreachable(&current)
                 {
@@ -236,7 +282,7 @@ impl<'a> Walker<'_, 'a> {
                     return Reach { may_succeed, may_fail: false, cause: Some(cause) };
                 }
             }
-            let reach = self.walk(child, &current);
+            let reach = Box::pin(self.walk(child, &current)).await;
             let deliberate = matches!(self.node(child).map(|n| &n.kind), Some(NodeKind::ForceFailure));
             if !reach.may_succeed && reach.may_fail && self.is_composite(child) && !deliberate {
                 let id = self.diagnose(
@@ -260,19 +306,19 @@ impl<'a> Walker<'_, 'a> {
 
     /// Parallel and DSN children run in any order: each sees the context without what its
     /// siblings may change. `threshold` None = DSN (all must succeed).
-    fn walk_concurrent(&mut self, children: &[NodeRef], context: &Context, threshold: Option<u32>) -> Reach {
+    async fn walk_concurrent(&mut self, children: &[NodeRef], context: &Context, threshold: Option<u32>) -> Reach {
         let mut successes = 0_u32;
         let mut failures = 0_u32;
         for (index, child) in children.iter().enumerate() {
             let mut others = Touched::default();
             for (other_index, other) in children.iter().enumerate() {
                 if other_index != index {
-                    let touched = self.touched_by(other);
+                    let touched = self.touched(other).await;
                     others.extend(&touched);
                 }
             }
             let child_context = self.state.havoc(context, &others);
-            let reach = self.walk(child, &child_context);
+            let reach = Box::pin(self.walk(child, &child_context)).await;
             successes += u32::from(reach.may_succeed);
             failures += u32::from(reach.may_fail);
         }

@@ -20,6 +20,8 @@ use umbra_engine::{Limits, NodeId, TreeDocument};
 
 use crate::actions::{Action, SHORTCUTS};
 use crate::canvas::{Canvas, Overlay};
+#[cfg(target_arch = "wasm32")]
+use crate::diagnostics::SLICE_BUDGET_SECS;
 use crate::diagnostics::{Diagnostics, Severity};
 use crate::editor::Editor;
 use crate::palette::{PaletteEntry, builtin_entries, document_entries};
@@ -319,14 +321,34 @@ impl StudioApp {
         self.diagnostics = diagnostics;
     }
 
-    /// Hands the check to the diagnostics worker thread if there is one (natively), else
-    /// checks now.
-    fn check_diagnostics_off_the_frame(&mut self) {
+    /// Hands the check to the diagnostics worker thread if there is one (natively); in the
+    /// browser runs it in slices of [`SLICE_BUDGET_SECS`] per frame; else checks now.
+    fn check_diagnostics_off_the_frame(&mut self, ctx: &egui::Context) {
         let (revision, world_key) = (self.editor.document_revision(), self.world_key());
         let mut diagnostics = std::mem::take(&mut self.diagnostics);
         let handed_over =
             diagnostics
                 .check_in_background(self.editor.document(), &self.sources.import_warnings, revision, world_key, || self.check_world());
+        #[cfg(target_arch = "wasm32")]
+        if !handed_over {
+            let running = diagnostics.check_in_slices(
+                &self.editor.shared_document(),
+                &self.sources.import_warnings,
+                revision,
+                world_key,
+                || self.check_world(),
+                web_clock_secs,
+                SLICE_BUDGET_SECS,
+            );
+            if running {
+                ctx.request_repaint();
+            } else if let Some(stats) = diagnostics.last_sliced.take() {
+                web_sys::console::info_1(&stats.summary().into());
+            }
+            self.diagnostics = diagnostics;
+            return;
+        }
+        let _ = ctx;
         self.diagnostics = diagnostics;
         if !handed_over {
             self.refresh_diagnostics();
@@ -421,11 +443,14 @@ impl StudioApp {
         if self.run.playing {
             ctx.request_repaint_after_secs(self.run.seconds_to_next_tick());
         }
-        // Diagnostics after each edit, debounced while the user keeps typing.
-        if !self.diagnostics.is_current(self.editor.document_revision(), self.world_key()) {
+        // Diagnostics after each edit, debounced while the user keeps typing; a check running
+        // in slices goes on meanwhile.
+        if self.diagnostics.is_slicing() {
+            self.check_diagnostics_off_the_frame(&ctx);
+        } else if !self.diagnostics.is_current(self.editor.document_revision(), self.world_key()) {
             let wait = self.diagnostics.wait_secs(self.editor.document_revision(), now);
             if wait <= 0.0 {
-                self.check_diagnostics_off_the_frame();
+                self.check_diagnostics_off_the_frame(&ctx);
             } else {
                 ctx.request_repaint_after_secs(wait as f32);
             }
@@ -485,4 +510,10 @@ pub fn default_file_name(editor: &Editor, format: TreeFormat) -> String {
         .and_then(|name| name.rsplit_once('.').map(|(stem, _)| stem.to_owned()))
         .unwrap_or_else(|| editor.document().main_tree_name().unwrap_or("tree").to_owned());
     format!("{stem}.{}", format.extension())
+}
+
+/// Seconds on the browser's monotonic clock (the wall clock where there is none).
+#[cfg(target_arch = "wasm32")]
+fn web_clock_secs() -> f64 {
+    web_sys::window().and_then(|window| window.performance()).map_or_else(js_sys::Date::now, |performance| performance.now()) / 1000.0
 }

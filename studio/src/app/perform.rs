@@ -178,6 +178,10 @@ impl StudioApp {
     }
 
     fn load_generated(&mut self, nodes: usize) {
+        if nodes > self.limits.max_nodes {
+            self.error(format!("Cannot generate a tree of {nodes} nodes: the limit is {} (max_nodes)", self.limits.max_nodes));
+            return;
+        }
         self.guard_unsaved(Action::LoadGenerated(nodes), |app| {
             let document = examples::generated_document(nodes);
             let count = document.node_count();

@@ -11,6 +11,7 @@ pub mod ops;
 pub mod path;
 
 use std::collections::{BTreeSet, HashSet};
+use std::rc::Rc;
 
 use umbra_engine::format::TreeFormat;
 use umbra_engine::{NodeId, Tree, TreeDocument};
@@ -22,7 +23,9 @@ pub use path::NodePath;
 /// A document being edited.
 #[derive(Clone, Debug)]
 pub struct Editor {
-    document: TreeDocument,
+    /// Shared with a check running in slices, so starting one copies nothing; an edit
+    /// meanwhile copies the document first ([`Rc::make_mut`]).
+    document: Rc<TreeDocument>,
     history: History,
     current_tree: String,
     selection: BTreeSet<NodeId>,
@@ -49,7 +52,7 @@ impl Editor {
     /// Starts editing `document` (clean: nothing to save yet), showing its main tree.
     pub fn new(document: TreeDocument) -> Self {
         let mut editor = Self {
-            document,
+            document: Rc::new(document),
             history: History::default(),
             current_tree: String::new(),
             selection: BTreeSet::new(),
@@ -71,6 +74,11 @@ impl Editor {
         &self.document
     }
 
+    /// The document, shared (a check that runs across frames holds it).
+    pub fn shared_document(&self) -> Rc<TreeDocument> {
+        Rc::clone(&self.document)
+    }
+
     /// The history (for menu labels and tests).
     pub fn history(&self) -> &History {
         &self.history
@@ -78,7 +86,7 @@ impl Editor {
 
     /// Replaces the document (open, new, recover); clears history and selection.
     pub fn replace_document(&mut self, document: TreeDocument, file_name: Option<String>, file_format: TreeFormat, dirty: bool) {
-        self.document = document;
+        self.document = Rc::new(document);
         self.history.clear();
         self.selection.clear();
         self.primary = None;
@@ -149,8 +157,9 @@ impl Editor {
         if let Some(name) = name {
             self.current_tree = name;
         } else {
-            self.document.trees.insert("MainTree".to_owned(), Tree::new());
-            self.document.main_tree = Some("MainTree".to_owned());
+            let document = Rc::make_mut(&mut self.document);
+            document.trees.insert("MainTree".to_owned(), Tree::new());
+            document.main_tree = Some("MainTree".to_owned());
             "MainTree".clone_into(&mut self.current_tree);
         }
     }
@@ -263,7 +272,7 @@ impl Editor {
 
     /// Like [`Editor::execute`], merging into the previous step if it has the same `merge_key`.
     pub fn execute_merging(&mut self, label: &str, command: Command, merge_key: Option<String>) -> Result<(), CommandError> {
-        let applied = command.apply(&mut self.document)?;
+        let applied = command.apply(Rc::make_mut(&mut self.document))?;
         self.history.record(label, command, applied.inverse, merge_key);
         self.after_change(applied.focus);
         Ok(())
@@ -277,7 +286,7 @@ impl Editor {
     /// Undoes the last step; returns its label.
     pub fn undo(&mut self) -> Result<Option<String>, CommandError> {
         let Some(entry) = self.history.pop_undo() else { return Ok(None) };
-        match entry.inverse.apply(&mut self.document) {
+        match entry.inverse.apply(Rc::make_mut(&mut self.document)) {
             Ok(applied) => {
                 let label = entry.label.clone();
                 self.history.undone(entry);
@@ -294,7 +303,7 @@ impl Editor {
     /// Redoes the last undone step; returns its label.
     pub fn redo(&mut self) -> Result<Option<String>, CommandError> {
         let Some(entry) = self.history.pop_redo() else { return Ok(None) };
-        match entry.forward.apply(&mut self.document) {
+        match entry.forward.apply(Rc::make_mut(&mut self.document)) {
             Ok(applied) => {
                 let label = entry.label.clone();
                 self.history.redone(entry);
