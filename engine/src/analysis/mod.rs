@@ -197,8 +197,8 @@ pub fn analyze_with_cache(input: &AnalysisInput<'_>, cache: &mut AnalysisCache) 
 }
 
 /// [`analyze_with_cache`] as a future that, with `pause_every`, is pending after that many units
-/// of work (a node visited, a node's model or effects inferred) and continues where it stopped
-/// when polled again; without it, it is ready at the first poll.
+/// of work (see [`UNITS_PER_STEP`]) and continues where it stopped when polled again; without
+/// it, it is ready at the first poll.
 async fn analyze_in_slices(input: &AnalysisInput<'_>, cache: &mut AnalysisCache, pause_every: Option<u32>) -> Report {
     let (declared, mut diagnostics) = declared_invariants(input.document);
     let owned;
@@ -222,12 +222,13 @@ async fn analyze_in_slices(input: &AnalysisInput<'_>, cache: &mut AnalysisCache,
         };
         &owned
     };
-    diagnostics.extend(structure::check(input));
-    sliced::pause_if(pause_every.is_some()).await;
+    let mut pacer = sliced::Pacer::new(pause_every);
+    diagnostics.extend(structure::check(input, &mut pacer).await);
+    pacer.pause().await;
     let universe = input.universe.clone().or_else(|| input.initial_state.map(Universe::from_kb)).unwrap_or_default();
     let state = cache.state_for(input, universe);
-    sliced::pause_if(pause_every.is_some()).await;
-    diagnostics.extend(walk::run(input, state, pause_every).await);
+    pacer.pause().await;
+    diagnostics.extend(walk::run(input, state, &mut pacer).await);
     for warning in input.import_warnings {
         let location = TextLocation { file: warning.file.clone(), at: warning.location, span: None };
         diagnostics.push(Diagnostic::in_file(Severity::Warning, Code::ImportWarning, warning.message.clone(), location));

@@ -1,9 +1,9 @@
 //! [`SlicedAnalysis`]: the document check cut into short steps, for a front end without a thread
 //! to run it on (the studio in the browser), which gives it a few milliseconds per frame.
 //!
-//! The check is one `async` function ([`super::analyze_in_slices`]) whose walk over the tree
-//! counts units of work and is pending after every [`UNITS_PER_STEP`] of them; nothing is
-//! awaited but those pauses, so no executor is needed: a step polls the future once.
+//! The check is one `async` function ([`super::analyze_in_slices`]) whose per-node checks and
+//! walk count units of work ([`Pacer`]) and are pending after every [`UNITS_PER_STEP`] of them;
+//! nothing is awaited but those pauses, so no executor is needed: a step polls the future once.
 //! [`super::analyze_with_cache`] polls the same function without pauses, so both give the same
 //! report.
 
@@ -15,10 +15,10 @@ use super::{AnalysisCache, CheckWorld, Report, analyze_in_slices};
 use crate::format::btcpp::ImportWarning;
 use crate::tree::TreeDocument;
 
-/// The most units of work — nodes visited by the walk, node models or effects inferred — a step
-/// does (with their SAT queries). The first step also runs the checks that are linear in the
-/// document (structure, SubTree expansion), the second builds the symbolic state when the world
-/// changed.
+/// The most units of work — nodes checked for structure and binding, nodes visited by the walk,
+/// node models or effects inferred — a step does (with their SAT queries). Between them a step
+/// may also measure the SubTree expansion, build the symbolic state when the world changed, or
+/// run the checks of whole trees (PHAST shape, SubTree recursion).
 pub const UNITS_PER_STEP: u32 = 16;
 
 /// The check of one document in one world, a step at a time ([`SlicedAnalysis::step`]). It owns
@@ -84,16 +84,44 @@ pub(super) fn run_to_end<T>(future: impl Future<Output = T>) -> T {
     }
 }
 
-/// Pauses once if `pause`.
-pub(super) async fn pause_if(pause: bool) {
-    if pause {
-        Pause::default().await;
+/// Counts units of work of an analysis and pauses it once per `every` units (never without).
+pub(super) struct Pacer {
+    every: Option<u32>,
+    since: u32,
+}
+
+impl Pacer {
+    /// Pauses every `every` units, or never.
+    pub fn new(every: Option<u32>) -> Self {
+        Self { every, since: 0 }
+    }
+
+    /// Counts one unit of work; pauses if it completes a step.
+    pub async fn unit(&mut self) {
+        let Some(every) = self.every else { return };
+        self.since += 1;
+        if self.since >= every {
+            self.pause().await;
+        }
+    }
+
+    /// Ends the step here (between phases of the check), if it pauses at all.
+    pub async fn pause(&mut self) {
+        if self.every.is_some() {
+            self.since = 0;
+            Pause::default().await;
+        }
+    }
+
+    /// `true` if it pauses.
+    pub fn pauses(&self) -> bool {
+        self.every.is_some()
     }
 }
 
 /// A future that is pending once: where a sliced analysis gives control back to its caller.
 #[derive(Default)]
-pub(super) struct Pause {
+struct Pause {
     paused: bool,
 }
 

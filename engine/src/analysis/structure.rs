@@ -6,6 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use super::AnalysisInput;
 use super::report::{Code, Diagnostic, NodeRef, Severity, TextLocation};
+use super::sliced::Pacer;
 use crate::INITIAL_PHASE;
 use crate::exec::{BehaviourKind, CatalogueMismatch};
 use crate::logic::parse_formula;
@@ -27,12 +28,13 @@ struct Checker<'i, 'a> {
     phases: BTreeMap<String, BTreeSet<String>>,
 }
 
-/// Runs the structural and binding checks on every tree of the document.
-pub(super) fn check(input: &AnalysisInput<'_>) -> Vec<Diagnostic> {
+/// Runs the structural and binding checks on every tree of the document, a unit of `pacer`'s
+/// work per node.
+pub(super) async fn check(input: &AnalysisInput<'_>, pacer: &mut Pacer) -> Vec<Diagnostic> {
     let phases = executed_phases(input);
     let mut checker = Checker { input, diagnostics: Vec::new(), phases };
     for (name, tree) in &input.document.trees {
-        checker.tree(name, tree);
+        checker.tree(name, tree, pacer).await;
     }
     checker.recursion();
     checker.diagnostics
@@ -79,12 +81,13 @@ impl Checker<'_, '_> {
         self.input.document.tree(name).is_some() || self.input.libraries.iter().any(|library| library.tree(name).is_some())
     }
 
-    fn tree(&mut self, name: &str, tree: &Tree) {
+    async fn tree(&mut self, name: &str, tree: &Tree, pacer: &mut Pacer) {
         let is_phast = tree.metadata.get(PHAST_METADATA_KEY).is_some_and(|value| value == "true");
         for problem in tree.structure_problems() {
             self.push(Severity::Error, Code::Structure, name, tree, problem.node, problem.message);
         }
         for id in tree.depth_first_from_root() {
+            pacer.unit().await;
             let Some(node) = tree.get(id) else { continue };
             match &node.kind {
                 NodeKind::SubTree { tree: referenced, .. } if !self.resolves(referenced) => {

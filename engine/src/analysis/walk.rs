@@ -11,7 +11,7 @@ use super::models::NodeModel;
 use super::prop::Prop;
 use super::report::{Code, Diagnostic, Explanation, NodeRef, Severity};
 use super::settle::Fact;
-use super::sliced::Pause;
+use super::sliced::Pacer;
 use super::symbolic::{ConstraintKind, Context, SymbolicState, Touched};
 use crate::limits::Expansion;
 use crate::tree::{Node, NodeKind, Tree};
@@ -42,19 +42,16 @@ pub(super) struct Walker<'i, 'a> {
     /// Nodes whose precondition conflict (a) was already reported, with that diagnostic.
     pub undone_reported: FxHashMap<NodeRef, usize>,
     pub path: Vec<NodeRef>,
-    /// Pause after this many units of work (a node visited by the walk, a node's model or
-    /// effects inferred); `None` never pauses.
-    pub pause_every: Option<u32>,
-    /// Units of work since the last pause.
-    pub since_pause: u32,
+    /// Counts units of work (a node visited by the walk, a node's model or effects inferred)
+    /// and pauses a sliced analysis.
+    pub pacer: &'i mut Pacer,
 }
 
 /// Walks every tree that is executed on its own (the main tree, or every tree no other tree
 /// references) and is within the depth and SubTree-instance budgets (the walk recurses on the
-/// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead. With
-/// `pause_every`, the walk is pending after that many units of work and goes on where it
-/// stopped when polled again.
-pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pause_every: Option<u32>) -> Vec<Diagnostic> {
+/// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead. The walk is
+/// pending whenever `pacer` pauses and goes on where it stopped when polled again.
+pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pacer: &mut Pacer) -> Vec<Diagnostic> {
     let expansion = Expansion::of(input.document, &input.libraries);
     let mut walker = Walker {
         input,
@@ -66,8 +63,7 @@ pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pa
         stack: Vec::new(),
         undone_reported: FxHashMap::default(),
         path: Vec::new(),
-        pause_every,
-        since_pause: 0,
+        pacer,
     };
     for name in entry_trees(input) {
         let Some(root) = walker.tree(&name).and_then(Tree::root) else { continue };
@@ -158,7 +154,7 @@ impl<'a> Walker<'_, 'a> {
     /// freeing them as a hundred steps of walking.
     async fn release(&mut self) {
         const ENTRIES_PER_UNIT: usize = 64;
-        if self.pause_every.is_none() {
+        if !self.pacer.pauses() {
             return;
         }
         let mut models = std::mem::take(&mut self.models).into_iter();
@@ -175,14 +171,9 @@ impl<'a> Walker<'_, 'a> {
         }
     }
 
-    /// Counts one unit of work, and pauses the analysis once per `pause_every` units.
+    /// Counts one unit of work (a sliced analysis may pause here).
     pub async fn pause_point(&mut self) {
-        let Some(every) = self.pause_every else { return };
-        self.since_pause += 1;
-        if self.since_pause >= every {
-            self.since_pause = 0;
-            Pause::default().await;
-        }
+        self.pacer.unit().await;
     }
 
     /// Visits `reference` ticked in `context`.
