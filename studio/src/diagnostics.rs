@@ -74,7 +74,7 @@ pub struct SlicedStats {
     pub median_slice_secs: f64,
     /// The time it took in all frames together.
     pub total_secs: f64,
-    /// The longest step (what a frame may exceed its budget by), and its index.
+    /// The longest step (what a frame may exceed its budget by).
     pub longest_step_secs: f64,
     /// The index of that step (0 is the first).
     pub longest_step: u64,
