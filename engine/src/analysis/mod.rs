@@ -148,6 +148,8 @@ pub fn declared_invariants(document: &TreeDocument) -> (Vec<(Formula, String)>, 
 #[derive(Default)]
 pub struct AnalysisCache {
     kept: Option<(u64, SymbolicState)>,
+    /// The walk's (empty) memo tables, whose allocations the next analysis reuses.
+    memo: walk::Memo,
 }
 
 impl AnalysisCache {
@@ -160,8 +162,8 @@ impl AnalysisCache {
     }
 
     /// The state for `input` (whose declared invariants include the document's): the kept one
-    /// if it was built for the same world, else a new one.
-    fn state_for(&mut self, input: &AnalysisInput<'_>, universe: Universe) -> &mut SymbolicState {
+    /// if it was built for the same world, else a new one; and the walk's memo tables.
+    fn state_for(&mut self, input: &AnalysisInput<'_>, universe: Universe) -> (&mut SymbolicState, &mut walk::Memo) {
         use std::hash::{Hash as _, Hasher as _};
         let mut hasher = rustc_hash::FxHasher::default();
         universe.hash(&mut hasher);
@@ -178,7 +180,7 @@ impl AnalysisCache {
         let (_, state) = self.kept.get_or_insert_with(|| {
             (key, SymbolicState::new(universe, input.inferred_invariants.cloned(), &input.declared_invariants, &input.limits))
         });
-        state
+        (state, &mut self.memo)
     }
 }
 
@@ -226,9 +228,9 @@ async fn analyze_in_slices(input: &AnalysisInput<'_>, cache: &mut AnalysisCache,
     diagnostics.extend(structure::check(input, &mut pacer).await);
     pacer.pause().await;
     let universe = input.universe.clone().or_else(|| input.initial_state.map(Universe::from_kb)).unwrap_or_default();
-    let state = cache.state_for(input, universe);
+    let (state, memo) = cache.state_for(input, universe);
     pacer.pause().await;
-    diagnostics.extend(walk::run(input, state, &mut pacer).await);
+    diagnostics.extend(walk::run(input, state, &mut pacer, memo).await);
     for warning in input.import_warnings {
         let location = TextLocation { file: warning.file.clone(), at: warning.location, span: None };
         diagnostics.push(Diagnostic::in_file(Severity::Warning, Code::ImportWarning, warning.message.clone(), location));

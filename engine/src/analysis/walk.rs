@@ -47,19 +47,34 @@ pub(super) struct Walker<'i, 'a> {
     pub pacer: &'i mut Pacer,
 }
 
+/// The walk's memo tables, kept empty between analyses (in the [`super::AnalysisCache`]) so
+/// their allocations are reused: a sliced analysis then never frees, nor grows, a table of a
+/// whole tree in one step.
+#[derive(Default)]
+pub(super) struct Memo {
+    models: FxHashMap<NodeRef, NodeModel>,
+    touched: FxHashMap<NodeRef, Touched>,
+    pure: FxHashMap<NodeRef, Option<Prop>>,
+}
+
+impl Memo {
+    /// Tables larger than this are not kept (their memory is worth more than their reuse).
+    const MAX_KEPT_CAPACITY: usize = 1 << 18;
+}
+
 /// Walks every tree that is executed on its own (the main tree, or every tree no other tree
 /// references) and is within the depth and SubTree-instance budgets (the walk recurses on the
 /// inlined tree); a tree over them gets a [`Code::LimitExceeded`] error instead. The walk is
 /// pending whenever `pacer` pauses and goes on where it stopped when polled again.
-pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pacer: &mut Pacer) -> Vec<Diagnostic> {
+pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pacer: &mut Pacer, memo: &mut Memo) -> Vec<Diagnostic> {
     let expansion = Expansion::of(input.document, &input.libraries);
     let mut walker = Walker {
         input,
         state,
         diagnostics: Vec::new(),
-        models: FxHashMap::default(),
-        touched: FxHashMap::default(),
-        pure: FxHashMap::default(),
+        models: std::mem::take(&mut memo.models),
+        touched: std::mem::take(&mut memo.touched),
+        pure: std::mem::take(&mut memo.pure),
         stack: Vec::new(),
         undone_reported: FxHashMap::default(),
         path: Vec::new(),
@@ -101,6 +116,10 @@ pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pa
     }
     let diagnostics = std::mem::take(&mut walker.diagnostics);
     walker.release().await;
+    let keep = |capacity: usize| capacity <= Memo::MAX_KEPT_CAPACITY;
+    if keep(walker.models.capacity()) && keep(walker.touched.capacity()) && keep(walker.pure.capacity()) {
+        *memo = Memo { models: walker.models, touched: walker.touched, pure: walker.pure };
+    }
     diagnostics
 }
 
@@ -149,21 +168,21 @@ impl<'a> Walker<'_, 'a> {
         format!("`{name}` {}", reference.node)
     }
 
-    /// Frees what the walk memoised of each node, when it pauses, a few hundred entries per
-    /// pause point: else the last step of a sliced analysis of a large tree spends as long
-    /// freeing them as a hundred steps of walking.
+    /// Empties the memo tables, keeping their allocations; when the analysis pauses, a few
+    /// hundred entries per pause point: else the last step of a sliced analysis of a large tree
+    /// spends as long freeing them as a hundred steps of walking.
     async fn release(&mut self) {
         const ENTRIES_PER_UNIT: usize = 64;
         if !self.pacer.pauses() {
+            self.models.clear();
+            self.touched.clear();
+            self.pure.clear();
             return;
         }
-        let mut models = std::mem::take(&mut self.models).into_iter();
-        let mut touched = std::mem::take(&mut self.touched).into_iter();
-        let mut pure = std::mem::take(&mut self.pure).into_iter();
         loop {
-            let freed = models.by_ref().take(ENTRIES_PER_UNIT).count()
-                + touched.by_ref().take(ENTRIES_PER_UNIT).count()
-                + pure.by_ref().take(ENTRIES_PER_UNIT).count();
+            let freed = self.models.extract_if(|_, _| true).take(ENTRIES_PER_UNIT).count()
+                + self.touched.extract_if(|_, _| true).take(ENTRIES_PER_UNIT).count()
+                + self.pure.extract_if(|_, _| true).take(ENTRIES_PER_UNIT).count();
             if freed == 0 {
                 return;
             }
