@@ -54,6 +54,7 @@ struct Sliced {
     analysis: SlicedAnalysis,
     document_revision: u64,
     world_key: u64,
+    /// Nodes and steps so far (the per-frame figures come from `slices_secs` at the end).
     stats: SlicedStats,
     /// The time the check took in each frame so far.
     slices_secs: Vec<f64>,
@@ -212,9 +213,6 @@ impl Diagnostics {
             }
         };
         let slice_secs = clock() - started_secs;
-        sliced.stats.frames += 1;
-        sliced.stats.longest_slice_secs = sliced.stats.longest_slice_secs.max(slice_secs);
-        sliced.stats.total_secs += slice_secs;
         sliced.slices_secs.push(slice_secs);
         match finished {
             Err(running) => {
@@ -225,9 +223,15 @@ impl Diagnostics {
                 self.report = report;
                 self.cache = cache;
                 self.checked = Some((sliced.document_revision, sliced.world_key));
-                sliced.slices_secs.sort_by(f64::total_cmp);
-                let median_slice_secs = sliced.slices_secs[sliced.slices_secs.len() / 2];
-                self.last_sliced = Some(SlicedStats { median_slice_secs, ..sliced.stats });
+                let mut sorted = sliced.slices_secs;
+                sorted.sort_by(f64::total_cmp);
+                self.last_sliced = Some(SlicedStats {
+                    frames: u32::try_from(sorted.len()).unwrap_or(u32::MAX),
+                    median_slice_secs: sorted[sorted.len() / 2],
+                    longest_slice_secs: sorted.last().copied().unwrap_or_default(),
+                    total_secs: sorted.iter().sum(),
+                    ..sliced.stats
+                });
                 !self.is_current(document_revision, world_key)
             }
         }

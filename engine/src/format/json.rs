@@ -258,16 +258,10 @@ fn build_tree(name: &str, file: TreeFile) -> Result<Tree, JsonError> {
             }
         }
     }
-    let stamps = slots.iter().map(|_| crate::tree::fresh_stamp()).collect();
-    let mut tree = Tree {
-        slots,
-        stamps,
-        batch: crate::tree::StampBatch::default(),
-        root: file.root,
-        description: file.description,
-        metadata: file.metadata,
-        origin: file.origin,
-    };
+    let mut tree = Tree::from_slots(slots, file.root);
+    tree.description = file.description;
+    tree.metadata = file.metadata;
+    tree.origin = file.origin;
     match file.root {
         Some(root) => {
             if !tree.contains(root) {

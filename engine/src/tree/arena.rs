@@ -21,9 +21,9 @@ use super::node::{Node, NodeClass, NodeId, NodeKind};
 pub struct Tree {
     pub(crate) slots: Vec<Option<Node>>,
     /// The stamp of each slot (same length as `slots`).
-    pub(crate) stamps: Vec<u64>,
+    stamps: Vec<u64>,
     /// The stamp the mutations since the last read of a stamp share.
-    pub(crate) batch: StampBatch,
+    batch: StampBatch,
     pub(crate) root: Option<NodeId>,
     /// Free-text description of the tree.
     pub description: Option<String>,
@@ -52,7 +52,7 @@ static NEXT_STAMP: AtomicU64 = AtomicU64::new(1);
 const REMOVED: u64 = 0;
 
 /// A stamp never handed out before.
-pub(crate) fn fresh_stamp() -> u64 {
+fn fresh_stamp() -> u64 {
     NEXT_STAMP.fetch_add(1, Ordering::Relaxed)
 }
 
@@ -61,7 +61,7 @@ pub(crate) fn fresh_stamp() -> u64 {
 /// already has it, so building a chain of n nodes costs O(n), not O(n²); no stamp anyone has
 /// seen is ever given to other content. Cloning a tree ends the batch of both copies.
 #[derive(Debug, Default)]
-pub(crate) struct StampBatch(AtomicU64);
+struct StampBatch(AtomicU64);
 
 impl StampBatch {
     fn end(&self) {
@@ -284,6 +284,12 @@ impl Tree {
             }
         }
         problems
+    }
+
+    /// A tree of these slots (a reader's, checked by the caller), each with a fresh stamp.
+    pub(crate) fn from_slots(slots: Vec<Option<Node>>, root: Option<NodeId>) -> Self {
+        let stamps = slots.iter().map(|_| fresh_stamp()).collect();
+        Self { slots, stamps, root, ..Self::default() }
     }
 
     pub(crate) fn alloc(&mut self, node: Node) -> NodeId {

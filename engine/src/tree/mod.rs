@@ -7,7 +7,6 @@ mod document;
 mod edit;
 mod node;
 
-pub(crate) use arena::{StampBatch, fresh_stamp};
 pub use arena::{StructureProblem, Tree};
 pub use document::{FORMAT_VERSION, Include, NodeCategory, NodeModelDeclaration, PortDeclaration, TreeDocument};
 pub use edit::{EditError, Position};
