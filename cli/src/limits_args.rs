@@ -48,6 +48,9 @@ pub struct LimitArgs {
     /// Most columns of one demonstration CSV.
     #[arg(long, global = true, value_name = "N", default_value_t = Limits::default().max_csv_columns as u64)]
     max_csv_columns: u64,
+    /// Most re-ticks of finished children by Repeat / RetryUntilSuccessful loops within one tick.
+    #[arg(long, global = true, value_name = "N", default_value_t = Limits::default().max_repeats_per_tick)]
+    max_repeats_per_tick: u64,
 }
 
 impl LimitArgs {
@@ -68,6 +71,7 @@ impl LimitArgs {
             (Limit::GroundFormulaNodes, self.max_ground_formula_nodes),
             (Limit::CsvRows, self.max_csv_rows),
             (Limit::CsvColumns, self.max_csv_columns),
+            (Limit::RepeatsPerTick, self.max_repeats_per_tick),
         ];
         for (limit, value) in values {
             limits.set(limit, value);

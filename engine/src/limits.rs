@@ -18,6 +18,7 @@
 //! | [`max_ground_formula_nodes`](Limits::max_ground_formula_nodes) | 200,000 | nodes of one ground PDDL precondition or effect after quantifier expansion | grounding is refused |
 //! | [`max_csv_rows`](Limits::max_csv_rows) | 1,000,000 | rows of one demonstration CSV | the file is refused |
 //! | [`max_csv_columns`](Limits::max_csv_columns) | 1,024 | columns of one demonstration CSV | the file is refused |
+//! | [`max_repeats_per_tick`](Limits::max_repeats_per_tick) | 100,000 | children re-ticked within one tick by Repeat and RetryUntilSuccessful loops (all loops of the tick together) whose child finishes at once | the loop returns RUNNING and goes on at the next tick, keeping its count (BT.CPP would loop on within the tick) |
 //!
 //! Two bounds are fixed rather than configurable because recursive code relies on them for
 //! stack safety: s-expression nesting in formulas and PDDL ([`crate::sexpr::MAX_DEPTH`], 512)
@@ -67,6 +68,9 @@ pub struct Limits {
     pub max_csv_rows: usize,
     /// Most columns of one demonstration CSV.
     pub max_csv_columns: usize,
+    /// Most re-ticks of a finished child by Repeat / RetryUntilSuccessful loops within one
+    /// tick, all loops together; then the loops return RUNNING and go on at the next tick.
+    pub max_repeats_per_tick: u64,
 }
 
 impl Default for Limits {
@@ -85,6 +89,7 @@ impl Default for Limits {
             max_ground_formula_nodes: 200_000,
             max_csv_rows: 1_000_000,
             max_csv_columns: 1_024,
+            max_repeats_per_tick: 100_000,
         }
     }
 }
@@ -119,11 +124,13 @@ pub enum Limit {
     CsvRows,
     /// [`Limits::max_csv_columns`].
     CsvColumns,
+    /// [`Limits::max_repeats_per_tick`].
+    RepeatsPerTick,
 }
 
 impl Limit {
     /// Every limit, in the order of the table.
-    pub const ALL: [Limit; 13] = [
+    pub const ALL: [Limit; 14] = [
         Limit::FileBytes,
         Limit::TreeDepth,
         Limit::Nodes,
@@ -137,6 +144,7 @@ impl Limit {
         Limit::GroundFormulaNodes,
         Limit::CsvRows,
         Limit::CsvColumns,
+        Limit::RepeatsPerTick,
     ];
 
     /// The field name, `max_tree_depth` (the command-line flag is `--max-tree-depth`).
@@ -155,6 +163,7 @@ impl Limit {
             Self::GroundFormulaNodes => "max_ground_formula_nodes",
             Self::CsvRows => "max_csv_rows",
             Self::CsvColumns => "max_csv_columns",
+            Self::RepeatsPerTick => "max_repeats_per_tick",
         }
     }
 
@@ -172,6 +181,7 @@ impl Limit {
             Self::GroundCandidates => "candidate bindings",
             Self::CsvRows => "rows",
             Self::CsvColumns => "columns",
+            Self::RepeatsPerTick => "re-ticks",
         }
     }
 }
@@ -193,6 +203,7 @@ impl Limits {
             Limit::GroundFormulaNodes => self.max_ground_formula_nodes,
             Limit::CsvRows => self.max_csv_rows,
             Limit::CsvColumns => self.max_csv_columns,
+            Limit::RepeatsPerTick => return self.max_repeats_per_tick,
         };
         value as u64
     }
@@ -214,6 +225,7 @@ impl Limits {
             Limit::GroundFormulaNodes => self.max_ground_formula_nodes = size,
             Limit::CsvRows => self.max_csv_rows = size,
             Limit::CsvColumns => self.max_csv_columns = size,
+            Limit::RepeatsPerTick => self.max_repeats_per_tick = value,
         }
     }
 

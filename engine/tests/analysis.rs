@@ -265,6 +265,31 @@ fn recursion_is_reported_once_per_cycle_entry() {
     assert_eq!(cycles, ["SubTrees reference each other in a cycle: A → B → A", "SubTrees reference each other in a cycle: B → A → B"]);
 }
 
+/// The context after a SubTree's success is computed through its tree: a tree outside the
+/// cycle whose second child enters it used to recurse through the cycle without end (a stack
+/// overflow found by fuzzing BT.CPP XML).
+#[test]
+fn a_subtree_cycle_entered_after_a_sibling_is_reported_not_recursed_into() {
+    use umbra_engine::tree::build::subtree;
+    let mut document = TreeDocument::single("Main", sequence([subtree("Loop"), subtree("Loop")]).build());
+    document.trees.insert("Loop".into(), sequence([action("pick", &["p1"]), subtree("Loop")]).build());
+    let report = analyze(&AnalysisInput::new(&document));
+    let cycles: Vec<&str> = report.diagnostics.iter().filter(|d| d.code == Code::RecursiveSubtree).map(|d| d.message.as_str()).collect();
+    assert_eq!(cycles, ["SubTrees reference each other in a cycle: Loop → Loop"]);
+}
+
+/// Naming the leaf of a composite child that needs an undone literal follows children whose
+/// model needs it; through a SubTree cycle it used to loop forever (a hang found by fuzzing).
+#[test]
+fn the_leaf_needing_an_undone_literal_is_found_without_looping_through_a_cycle() {
+    use umbra_engine::tree::build::subtree;
+    let mut document =
+        TreeDocument::single("Main", sequence([action("drop", &[]).model(model(&[], &[], &["(p)"])), subtree("Loop")]).build());
+    document.trees.insert("Loop".into(), subtree("Loop").model(model(&["(p)"], &[], &[])).build());
+    let report = analyze(&AnalysisInput::new(&document));
+    assert!(report.diagnostics.iter().any(|d| d.code == Code::RecursiveSubtree), "{report:#?}");
+}
+
 #[test]
 fn reports_render_as_text_json_and_sarif() {
     let (document, report) = analyze_tree(sequence([condition("(holding p1)"), condition("(free)")]), true);

@@ -191,3 +191,28 @@ fn files_over_the_byte_limit_are_refused_before_parsing() {
     let error = export_xml(&inverter_chain(10), &limits).unwrap_err().to_string();
     assert!(error.starts_with("the BehaviorTree.CPP XML has ") && error.ends_with("more than the limit of 64 (max_file_bytes)"), "{error}");
 }
+
+/// Repeat and RetryUntilSuccessful re-tick a child that finishes at once within the same tick;
+/// `Repeat num_cycles="4294967295"` (or nested Repeats, whose counts multiply) would loop for
+/// minutes in one tick. The loops of a tick share `max_repeats_per_tick` re-ticks, then return
+/// RUNNING and go on, with their counts, at the next tick.
+#[test]
+fn repeat_loops_share_a_budget_of_re_ticks_per_tick() {
+    use umbra_engine::exec::script::Script;
+    use umbra_engine::tree::build::{action, decorate};
+    let mut registry = BehaviorRegistry::new();
+    Script::default().install(&mut registry);
+    let mut kb = KnowledgeBase::new();
+    let limits = Limits { max_repeats_per_tick: 10, ..Limits::default() };
+    let document = TreeDocument::single("Main", decorate(NodeKind::Repeat { times: Some(25) }, action("a", &[])).build());
+    let mut executor = Executor::with_limits(&document, &registry, &mut kb, &limits).unwrap();
+    // 11 successes a tick (the first tick of the child and 10 re-ticks): 11, 22, then 25.
+    let statuses: Vec<_> = (0..3).map(|_| executor.tick_kb(&mut kb)).collect();
+    assert_eq!(statuses, [umbra_engine::Status::Running, umbra_engine::Status::Running, umbra_engine::Status::Success]);
+
+    let huge = |child| decorate(NodeKind::Repeat { times: Some(u32::MAX) }, child);
+    let document = TreeDocument::single("Main", huge(huge(action("a", &[]))).build());
+    let mut executor = Executor::with_limits(&document, &registry, &mut kb, &Limits::default()).unwrap();
+    assert_eq!(executor.tick_kb(&mut kb), umbra_engine::Status::Running);
+    assert!(executor.visited_last_tick() <= 2 * Limits::default().max_repeats_per_tick + 4, "{}", executor.visited_last_tick());
+}

@@ -48,8 +48,8 @@ pub const TARGETS: [(&str, Target); 9] = [
     ("library_json", library_json),
 ];
 
-/// The limits the targets read with: the defaults, with small grounding and SAT budgets so
-/// the analysis of one input stays within milliseconds.
+/// The limits the targets read with: the defaults, with small grounding, SAT and loop budgets so
+/// the analysis and the ticks of one input stay within milliseconds.
 pub fn limits() -> Limits {
     Limits {
         max_ground_atoms: 2_000,
@@ -58,6 +58,7 @@ pub fn limits() -> Limits {
         max_ground_candidates: 200_000,
         max_ground_formula_nodes: 2_000,
         max_subtree_instances: 20_000,
+        max_repeats_per_tick: 1_000,
         ..Limits::default()
     }
 }

@@ -26,6 +26,21 @@ pub const DIAGNOSTICS_DEBOUNCE_SECS: f64 = 0.3;
 /// while a large tree is checked.
 pub const SLICE_BUDGET_SECS: f64 = 0.003;
 
+/// The labels of the marks a slice leaves in the browser's performance trace at its start and
+/// end (`console.timeStamp`), so a profile tells the main thread's CPU time of each slice from
+/// the time the thread waited for a core (`web/slice-profile.mjs`).
+pub const SLICE_STARTS: &str = "umbra: diagnostics slice starts";
+/// See [`SLICE_STARTS`].
+pub const SLICE_ENDS: &str = "umbra: diagnostics slice ends";
+
+/// Marks `label` in the browser's performance trace (nothing natively).
+fn mark_in_browser_trace(label: &str) {
+    #[cfg(target_arch = "wasm32")]
+    web_sys::console::time_stamp_with_data(&label.into());
+    #[cfg(not(target_arch = "wasm32"))]
+    let _ = label;
+}
+
 /// The diagnostics of the document, what they were computed for, and when to compute them
 /// next.
 #[derive(Default)]
@@ -196,6 +211,7 @@ impl Diagnostics {
             }
         };
         let mut analysis = sliced.analysis;
+        mark_in_browser_trace(SLICE_STARTS);
         let mut step_started_secs = clock();
         let finished = loop {
             let step = analysis.step();
@@ -213,6 +229,7 @@ impl Diagnostics {
             }
         };
         let slice_secs = clock() - started_secs;
+        mark_in_browser_trace(SLICE_ENDS);
         sliced.slices_secs.push(slice_secs);
         match finished {
             Err(running) => {

@@ -374,16 +374,25 @@ impl Walker<'_, '_> {
                 Some(child) => Box::pin(self.after_failure(child, context)).await,
                 None => context.clone(),
             },
-            NodeKind::Repeat { .. }
-            | NodeKind::RetryUntilSuccess { .. }
-            | NodeKind::Timeout { .. }
-            | NodeKind::Delta { .. }
-            | NodeKind::SubTree { .. } => {
+            NodeKind::Repeat { .. } | NodeKind::RetryUntilSuccess { .. } | NodeKind::Timeout { .. } | NodeKind::Delta { .. } => {
                 // They succeed exactly when their child's last run succeeded.
                 match self.children(reference).first() {
                     Some(child) => Box::pin(self.after_success(child, context)).await,
                     None => context.clone(),
                 }
+            }
+            NodeKind::SubTree { tree, .. } => {
+                // As its tree's root; a tree already being expanded on this path (a SubTree
+                // cycle, reported by the structure checks) is not entered again: only what it
+                // may change is forgotten.
+                let Some(root) = self.children(reference).into_iter().next() else {
+                    let touched = self.touched(reference).await;
+                    return self.state.havoc(context, &touched);
+                };
+                self.stack.push(tree.clone());
+                let next = Box::pin(self.after_success(&root, context)).await;
+                self.stack.pop();
+                next
             }
             _ => {
                 let touched = self.touched(reference).await;
@@ -466,16 +475,18 @@ impl Walker<'_, '_> {
     }
 
     /// The leaf inside `reference` that needs `literal` (for messages about composite children).
+    /// A SubTree cycle ends the descent where it comes back to a node it passed.
     fn leaf_needing(&mut self, reference: &NodeRef, literal: &crate::model::Literal) -> String {
         let mut current = reference.clone();
-        loop {
+        let mut passed = rustc_hash::FxHashSet::default();
+        while passed.insert(current.clone()) {
             let children = self.children(&current);
-            let next = children.into_iter().find(|child| self.model_of(child).model.pre.contains(literal));
-            match next {
+            match children.into_iter().find(|child| self.model_of(child).model.pre.contains(literal)) {
                 Some(child) => current = child,
-                None => return self.describe(&current),
+                None => break,
             }
         }
+        self.describe(&current)
     }
 }
 

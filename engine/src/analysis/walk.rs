@@ -80,6 +80,14 @@ pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pa
         path: Vec::new(),
         pacer,
     };
+    // A table of a whole tree grown by doubling moves every entry in one step; reserved, it
+    // never grows during the walk (a kept table already has the room).
+    let nodes = input.document.node_count();
+    walker.models.reserve(nodes);
+    walker.touched.reserve(nodes);
+    walker.pure.reserve(nodes);
+    // Measuring the expansion (a pass over the whole document) and reserving end a step.
+    walker.pacer.pause().await;
     for name in entry_trees(input) {
         let Some(root) = walker.tree(&name).and_then(Tree::root) else { continue };
         let root = NodeRef { tree: name, node: root };
@@ -122,6 +130,17 @@ pub(super) async fn run(input: &AnalysisInput<'_>, state: &mut SymbolicState, pa
     }
     diagnostics
 }
+
+/// Drops `entries`, a unit of work per [`DROPPED_PER_UNIT`] of them.
+async fn drop_in_units<T>(mut entries: impl Iterator<Item = T>, pacer: &mut Pacer) {
+    while entries.by_ref().take(DROPPED_PER_UNIT).count() > 0 {
+        pacer.unit().await;
+    }
+}
+
+/// Memo entries dropped per unit of work (freeing a model takes about as long as a few dozen
+/// entries of the other tables).
+const DROPPED_PER_UNIT: usize = 32;
 
 fn entry_trees(input: &AnalysisInput<'_>) -> Vec<String> {
     if let Some(main) = input.document.main_tree_name() {
@@ -170,24 +189,18 @@ impl<'a> Walker<'_, 'a> {
 
     /// Empties the memo tables, keeping their allocations; when the analysis pauses, a few
     /// hundred entries per pause point: else the last step of a sliced analysis of a large tree
-    /// spends as long freeing them as a hundred steps of walking.
+    /// spends as long freeing them as a hundred steps of walking. Each table is drained in one
+    /// pass (taking entries from the front again and again would rescan the emptied buckets).
     async fn release(&mut self) {
-        const ENTRIES_PER_UNIT: usize = 64;
         if !self.pacer.pauses() {
             self.models.clear();
             self.touched.clear();
             self.pure.clear();
             return;
         }
-        loop {
-            let freed = self.models.extract_if(|_, _| true).take(ENTRIES_PER_UNIT).count()
-                + self.touched.extract_if(|_, _| true).take(ENTRIES_PER_UNIT).count()
-                + self.pure.extract_if(|_, _| true).take(ENTRIES_PER_UNIT).count();
-            if freed == 0 {
-                return;
-            }
-            self.pause_point().await;
-        }
+        drop_in_units(self.models.drain(), self.pacer).await;
+        drop_in_units(self.touched.drain(), self.pacer).await;
+        drop_in_units(self.pure.drain(), self.pacer).await;
     }
 
     /// Counts one unit of work (a sliced analysis may pause here).

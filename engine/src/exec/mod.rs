@@ -59,6 +59,8 @@ pub struct Executor<W = ()> {
     tick_count: u64,
     phase: PhaseRef,
     visited_last_tick: u64,
+    /// [`Limits::max_repeats_per_tick`].
+    max_repeats_per_tick: u64,
     trace: Option<Vec<TraceEvent>>,
 }
 
@@ -126,6 +128,7 @@ impl<W: 'static> Executor<W> {
             tick_count: 0,
             phase: PhaseRef::Initial,
             visited_last_tick: 0,
+            max_repeats_per_tick: limits.max_repeats_per_tick,
             trace: None,
         })
     }
@@ -144,6 +147,7 @@ impl<W: 'static> Executor<W> {
             tick: self.tick_count,
             phase: self.phase,
             visited: 0,
+            repeats_left: self.max_repeats_per_tick,
             trace: self.trace.as_mut(),
         };
         let status = ticker.tick_node(0);
@@ -165,6 +169,7 @@ impl<W: 'static> Executor<W> {
             tick: self.tick_count,
             phase: self.phase,
             visited: 0,
+            repeats_left: self.max_repeats_per_tick,
             trace: self.trace.as_mut(),
         };
         ticker.halt(0);

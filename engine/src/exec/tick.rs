@@ -42,6 +42,9 @@ pub(crate) struct Ticker<'a, W> {
     pub tick: u64,
     pub phase: PhaseRef,
     pub visited: u64,
+    /// Re-ticks of finished children the Repeat / RetryUntilSuccessful loops may still make in
+    /// this tick ([`crate::Limits::max_repeats_per_tick`]).
+    pub repeats_left: u64,
     pub trace: Option<&'a mut Vec<TraceEvent>>,
 }
 
@@ -204,7 +207,9 @@ impl<W> Ticker<'_, W> {
     /// tick while it returns `counted_status` synchronously, until it did so `limit` times (then
     /// the decorator returns it); the other finished status ends the loop with that status.
     /// `None` loops forever, one counted result per tick (RUNNING in between); a limit of 0
-    /// returns `counted_status` at once.
+    /// returns `counted_status` at once. Once the tick's re-ticks are used up
+    /// ([`Ticker::repeats_left`]) the loop returns RUNNING and goes on, with its count, at the
+    /// next tick.
     fn counted_loop(
         &mut self,
         index: PlanIndex,
@@ -229,7 +234,8 @@ impl<W> Ticker<'_, W> {
                         *counter = 0;
                         return counted_status;
                     }
-                    Some(_) => {}
+                    Some(_) if self.repeats_left == 0 => return Status::Running,
+                    Some(_) => self.repeats_left -= 1,
                     None => return Status::Running,
                 }
             } else {

@@ -202,15 +202,22 @@ impl Tree {
 
     /// Node ids of the subtree at `start` in depth-first pre-order (tick order).
     pub fn depth_first(&self, start: NodeId) -> Vec<NodeId> {
-        let mut order = Vec::new();
+        self.iter_depth_first(start).collect()
+    }
+
+    /// [`Tree::depth_first`] one id at a time: what it costs is paid as the ids are taken, so
+    /// a walk that stops between nodes (a check in slices) never pays for the whole tree at once.
+    pub fn iter_depth_first(&self, start: NodeId) -> impl Iterator<Item = NodeId> + '_ {
         let mut stack = vec![start];
-        while let Some(id) = stack.pop() {
-            if let Some(node) = self.get(id) {
-                order.push(id);
-                stack.extend(node.children.iter().rev());
+        std::iter::from_fn(move || {
+            while let Some(id) = stack.pop() {
+                if let Some(node) = self.get(id) {
+                    stack.extend(node.children.iter().rev());
+                    return Some(id);
+                }
             }
-        }
-        order
+            None
+        })
     }
 
     /// Node ids of the whole tree in depth-first pre-order.
@@ -249,6 +256,10 @@ impl Tree {
 
     /// The names of trees referenced by `SubTree` nodes of this tree, in depth-first order.
     pub fn subtree_references(&self) -> Vec<(NodeId, &str)> {
+        // Most trees have none, which a scan of the slots tells without walking the tree.
+        if !self.iter().any(|(_, node)| matches!(node.kind, NodeKind::SubTree { .. })) {
+            return Vec::new();
+        }
         self.depth_first_from_root()
             .into_iter()
             .filter_map(|id| match &self.get(id)?.kind {
@@ -261,27 +272,30 @@ impl Tree {
     /// Structural problems that editing tolerates but execution does not: a control node
     /// without children and a decorator without its child (Definition 2.3.1).
     pub fn structure_problems(&self) -> Vec<StructureProblem> {
+        self.depth_first_from_root().into_iter().flat_map(|id| self.node_structure_problems(id)).collect()
+    }
+
+    /// The problems of [`Tree::structure_problems`] at node `id` alone (none for a free slot).
+    pub fn node_structure_problems(&self, id: NodeId) -> Vec<StructureProblem> {
         let mut problems = Vec::new();
-        for id in self.depth_first_from_root() {
-            let Some(node) = self.get(id) else { continue };
-            let count = node.children.len();
-            match node.kind.class() {
-                NodeClass::Control if count == 0 => {
-                    problems.push(StructureProblem { node: id, message: "a control node needs at least one child".to_owned() });
-                }
-                NodeClass::Decorator if count != 1 => {
-                    problems.push(StructureProblem { node: id, message: "a decorator needs exactly one child".to_owned() });
-                }
-                _ => {}
+        let Some(node) = self.get(id) else { return problems };
+        let count = node.children.len();
+        match node.kind.class() {
+            NodeClass::Control if count == 0 => {
+                problems.push(StructureProblem { node: id, message: "a control node needs at least one child".to_owned() });
             }
-            if let NodeKind::Parallel { success_threshold } = node.kind
-                && (success_threshold == 0 || success_threshold as usize > count.max(1))
-            {
-                problems.push(StructureProblem {
-                    node: id,
-                    message: format!("parallel threshold m = {success_threshold} must satisfy 1 ≤ m ≤ N = {count}"),
-                });
+            NodeClass::Decorator if count != 1 => {
+                problems.push(StructureProblem { node: id, message: "a decorator needs exactly one child".to_owned() });
             }
+            _ => {}
+        }
+        if let NodeKind::Parallel { success_threshold } = node.kind
+            && (success_threshold == 0 || success_threshold as usize > count.max(1))
+        {
+            problems.push(StructureProblem {
+                node: id,
+                message: format!("parallel threshold m = {success_threshold} must satisfy 1 ≤ m ≤ N = {count}"),
+            });
         }
         problems
     }

@@ -1,0 +1,1 @@
+<root main_tree_to_execute="M"><BehaviorTree ID="M"><Sequence><A _umbra_model='{"del":["(p)"]}'/><B/></Sequence></BehaviorTree><BehaviorTree ID="B"><B _umbra_model='{"pre":["(p)"]}'/></BehaviorTree></root>

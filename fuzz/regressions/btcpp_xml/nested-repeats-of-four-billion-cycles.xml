@@ -1,0 +1,1 @@
+<root main_tree_to_execute="M"><BehaviorTree ID="M"><Repeat num_cycles="4294967295"><Repeat num_cycles="4294967295"><AlwaysSuccess/></Repeat></Repeat></BehaviorTree></root>

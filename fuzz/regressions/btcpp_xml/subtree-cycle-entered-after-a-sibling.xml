@@ -1,0 +1,1 @@
+<root main_tree_to_execute="M"><BehaviorTree ID="M"><Sequence><B/><B/></Sequence></BehaviorTree><BehaviorTree ID="B"><B/></BehaviorTree></root>
