@@ -9,3 +9,13 @@ export function launchChromium() {
     args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader-webgl', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
   });
 }
+
+// The edit the browser tests make on a generated tree: select the root's first child (a click
+// on the canvas, then Escape and two steps down) and move it right among its siblings.
+export async function moveFirstChildOfRootRight(page) {
+  await page.mouse.click(700, 120);
+  for (const key of ['Escape', 'ArrowDown', 'ArrowDown', 'Alt+ArrowRight']) {
+    await page.keyboard.press(key);
+    await page.waitForTimeout(300);
+  }
+}

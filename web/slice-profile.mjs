@@ -13,7 +13,7 @@
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { launchChromium } from './chromium.mjs';
+import { launchChromium, moveFirstChildOfRootRight } from './chromium.mjs';
 
 const [url, nodesArg = '10000', tracePath = path.join(fs.mkdtempSync(path.join(os.tmpdir(), 'umbra-trace-')), 'trace.json')] =
   process.argv.slice(2);
@@ -41,11 +41,7 @@ try {
   await page.goto(pageUrl.href, { waitUntil: 'load', timeout: 120_000 });
   await waitForSummaries(1);
   await browser.startTracing(page, { path: tracePath, categories: ['devtools.timeline', 'v8', 'v8.wasm', 'disabled-by-default-v8.gc', 'toplevel'] });
-  await page.mouse.click(700, 120);
-  for (const key of ['Escape', 'ArrowDown', 'ArrowDown', 'Alt+ArrowRight']) {
-    await page.keyboard.press(key);
-    await page.waitForTimeout(300);
-  }
+  await moveFirstChildOfRootRight(page);
   await waitForSummaries(2);
   await page.keyboard.press('Alt+ArrowLeft');
   await waitForSummaries(3);

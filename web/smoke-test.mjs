@@ -7,7 +7,7 @@
 // WebGPU here; the studio renders with WebGL 2 (glow) on SwiftShader.
 //
 // Usage: node web/smoke-test.mjs URL SCREENSHOT.png
-import { launchChromium } from './chromium.mjs';
+import { launchChromium, moveFirstChildOfRootRight } from './chromium.mjs';
 
 const [url, screenshotPath] = process.argv.slice(2);
 if (!url || !screenshotPath) {
@@ -110,11 +110,7 @@ try {
     return summaries.length >= count;
   };
   if (await waitForSummaries(1)) {
-    await largePage.mouse.click(700, 120);
-    for (const key of ['Escape', 'ArrowDown', 'ArrowDown', 'Alt+ArrowRight']) {
-      await largePage.keyboard.press(key);
-      await largePage.waitForTimeout(300);
-    }
+    await moveFirstChildOfRootRight(largePage);
     await waitForSummaries(2);
   }
   for (const [index, label] of ['first check', 'check after an edit'].entries()) {

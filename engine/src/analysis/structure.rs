@@ -83,7 +83,7 @@ impl Checker<'_, '_> {
 
     async fn tree(&mut self, name: &str, tree: &Tree, pacer: &mut Pacer) {
         let is_phast = tree.metadata.get(PHAST_METADATA_KEY).is_some_and(|value| value == "true");
-        for id in tree.root().into_iter().flat_map(|root| tree.iter_depth_first(root)) {
+        for id in tree.iter_depth_first_from_root() {
             pacer.unit().await;
             for problem in tree.node_structure_problems(id) {
                 self.push(Severity::Error, Code::Structure, name, tree, problem.node, problem.message);

@@ -222,7 +222,12 @@ impl Tree {
 
     /// Node ids of the whole tree in depth-first pre-order.
     pub fn depth_first_from_root(&self) -> Vec<NodeId> {
-        self.root.map(|root| self.depth_first(root)).unwrap_or_default()
+        self.iter_depth_first_from_root().collect()
+    }
+
+    /// [`Tree::depth_first_from_root`] one id at a time (see [`Tree::iter_depth_first`]).
+    pub fn iter_depth_first_from_root(&self) -> impl Iterator<Item = NodeId> + '_ {
+        self.root.into_iter().flat_map(|root| self.iter_depth_first(root))
     }
 
     /// The ids from the root down to `id`, both included.
@@ -260,8 +265,7 @@ impl Tree {
         if !self.iter().any(|(_, node)| matches!(node.kind, NodeKind::SubTree { .. })) {
             return Vec::new();
         }
-        self.depth_first_from_root()
-            .into_iter()
+        self.iter_depth_first_from_root()
             .filter_map(|id| match &self.get(id)?.kind {
                 NodeKind::SubTree { tree, .. } => Some((id, tree.as_str())),
                 _ => None,
@@ -272,7 +276,7 @@ impl Tree {
     /// Structural problems that editing tolerates but execution does not: a control node
     /// without children and a decorator without its child (Definition 2.3.1).
     pub fn structure_problems(&self) -> Vec<StructureProblem> {
-        self.depth_first_from_root().into_iter().flat_map(|id| self.node_structure_problems(id)).collect()
+        self.iter_depth_first_from_root().flat_map(|id| self.node_structure_problems(id)).collect()
     }
 
     /// The problems of [`Tree::structure_problems`] at node `id` alone (none for a free slot).
