@@ -4,7 +4,8 @@
 # target, the wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's
 # web build with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32
 # target, rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk,
-# wasm-bindgen-cli (cargo install), rerun-sdk (pip), binaryen and playwright-core (npm).
+# wasm-bindgen-cli (cargo install), rerun-sdk and openapi-spec-validator (pip), binaryen and
+# playwright-core (npm), PostgreSQL 15 (apt; a throw-away cluster for the store's tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=lib.sh
@@ -41,15 +42,15 @@ if ! cargo nextest --version >/dev/null 2>&1; then
   cargo install --locked cargo-nextest
 fi
 
-step "system packages: lavapipe (offscreen wgpu for the studio's snapshot tests), Chromium (smoke test)"
-STUDIO_APT_PACKAGES=(mesa-vulkan-drivers libvulkan1 chromium)
+step "system packages: lavapipe (offscreen wgpu for the studio's snapshot tests), Chromium (smoke test), PostgreSQL 15 (store tests)"
+STUDIO_APT_PACKAGES=(mesa-vulkan-drivers libvulkan1 chromium postgresql-15)
 if ! dpkg -s "${STUDIO_APT_PACKAGES[@]}" >/dev/null 2>&1; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${STUDIO_APT_PACKAGES[@]}" >/dev/null
 fi
 
 # Crates that must stay free of GUI, rerun, threads and the file system, and build for wasm32.
-WASM_CRATES=(umbra_engine umbra_library)
+WASM_CRATES=(umbra_engine umbra_library umbra_store)
 
 step "cargo fmt --check"
 cargo fmt --all --check
@@ -82,8 +83,46 @@ step "build, linted by clippy (native): libraries, binaries, unit and integratio
 # `--timings` leaves the time of every crate in target/cargo-timings/.
 cargo test --workspace --all-targets --no-run --locked --timings
 
+# The binaries the test build made (`cargo run -p umbra` would resolve features for one package
+# and rebuild half the dependency graph).
+target_dir=$(cargo_target_dir)
+
+step "PostgreSQL 15 for the store's conformance suite (a throw-away cluster)"
+# shellcheck source=postgres.sh
+source scripts/postgres.sh
+start_test_postgres
+trap stop_test_postgres EXIT
+echo "test cluster: $UMBRA_TEST_POSTGRES_URL"
+
 step "tests (nextest)"
 cargo nextest run --workspace --locked --no-fail-fast
+stop_test_postgres
+
+step "store: the served OpenAPI document validates (openapi-spec-validator)"
+if ! python3 -c "import openapi_spec_validator" 2>/dev/null; then
+  python3 -m pip install --quiet --disable-pip-version-check "openapi-spec-validator==0.7.2"
+fi
+store_dir=$(mktemp -d)
+store_port=$(free_port)
+"$target_dir/debug/umbra" store serve --data "$store_dir" --addr "127.0.0.1:$store_port" 2>"$store_dir/serve.log" &
+store_server=$!
+python3 - "$store_port" "$store_dir/openapi.json" <<'PY'
+import sys, time, urllib.request
+port, out = sys.argv[1], sys.argv[2]
+for _ in range(300):
+    try:
+        document = urllib.request.urlopen(f"http://127.0.0.1:{port}/api/openapi.json", timeout=5).read()
+        break
+    except OSError:
+        time.sleep(0.1)
+else:
+    sys.exit("the store did not answer within 30 s")
+open(out, "wb").write(document)
+PY
+cat "$store_dir/serve.log"
+kill "$store_server"
+python3 -m openapi_spec_validator "$store_dir/openapi.json"
+rm -rf "$store_dir"
 
 step "cells: a recorded simulation opens in the rerun viewer 0.36.3 (rerun rrd verify)"
 # The viewer tooling comes from PyPI (CPython and pip are on the machine); idempotent.
@@ -92,9 +131,6 @@ if ! python3 -m rerun --version 2>/dev/null | grep -q "rerun-cli 0.36.3"; then
 fi
 python3 -m rerun analytics disable >/dev/null
 rrd="$(mktemp -d)/conveyor.rrd"
-# The binary the test build made (`cargo run -p umbra` would resolve features for one package
-# and rebuild half the dependency graph).
-target_dir=$(cargo_target_dir)
 "$target_dir/debug/umbra" sim conveyor --ticks 500 --save "$rrd" >/dev/null
 python3 -m rerun rrd verify "$rrd"
 

@@ -8,6 +8,8 @@ mod learn_cmd;
 mod limits_args;
 mod pddl_cmd;
 mod sim_cmd;
+mod store_client;
+mod store_cmd;
 mod tree_cmd;
 
 use std::process::ExitCode;
@@ -39,6 +41,10 @@ enum Command {
     Learn(learn_cmd::LearnArgs),
     /// Run a tree in a simulated work cell; stream it to the rerun viewer (--save/--connect/--spawn).
     Sim(sim_cmd::SimArgs),
+    /// The World Wide Lab store: serve one, publish to it, search it, pull from it (exit 1 when
+    /// the store refuses or finds nothing).
+    #[command(subcommand)]
+    Store(store_cmd::StoreCommand),
 }
 
 fn main() -> ExitCode {
@@ -64,7 +70,9 @@ fn main() -> ExitCode {
             {
                 eprintln!("error: {error:#}");
             }
-            ExitCode::from(2)
+            // Refused or not found (the store said no) is 1, like a check with errors; bad
+            // input and failures are 2.
+            if error.downcast_ref::<store_client::Refused>().is_some() { ExitCode::from(1) } else { ExitCode::from(2) }
         }
     }
 }
@@ -76,5 +84,6 @@ fn run(command: Command, limits: &Limits) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check_cmd::run(&args, limits),
         Command::Learn(args) => learn_cmd::run(&args, limits),
         Command::Sim(args) => sim_cmd::run(&args, limits),
+        Command::Store(command) => store_cmd::run(command, limits),
     }
 }

@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use crate::kb::KnowledgeBase;
 use crate::logic::{Formula, FormulaKind, parse_formula};
 use crate::model::{ActionModel, Literal, ModelAtom};
-use crate::tree::LeafCall;
+use crate::tree::{LeafCall, NodeId, NodeKind, TreeDocument};
 
 /// How a fallback's model is inferred (node metadata `umbra:fallback_model`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -276,6 +276,87 @@ pub fn inverter_model(child: &NodeModel) -> NodeModel {
     }
     let uncertain = child.touched().cloned().collect();
     NodeModel { model, precondition: None, uncertain, origin: ModelOrigin::Inferred, opaque: child.opaque }
+}
+
+/// The model of node `id` of tree `tree` as a designer or a consumer of the tree sees it: the
+/// designer-given model, or the one inferred from the children (thesis §6.2.3, Alg 3–6
+/// corrected): sequences compose their children, fallbacks take one child's model by the node's
+/// strategy ([`FallbackStrategy::METADATA_KEY`], default least resistance), inverters negate a
+/// single-literal condition, other decorators pass their child's model through, SubTrees use the
+/// referenced tree (a SubTree cycle is opaque), action leaves take `catalog`'s model (a bound
+/// PDDL action). `state` is the initial KB for the real-time strategy. `None` if the node is
+/// unknown.
+pub fn infer_node_model(
+    document: &TreeDocument,
+    tree: &str,
+    id: NodeId,
+    catalog: &dyn ActionCatalog,
+    state: Option<&KnowledgeBase>,
+) -> Option<NodeModel> {
+    let mut stack = Vec::new();
+    infer(document, tree, id, catalog, state, &mut stack)
+}
+
+fn infer(
+    document: &TreeDocument,
+    tree_name: &str,
+    id: NodeId,
+    catalog: &dyn ActionCatalog,
+    state: Option<&KnowledgeBase>,
+    stack: &mut Vec<String>,
+) -> Option<NodeModel> {
+    let tree = document.tree(tree_name)?;
+    let node = tree.get(id)?;
+    if let Some(model) = &node.model {
+        return Some(NodeModel::from_action_model(model.clone(), ModelOrigin::Given));
+    }
+    let children: Vec<NodeModel> =
+        node.children().iter().filter_map(|&child| infer(document, tree_name, child, catalog, state, stack)).collect();
+    let refs: Vec<&NodeModel> = children.iter().collect();
+    let model = match &node.kind {
+        NodeKind::Condition { formula } => condition_model(formula).unwrap_or_else(|| NodeModel::unknown(ModelOrigin::Condition)),
+        NodeKind::Sequence { .. } => sequence_model(&refs).0,
+        NodeKind::Fallback { .. } => {
+            let strategy = node
+                .metadata
+                .get(FallbackStrategy::METADATA_KEY)
+                .and_then(|name| FallbackStrategy::from_name(name))
+                .unwrap_or(FallbackStrategy::LeastResistance);
+            match fallback_choice(&refs, strategy, state) {
+                FallbackChoice::Child(choice) => fallback_model(&refs, choice),
+                FallbackChoice::NoApplicableChild => NodeModel::unknown(ModelOrigin::Inferred),
+            }
+        }
+        NodeKind::Inverter => refs.first().map_or_else(|| NodeModel::unknown(ModelOrigin::Inferred), |child| inverter_model(child)),
+        NodeKind::Repeat { .. }
+        | NodeKind::RetryUntilSuccess { .. }
+        | NodeKind::Timeout { .. }
+        | NodeKind::Delta { .. }
+        | NodeKind::ForceSuccess => children.first().cloned().map_or_else(
+            || NodeModel::unknown(ModelOrigin::Inferred),
+            |mut model| {
+                model.origin = ModelOrigin::Inferred;
+                model
+            },
+        ),
+        NodeKind::SubTree { tree: referenced, .. } => {
+            if stack.iter().any(|name| name == referenced) {
+                return Some(NodeModel::unknown(ModelOrigin::Inferred));
+            }
+            let root = document.tree(referenced)?.root()?;
+            stack.push(referenced.clone());
+            let model = infer(document, referenced, root, catalog, state, stack);
+            stack.pop();
+            model?
+        }
+        NodeKind::Action(call) | NodeKind::HumanAction(call) => {
+            catalog.model(call).ok().flatten().unwrap_or_else(|| NodeModel::unknown(ModelOrigin::Unknown))
+        }
+        // Parallel nodes and DSNs need a designer-given model (§6.2.3); actions without a model,
+        // HAN, SCAN, CBF and foreign nodes are opaque.
+        _ => NodeModel::unknown(ModelOrigin::Unknown),
+    };
+    Some(model)
 }
 
 #[cfg(test)]

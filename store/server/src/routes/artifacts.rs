@@ -1,0 +1,536 @@
+//! Blobs, publishing, manifests, pulls, yanks, policies and access logs.
+
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::rejection::{BytesRejection, JsonRejection, QueryRejection};
+use axum::extract::{Path, Query, State as StateOf};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use umbra_store::api::{
+    AccessLog, ArtifactInfo, BlobReceipt, GRANULARITY_HEADER, INTERFACE_MEDIA_TYPE, InterfaceDocument, Problem, PublishRequest,
+    PublishResponse, PullQuery, VersionSummary, YankRequest,
+};
+use umbra_store::names::{Candidate, check_segment, parse_version, resolve};
+use umbra_store::policy::Role;
+use umbra_store::{
+    Access, ArtifactKind, ArtifactName, ArtifactRequest, CheckContext, Dependency, DependencyRole, Granularity, Manifest, OrgName, Policy,
+    Provenance, PullDecision, ValidationError, VersionRef, decide, decide_pull, validate_body,
+};
+
+use super::{Caller, State, org_name};
+use crate::error::ApiError;
+use crate::repo::{ArtifactRecord, Inserted, NewVersion, VersionRecord};
+
+/// The most tags, dependencies and provenance entries of a version, and the longest description.
+const MAX_LIST: usize = 64;
+const MAX_DESCRIPTION_CHARS: usize = 4096;
+
+/// Uploads a blob for `org` to publish; returns its digest. Idempotent.
+#[utoipa::path(post, path = "/api/orgs/{org}/blobs", tag = "artifacts",
+    params(("org" = String, Path, description = "The publishing organisation")),
+    request_body(content = Vec<u8>, content_type = "application/octet-stream"),
+    responses((status = 201, body = BlobReceipt), (status = 401, body = Problem), (status = 403, body = Problem), (status = 404, body = Problem), (status = 413, body = Problem)),
+    security(("token" = [])))]
+pub(super) async fn upload_blob(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    Path(org): Path<String>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<(StatusCode, Json<BlobReceipt>), ApiError> {
+    let org = org_name(&org)?;
+    require_publisher(&caller, &org)?;
+    let body = body?;
+    let blobs = store.blobs.clone();
+    let size = body.len() as u64;
+    let digest = tokio::task::spawn_blocking(move || blobs.put(&body))
+        .await
+        .map_err(|error| ApiError::internal(&error))?
+        .map_err(|error| ApiError::internal(&error))?;
+    Ok((StatusCode::CREATED, Json(BlobReceipt { digest, size_bytes: size })))
+}
+
+/// `401` for anonymous callers, `404` for other organisations, `403` for readers and read
+/// tokens of `org`.
+fn require_publisher(caller: &Caller, org: &OrgName) -> Result<(), ApiError> {
+    match caller.principal.org() {
+        None => Err(ApiError::unauthorized("publishing needs a token (`Authorization: Bearer umbra_…`)")),
+        Some(own) if own != org => Err(ApiError::not_found(&format!("organisation `{org}`"))),
+        Some(_) if caller.principal.may_act_for(org, Role::Maintainer, true) => Ok(()),
+        Some(_) => Err(ApiError::forbidden("this needs a maintainer's or owner's token with the `publish` scope")),
+    }
+}
+
+/// Publishes a version of `org/name` from an uploaded blob: validated (trees by `umbra check`
+/// against their pinned domain), its dependencies pinned, committed in one transaction. The same
+/// bytes again answer `200`; other bytes `409`.
+#[utoipa::path(put, path = "/api/artifacts/{org}/{name}/versions/{version}", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path), ("version" = String, Path, description = "Semantic version")),
+    request_body = PublishRequest,
+    responses((status = 201, body = PublishResponse), (status = 200, body = PublishResponse, description = "Already published with the same bytes"),
+        (status = 400, body = Problem), (status = 401, body = Problem), (status = 403, body = Problem), (status = 404, body = Problem),
+        (status = 409, body = Problem), (status = 422, body = Problem, description = "Refused; for trees `diagnostics` holds the check report")),
+    security(("token" = [])))]
+pub(super) async fn publish(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    Path((org, name, version)): Path<(String, String, String)>,
+    request: Result<Json<PublishRequest>, JsonRejection>,
+) -> Result<(StatusCode, Json<PublishResponse>), ApiError> {
+    let org = org_name(&org)?;
+    require_publisher(&caller, &org)?;
+    let artifact = ArtifactName::new(&org, &name).map_err(|error| ApiError::bad_request(error.to_string()))?;
+    let version = parse_version(&version).map_err(|error| ApiError::bad_request(error.to_string()))?.to_string();
+    let Json(request) = request?;
+    check_request(&request)?;
+    let Some(body) = store.blobs.get(&request.digest).map_err(|error| ApiError::internal(&error))? else {
+        return Err(ApiError::unprocessable(format!("no blob {} was uploaded (POST it to /api/orgs/{org}/blobs first)", request.digest)));
+    };
+    if let Some(existing) = existing_version(&store, &artifact, &version).await? {
+        return same_or_conflict(&existing, &request.digest, &artifact, &version);
+    }
+    let dependencies = pin_dependencies(&store, &caller, &request).await?;
+    for reference in request.derived_from.iter().chain(&request.learned_from) {
+        visible_version(&store, &caller, reference).await?;
+    }
+    let mut context_texts = (None, None);
+    for dependency in &dependencies {
+        let text = || -> Result<String, ApiError> {
+            let bytes = store
+                .blobs
+                .get(&dependency.digest)
+                .map_err(|error| ApiError::internal(&error))?
+                .ok_or_else(|| ApiError::internal(&"a pinned blob is missing"))?;
+            String::from_utf8(bytes)
+                .map_err(|_| ApiError::unprocessable(format!("dependency {}@{} is not text", dependency.artifact, dependency.version)))
+        };
+        match dependency.role {
+            DependencyRole::Domain => context_texts.0 = Some(text()?),
+            DependencyRole::Problem => context_texts.1 = Some(text()?),
+            DependencyRole::Subtree | DependencyRole::Library => {}
+        }
+    }
+    let kind = request.kind;
+    let limits = store.limits.engine;
+    let permit = store.validations.acquire().await.map_err(|error| ApiError::internal(&error))?;
+    let body_for_check = body.clone();
+    let validated = tokio::task::spawn_blocking(move || {
+        let context = CheckContext { domain: context_texts.0.as_deref(), problem: context_texts.1.as_deref() };
+        validate_body(kind, &body_for_check, &context, &limits)
+    })
+    .await
+    .map_err(|error| ApiError::internal(&error))?;
+    drop(permit);
+    let validated = validated.map_err(validation_error)?;
+    let manifest = Manifest {
+        artifact: artifact.to_string(),
+        version: version.clone(),
+        kind,
+        format_version: validated.format_version,
+        description: request.description.clone(),
+        tags: request.tags.clone(),
+        licence: request.licence.clone(),
+        digest: request.digest.clone(),
+        size_bytes: body.len() as u64,
+        media_type: kind.media_type(&body).to_owned(),
+        interface: validated.interface,
+        dependencies,
+        provenance: Provenance {
+            derived_from: request.derived_from.clone(),
+            learned_from: request.learned_from.clone(),
+            produced_by: request.produced_by.clone(),
+            publisher: caller.principal.display_name(),
+            published_at_ms: crate::db::now_ms(),
+        },
+        yanked: false,
+    };
+    let manifest_json = serde_json::to_string(&manifest).map_err(|error| ApiError::internal(&error))?;
+    let terms = super::search::terms_of(&manifest);
+    let search_text = super::search::text_of(&manifest);
+    let inserted = store
+        .db
+        .insert_version(&NewVersion {
+            org: org.as_str(),
+            name: artifact.name(),
+            kind: kind.as_str(),
+            policy: request.policy.as_ref(),
+            version: &version,
+            digest: &request.digest,
+            size_bytes: i64::try_from(body.len()).unwrap_or(i64::MAX),
+            manifest: &manifest_json,
+            search_text: &search_text,
+            terms: &terms,
+            published_ms: manifest.provenance.published_at_ms,
+        })
+        .await?;
+    match inserted {
+        Inserted::Created => Ok((StatusCode::CREATED, Json(PublishResponse { created: true, manifest }))),
+        Inserted::Exists(existing) => same_or_conflict(&existing, &request.digest, &artifact, &version),
+        Inserted::KindMismatch(existing) => {
+            Err(ApiError::conflict(format!("{artifact} is a {existing} artifact; it cannot get a {kind} version")))
+        }
+    }
+}
+
+fn check_request(request: &PublishRequest) -> Result<(), ApiError> {
+    let bad = |detail: String| Err(ApiError::bad_request(detail));
+    if !umbra_store::is_digest(&request.digest) {
+        return bad(format!("`{}` is not a digest (expected `sha256:` and 64 lower-case hex digits)", request.digest.escape_debug()));
+    }
+    if request.description.chars().count() > MAX_DESCRIPTION_CHARS
+        || request.description.chars().any(|c| c.is_control() && c != '\n' && c != '\t')
+    {
+        return bad(format!("the description must be at most {MAX_DESCRIPTION_CHARS} characters without control characters"));
+    }
+    if [request.tags.len(), request.dependencies.len(), request.derived_from.len(), request.learned_from.len()]
+        .iter()
+        .any(|&n| n > MAX_LIST)
+    {
+        return bad(format!("at most {MAX_LIST} tags, dependencies and provenance entries each"));
+    }
+    for tag in &request.tags {
+        check_segment("tag", tag).map_err(|error| ApiError::bad_request(error.to_string()))?;
+    }
+    for text in request.licence.iter().chain(&request.produced_by) {
+        if text.len() > 256 || text.chars().any(char::is_control) {
+            return bad("the licence and produced_by must be at most 256 bytes without control characters".to_owned());
+        }
+    }
+    if let Some(policy) = &request.policy {
+        policy.validate().map_err(|error| ApiError::bad_request(error.to_string()))?;
+    }
+    Ok(())
+}
+
+fn validation_error(error: ValidationError) -> ApiError {
+    let mut api = ApiError::unprocessable(error.to_string());
+    if let ValidationError::Check { report, .. } = error {
+        api.slug = "check-failed";
+        api.diagnostics = Some(report);
+    }
+    api
+}
+
+fn same_or_conflict(
+    existing: &VersionRecord,
+    digest: &str,
+    artifact: &ArtifactName,
+    version: &str,
+) -> Result<(StatusCode, Json<PublishResponse>), ApiError> {
+    if existing.digest != digest {
+        return Err(ApiError::conflict(format!(
+            "{artifact}@{version} is published with other bytes ({}); versions are immutable: publish a new version",
+            existing.digest
+        )));
+    }
+    let mut manifest: Manifest = serde_json::from_str(&existing.manifest).map_err(|error| ApiError::internal(&error))?;
+    manifest.yanked = existing.yanked;
+    Ok((StatusCode::OK, Json(PublishResponse { created: false, manifest })))
+}
+
+async fn existing_version(store: &State, artifact: &ArtifactName, version: &str) -> Result<Option<VersionRecord>, ApiError> {
+    let Some(record) = store.db.artifact(artifact.org().as_str(), artifact.name()).await? else { return Ok(None) };
+    Ok(store.db.version(record.id, version).await?)
+}
+
+/// Resolves and pins each dependency the caller names: it must be visible to them, of a kind
+/// the role accepts, and match the requirement.
+async fn pin_dependencies(store: &State, caller: &Caller, request: &PublishRequest) -> Result<Vec<Dependency>, ApiError> {
+    let mut pinned = Vec::new();
+    for dependency in &request.dependencies {
+        let wanted: ArtifactRequest =
+            dependency.reference.parse().map_err(|error: umbra_store::NameError| ApiError::bad_request(error.to_string()))?;
+        let missing = || ApiError::unprocessable(format!("dependency `{}` does not exist or is not visible to you", dependency.reference));
+        let (record, _) = visible_artifact(store, caller, &wanted.artifact).await.map_err(|_| missing())?;
+        let kind: ArtifactKind = record.kind.parse().map_err(|error: String| ApiError::internal(&error))?;
+        if !dependency.role.accepts(kind) {
+            return Err(ApiError::unprocessable(format!(
+                "dependency `{}` is a {kind}, which cannot be a {:?} dependency",
+                dependency.reference, dependency.role
+            )));
+        }
+        let versions = store.db.versions(record.id).await?;
+        let version = resolve_in(&versions, wanted.requirement.as_ref()).ok_or_else(missing)?;
+        pinned.push(Dependency {
+            artifact: wanted.artifact.to_string(),
+            version: version.version.clone(),
+            digest: version.digest.clone(),
+            role: dependency.role,
+        });
+    }
+    Ok(pinned)
+}
+
+fn resolve_in<'v>(versions: &'v [VersionRecord], requirement: Option<&semver::VersionReq>) -> Option<&'v VersionRecord> {
+    let candidates: Vec<Candidate> = versions
+        .iter()
+        .filter_map(|v| semver::Version::parse(&v.version).ok().map(|version| Candidate { version, yanked: v.yanked }))
+        .collect();
+    let chosen = resolve(&candidates, requirement)?;
+    versions.iter().find(|v| semver::Version::parse(&v.version).is_ok_and(|version| version == chosen.version))
+}
+
+/// The artifact if the caller may see it, else `404`.
+pub(super) async fn visible_artifact(
+    store: &State,
+    caller: &Caller,
+    artifact: &ArtifactName,
+) -> Result<(ArtifactRecord, Access), ApiError> {
+    let not_found = || ApiError::not_found(&format!("artifact `{artifact}`"));
+    let record = store.db.artifact(artifact.org().as_str(), artifact.name()).await?.ok_or_else(not_found)?;
+    match decide(&record.policy, artifact.org(), &caller.principal) {
+        Access::Hidden => Err(not_found()),
+        access @ Access::Visible { .. } => Ok((record, access)),
+    }
+}
+
+async fn visible_version(store: &State, caller: &Caller, reference: &str) -> Result<(), ApiError> {
+    let pinned: VersionRef =
+        reference.parse().map_err(|error: umbra_store::NameError| ApiError::bad_request(format!("provenance: {error}")))?;
+    let missing = || ApiError::unprocessable(format!("provenance `{reference}` does not exist or is not visible to you"));
+    let (record, _) = visible_artifact(store, caller, &pinned.artifact).await.map_err(|_| missing())?;
+    store.db.version(record.id, &pinned.version.to_string()).await?.map(|_| ()).ok_or_else(missing)
+}
+
+fn artifact_from_path(org: &str, name: &str) -> Result<ArtifactName, ApiError> {
+    ArtifactName::new(&org_name(org)?, name).map_err(|error| ApiError::bad_request(error.to_string()))
+}
+
+async fn visible_version_record(
+    store: &State,
+    caller: &Caller,
+    org: &str,
+    name: &str,
+    version: &str,
+) -> Result<(ArtifactName, ArtifactRecord, Access, VersionRecord), ApiError> {
+    let artifact = artifact_from_path(org, name)?;
+    let version = parse_version(version).map_err(|error| ApiError::bad_request(error.to_string()))?.to_string();
+    let (record, access) = visible_artifact(store, caller, &artifact).await?;
+    let found =
+        store.db.version(record.id, &version).await?.ok_or_else(|| ApiError::not_found(&format!("version `{artifact}@{version}`")))?;
+    Ok((artifact, record, access, found))
+}
+
+fn manifest_of(record: &VersionRecord) -> Result<Manifest, ApiError> {
+    let mut manifest: Manifest = serde_json::from_str(&record.manifest).map_err(|error| ApiError::internal(&error))?;
+    manifest.yanked = record.yanked;
+    Ok(manifest)
+}
+
+fn etag(digest: &str, suffix: &str) -> HeaderValue {
+    HeaderValue::from_str(&format!("\"{digest}{suffix}\"")).unwrap_or(HeaderValue::from_static("\"\""))
+}
+
+fn not_modified(headers: &HeaderMap, tag: &HeaderValue) -> bool {
+    headers.get(header::IF_NONE_MATCH).is_some_and(|value| {
+        value.as_bytes().split(|&b| b == b',').any(|candidate| candidate.trim_ascii() == tag.as_bytes() || candidate.trim_ascii() == b"*")
+    })
+}
+
+/// A version's manifest (not a pull: not logged, no purpose needed).
+#[utoipa::path(get, path = "/api/artifacts/{org}/{name}/versions/{version}", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path), ("version" = String, Path)),
+    responses((status = 200, body = Manifest), (status = 304), (status = 400, body = Problem), (status = 401, body = Problem), (status = 404, body = Problem)),
+    security((), ("token" = [])))]
+pub(super) async fn manifest(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    headers: HeaderMap,
+    Path((org, name, version)): Path<(String, String, String)>,
+) -> Result<Response, ApiError> {
+    let (_, _, _, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
+    // The yank flag is the one mutable part of a manifest; it is in the tag.
+    let tag = etag(&found.digest, if found.yanked { "-manifest-yanked" } else { "-manifest" });
+    if not_modified(&headers, &tag) {
+        return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, tag)]).into_response());
+    }
+    Ok(([(header::ETAG, tag)], Json(manifest_of(&found)?)).into_response())
+}
+
+/// An artifact and its versions (the policy only for its producer).
+#[utoipa::path(get, path = "/api/artifacts/{org}/{name}", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path)),
+    responses((status = 200, body = ArtifactInfo), (status = 400, body = Problem), (status = 401, body = Problem), (status = 404, body = Problem)),
+    security((), ("token" = [])))]
+pub(super) async fn info(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    Path((org, name)): Path<(String, String)>,
+) -> Result<Json<ArtifactInfo>, ApiError> {
+    let artifact = artifact_from_path(&org, &name)?;
+    let (record, access) = visible_artifact(&store, &caller, &artifact).await?;
+    let Access::Visible { granularity, producer } = access else { return Err(ApiError::not_found(&format!("artifact `{artifact}`"))) };
+    let versions = store.db.versions(record.id).await?;
+    Ok(Json(ArtifactInfo {
+        artifact: artifact.to_string(),
+        kind: record.kind.parse().map_err(|error: String| ApiError::internal(&error))?,
+        granularity,
+        policy: producer.then(|| record.policy.clone()),
+        versions: versions
+            .iter()
+            .map(|v| VersionSummary {
+                version: v.version.clone(),
+                digest: v.digest.clone(),
+                yanked: v.yanked,
+                published_at_ms: v.published_ms,
+            })
+            .collect(),
+    }))
+}
+
+/// Pulls a version for a stated purpose: the body (granularity `full`, ETag = digest) or its
+/// interface document (`interface`); the pull is written to the producer's access log. A purpose
+/// the policy does not allow is `403` (the caller may see the artifact) and logged as refused.
+#[utoipa::path(get, path = "/api/artifacts/{org}/{name}/versions/{version}/pull", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path), ("version" = String, Path), PullQuery),
+    responses((status = 200, description = "The body (its media type), or an interface document (application/vnd.umbra.interface+json)", body = InterfaceDocument),
+        (status = 304), (status = 400, body = Problem), (status = 401, body = Problem), (status = 403, body = Problem), (status = 404, body = Problem), (status = 406, body = Problem)),
+    security((), ("token" = [])))]
+pub(super) async fn pull(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    headers: HeaderMap,
+    Path((org, name, version)): Path<(String, String, String)>,
+    query: Result<Query<PullQuery>, QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(query) = query?;
+    if let Some(purpose) = &query.purpose {
+        check_segment("purpose", purpose).map_err(|error| ApiError::bad_request(error.to_string()))?;
+    }
+    let (artifact, record, _, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
+    let consumer = caller.principal.display_name();
+    let purpose = query.purpose.as_deref();
+    let granularity = match decide_pull(&record.policy, artifact.org(), &caller.principal, purpose) {
+        PullDecision::Hidden => return Err(ApiError::not_found(&format!("artifact `{artifact}`"))),
+        PullDecision::PurposeRefused => {
+            store.db.log_access(record.id, &found.version, &consumer, purpose, "refused").await?;
+            let allowed = record.policy.purposes.join(", ");
+            return Err(ApiError::forbidden(format!("{artifact} may be pulled only for: {allowed} (give `purpose`)")));
+        }
+        PullDecision::Allowed(granularity) => granularity,
+    };
+    let manifest = manifest_of(&found)?;
+    let (media_type, suffix) = match granularity {
+        Granularity::Full => (manifest.media_type.clone(), ""),
+        Granularity::Interface => (INTERFACE_MEDIA_TYPE.to_owned(), "-interface"),
+    };
+    if !accepts(&headers, &media_type) {
+        return Err(ApiError::new(
+            StatusCode::NOT_ACCEPTABLE,
+            "not-acceptable",
+            format!("this pull is served as `{media_type}`, which the Accept header excludes"),
+        ));
+    }
+    store.db.log_access(record.id, &found.version, &consumer, purpose, granularity.as_str()).await?;
+    let tag = etag(&found.digest, suffix);
+    let granularity_header = HeaderValue::from_static(granularity.as_str());
+    if not_modified(&headers, &tag) {
+        return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, tag)]).into_response());
+    }
+    let body = match granularity {
+        Granularity::Full => store
+            .blobs
+            .get(&found.digest)
+            .map_err(|error| ApiError::internal(&error))?
+            .ok_or_else(|| ApiError::internal(&"a published blob is missing"))?,
+        Granularity::Interface => serde_json::to_vec_pretty(&InterfaceDocument {
+            format: "umbra-interface".to_owned(),
+            version: format!("{artifact}@{}", found.version),
+            kind: manifest.kind,
+            digest: found.digest.clone(),
+            interface: manifest.interface,
+        })
+        .map_err(|error| ApiError::internal(&error))?,
+    };
+    let content_type = HeaderValue::from_str(&media_type).map_err(|error| ApiError::internal(&error))?;
+    let mut response = body.into_response();
+    let response_headers = response.headers_mut();
+    response_headers.insert(header::CONTENT_TYPE, content_type);
+    response_headers.insert(header::ETAG, tag);
+    response_headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("private, max-age=31536000, immutable"));
+    response_headers.insert(GRANULARITY_HEADER, granularity_header);
+    Ok(response)
+}
+
+/// `true` unless an Accept header lists types and none matches `media_type`.
+fn accepts(headers: &HeaderMap, media_type: &str) -> bool {
+    let Some(accept) = headers.get(header::ACCEPT).and_then(|value| value.to_str().ok()) else { return true };
+    let (family, _) = media_type.split_once('/').unwrap_or((media_type, ""));
+    accept
+        .split(',')
+        .map(|entry| entry.split(';').next().unwrap_or("").trim())
+        .any(|range| range == "*/*" || range == media_type || range.strip_suffix("/*").is_some_and(|prefix| prefix == family))
+}
+
+/// Yanks (or restores) a version: still resolvable by exact pins, hidden from search.
+#[utoipa::path(post, path = "/api/artifacts/{org}/{name}/versions/{version}/yank", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path), ("version" = String, Path)), request_body = YankRequest,
+    responses((status = 200, body = Manifest), (status = 400, body = Problem), (status = 401, body = Problem), (status = 403, body = Problem), (status = 404, body = Problem)),
+    security(("token" = [])))]
+pub(super) async fn yank(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    Path((org, name, version)): Path<(String, String, String)>,
+    request: Result<Json<YankRequest>, JsonRejection>,
+) -> Result<Json<Manifest>, ApiError> {
+    let (artifact, _, access, mut found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
+    require_producer_write(&caller, &artifact, access)?;
+    let Json(request) = request?;
+    store.db.set_yanked(found.id, request.yanked).await?;
+    found.yanked = request.yanked;
+    Ok(Json(manifest_of(&found)?))
+}
+
+fn require_producer_write(caller: &Caller, artifact: &ArtifactName, access: Access) -> Result<(), ApiError> {
+    if caller.principal.may_act_for(artifact.org(), Role::Maintainer, true) {
+        return Ok(());
+    }
+    match access {
+        Access::Visible { .. } if caller.principal.org().is_some() => {
+            Err(ApiError::forbidden(format!("only maintainers of `{}` with a publish token may do this", artifact.org())))
+        }
+        Access::Visible { .. } => Err(ApiError::unauthorized("this needs a token (`Authorization: Bearer umbra_…`)")),
+        Access::Hidden => Err(ApiError::not_found(&format!("artifact `{artifact}`"))),
+    }
+}
+
+/// Replaces an artifact's sovereignty policy.
+#[utoipa::path(put, path = "/api/artifacts/{org}/{name}/policy", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path)), request_body = Policy,
+    responses((status = 200, body = Policy), (status = 400, body = Problem), (status = 401, body = Problem), (status = 403, body = Problem), (status = 404, body = Problem)),
+    security(("token" = [])))]
+pub(super) async fn set_policy(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    Path((org, name)): Path<(String, String)>,
+    request: Result<Json<Policy>, JsonRejection>,
+) -> Result<Json<Policy>, ApiError> {
+    let artifact = artifact_from_path(&org, &name)?;
+    let (record, access) = visible_artifact(&store, &caller, &artifact).await?;
+    require_producer_write(&caller, &artifact, access)?;
+    let Json(policy) = request?;
+    policy.validate().map_err(|error| ApiError::bad_request(error.to_string()))?;
+    store.db.set_policy(record.id, &policy).await?;
+    Ok(Json(policy))
+}
+
+/// The artifact's access log (newest first, at most 1,000 entries): for its producer's members
+/// only.
+#[utoipa::path(get, path = "/api/artifacts/{org}/{name}/log", tag = "artifacts",
+    params(("org" = String, Path), ("name" = String, Path)),
+    responses((status = 200, body = AccessLog), (status = 400, body = Problem), (status = 401, body = Problem), (status = 403, body = Problem), (status = 404, body = Problem)),
+    security(("token" = [])))]
+pub(super) async fn access_log(
+    StateOf(store): StateOf<State>,
+    caller: Caller,
+    Path((org, name)): Path<(String, String)>,
+) -> Result<Json<AccessLog>, ApiError> {
+    let artifact = artifact_from_path(&org, &name)?;
+    let (record, access) = visible_artifact(&store, &caller, &artifact).await?;
+    if !caller.principal.may_act_for(artifact.org(), Role::Reader, false) {
+        return match access {
+            Access::Visible { .. } => Err(ApiError::forbidden(format!("only members of `{}` may read its access log", artifact.org()))),
+            Access::Hidden => Err(ApiError::not_found(&format!("artifact `{artifact}`"))),
+        };
+    }
+    Ok(Json(AccessLog { artifact: artifact.to_string(), entries: store.db.access_log(record.id, 1000).await? }))
+}

@@ -1,0 +1,185 @@
+//! `umbra store …` end to end with the binary: the README's sequence (serve, create orgs, push
+//! a tree under a partner policy, search by what it achieves, pull at interface granularity, a
+//! refused purpose, an anonymous pull, the producer's access log), and a server killed with
+//! SIGKILL while publishers run, restarted, and checked.
+
+#![allow(clippy::unwrap_used)]
+
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use umbra_tests::{stderr, stdout, umbra_binary, workspace};
+
+struct Served {
+    child: Child,
+    url: String,
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+fn serve(data: &std::path::Path, port: u16) -> Served {
+    let child = Command::new(umbra_binary())
+        .args(["store", "serve", "--data", data.to_str().unwrap(), "--addr", &format!("127.0.0.1:{port}")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let url = format!("http://127.0.0.1:{port}");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "the store did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Served { child, url }
+}
+
+fn store(url: &str, token: Option<&str>, args: &[&str]) -> std::process::Output {
+    let mut command = Command::new(umbra_binary());
+    command
+        .current_dir(workspace())
+        .arg("store")
+        .args(args)
+        .env("UMBRA_STORE", url)
+        .env_remove("UMBRA_TOKEN")
+        .env("XDG_CONFIG_HOME", std::env::temp_dir().join("umbra-no-login"));
+    if let Some(token) = token {
+        command.env("UMBRA_TOKEN", token);
+    }
+    command.output().unwrap()
+}
+
+#[test]
+fn the_readme_sequence_shares_an_interface_with_a_partner_under_its_purpose() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("D");
+    let server = serve(&data, free_port());
+    let create = |org: &str| {
+        let output =
+            Command::new(umbra_binary()).args(["store", "admin", "create-org", org, "--data", data.to_str().unwrap()]).output().unwrap();
+        assert!(output.status.success(), "{}", stderr(&output));
+        stdout(&output).trim().to_owned()
+    };
+    let (t1, t2) = (create("acme"), create("globex"));
+    let push = store(
+        &server.url,
+        Some(&t1),
+        &[
+            "push",
+            "assets/trees/screwing_han.json",
+            "--as",
+            "acme/screwing@1.0.0",
+            "--visibility",
+            "partners:globex",
+            "--granularity",
+            "globex=interface",
+            "--purpose",
+            "research",
+        ],
+    );
+    assert!(push.status.success(), "{}", stderr(&push));
+    assert!(stderr(&push).contains("acme/screwing-domain@1.0.0"), "says what it pushed alongside: {}", stderr(&push));
+
+    let search = store(&server.url, Some(&t2), &["search", "--achieves", "(fastened ?s)", "--format", "json"]);
+    assert!(search.status.success(), "{}", stderr(&search));
+    let found: serde_json::Value = serde_json::from_str(&stdout(&search)).unwrap();
+    assert!(found["hits"].as_array().unwrap().iter().any(|hit| hit["artifact"] == "acme/screwing"), "{found}");
+
+    let out = dir.path().join("x.json");
+    let pull = store(&server.url, Some(&t2), &["pull", "acme/screwing@1.0.0", "--purpose", "research", "--out", out.to_str().unwrap()]);
+    assert!(pull.status.success(), "{}", stderr(&pull));
+    let interface: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(interface["format"], "umbra-interface");
+
+    let refused = store(&server.url, Some(&t2), &["pull", "acme/screwing@1.0.0", "--purpose", "production"]);
+    assert_eq!(refused.status.code(), Some(1), "{}", stderr(&refused));
+    let anonymous = store(&server.url, None, &["pull", "acme/screwing@1.0.0", "--purpose", "research"]);
+    assert_eq!(anonymous.status.code(), Some(1), "{}", stderr(&anonymous));
+    assert!(stderr(&anonymous).contains("404"), "{}", stderr(&anonymous));
+    let bad = store(&server.url, Some(&t2), &["pull", "acme/Screwing@1.0.0"]);
+    assert_eq!(bad.status.code(), Some(2), "bad input: {}", stderr(&bad));
+
+    let log = store(&server.url, Some(&t1), &["log", "acme/screwing", "--format", "json"]);
+    assert!(log.status.success(), "{}", stderr(&log));
+    let log: serde_json::Value = serde_json::from_str(&stdout(&log)).unwrap();
+    assert!(
+        log["entries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e["consumer"] == "globex/owner" && e["purpose"] == "research" && e["outcome"] == "interface"),
+        "{log}"
+    );
+}
+
+#[test]
+fn every_acknowledged_version_survives_a_killed_server() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("D");
+    let token = {
+        let output =
+            Command::new(umbra_binary()).args(["store", "admin", "create-org", "acme", "--data", data.to_str().unwrap()]).output().unwrap();
+        stdout(&output).trim().to_owned()
+    };
+    let port = free_port();
+    let mut acknowledged: Vec<(String, String)> = Vec::new();
+    for round in 0..3 {
+        let server = serve(&data, port);
+        let url = server.url.clone();
+        let publishers: Vec<_> = (0..3)
+            .map(|publisher| {
+                let (url, token) = (url.clone(), token.clone());
+                std::thread::spawn(move || {
+                    let mut done = Vec::new();
+                    for i in 0..200 {
+                        let file = std::env::temp_dir().join(format!("umbra-crash-{}-{round}-{publisher}-{i}.pddl", std::process::id()));
+                        let body = format!("(define (domain d{round}x{publisher}x{i}) (:requirements :strips) (:predicates (p)) (:action a :parameters () :precondition () :effect (p)))");
+                        std::fs::write(&file, &body).unwrap();
+                        let version = format!("{round}.{publisher}.{i}");
+                        let output = store(&url, Some(&token), &["push", file.to_str().unwrap(), "--as", &format!("acme/crash@{version}")]);
+                        let _ = std::fs::remove_file(&file);
+                        if !output.status.success() {
+                            break;
+                        }
+                        done.push((version, umbra_store::digest_of(body.as_bytes())));
+                    }
+                    done
+                })
+            })
+            .collect();
+        std::thread::sleep(Duration::from_millis(700 + 300 * round));
+        drop(server); // SIGKILL
+        for publisher in publishers {
+            acknowledged.extend(publisher.join().unwrap());
+        }
+    }
+    assert!(acknowledged.len() >= 3, "the publishers got versions through before the kills");
+    let server = serve(&data, port);
+    let info = store(&server.url, Some(&token), &["info", "acme/crash", "--format", "json"]);
+    assert!(info.status.success(), "{}", stderr(&info));
+    let info: serde_json::Value = serde_json::from_str(&stdout(&info)).unwrap();
+    let listed: std::collections::BTreeMap<String, String> = info["versions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| (v["version"].as_str().unwrap().to_owned(), v["digest"].as_str().unwrap().to_owned()))
+        .collect();
+    for (version, digest) in &acknowledged {
+        assert_eq!(listed.get(version), Some(digest), "acknowledged {version} is missing or changed after the kills");
+    }
+    // Every listed version (acknowledged or not) is whole: its body pulls and hashes to its digest.
+    for (version, digest) in &listed {
+        let out = dir.path().join("pulled");
+        let pull = store(&server.url, Some(&token), &["pull", &format!("acme/crash@{version}"), "--out", out.to_str().unwrap()]);
+        assert!(pull.status.success(), "{version}: {}", stderr(&pull));
+        assert_eq!(&umbra_store::digest_of(&std::fs::read(&out).unwrap()), digest);
+    }
+}
