@@ -100,6 +100,10 @@ pub enum Inserted {
     KindMismatch(String),
 }
 
+/// A token with its holder's organisation, name and role (a `WHERE` clause follows).
+const TOKEN_WITH_HOLDER: &str = "SELECT t.id, t.member_id, o.name AS org, m.name AS member, m.role, t.scope, t.expires_ms, t.revoked_ms \
+     FROM tokens t JOIN members m ON m.id = t.member_id JOIN orgs o ON o.id = m.org_id";
+
 fn parse_role(value: &str) -> Result<Role, DbError> {
     Role::parse(value).ok_or_else(|| DbError::Corrupt { what: "role", message: value.to_owned() })
 }
@@ -159,25 +163,13 @@ impl Db {
 
     /// The token whose hash is `hash`, with its holder.
     pub async fn token_by_hash(&self, hash: &str) -> Result<Option<TokenRecord>, DbError> {
-        let row = sqlx::query(
-            "SELECT t.id, t.member_id, o.name AS org, m.name AS member, m.role, t.scope, t.expires_ms, t.revoked_ms \
-             FROM tokens t JOIN members m ON m.id = t.member_id JOIN orgs o ON o.id = m.org_id WHERE t.hash = $1",
-        )
-        .bind(hash)
-        .fetch_optional(self.pool())
-        .await?;
+        let row = sqlx::query(&format!("{TOKEN_WITH_HOLDER} WHERE t.hash = $1")).bind(hash).fetch_optional(self.pool()).await?;
         row.map(|row| token_record(&row)).transpose()
     }
 
     /// The token `id` with its holder.
     pub async fn token_by_id(&self, id: i64) -> Result<Option<TokenRecord>, DbError> {
-        let row = sqlx::query(
-            "SELECT t.id, t.member_id, o.name AS org, m.name AS member, m.role, t.scope, t.expires_ms, t.revoked_ms \
-             FROM tokens t JOIN members m ON m.id = t.member_id JOIN orgs o ON o.id = m.org_id WHERE t.id = $1",
-        )
-        .bind(id)
-        .fetch_optional(self.pool())
-        .await?;
+        let row = sqlx::query(&format!("{TOKEN_WITH_HOLDER} WHERE t.id = $1")).bind(id).fetch_optional(self.pool()).await?;
         row.map(|row| token_record(&row)).transpose()
     }
 
