@@ -68,28 +68,14 @@ impl Client {
         self.finish(request.call())
     }
 
-    /// Sends `body` with `method` and `content_type` to `path`.
+    /// Sends `body` with `method` (`PUT` or `POST`) and `content_type` to `path`.
     pub fn send(&self, method: &str, path: &str, content_type: &str, body: &mut dyn Read) -> Result<Answer> {
         let url = format!("{}{path}", self.base);
-        let mut request = match method {
-            "PUT" => self.agent.put(url),
-            "DELETE" => return self.finish(self.authorize_delete(self.agent.delete(url)).call()),
-            _ => self.agent.post(url),
-        };
+        let mut request = if method == "PUT" { self.agent.put(url) } else { self.agent.post(url) };
         if let Some(token) = &self.token {
             request = request.header("Authorization", format!("Bearer {token}"));
         }
         self.finish(request.content_type(content_type).send(ureq::SendBody::from_reader(body)))
-    }
-
-    fn authorize_delete(
-        &self,
-        request: ureq::RequestBuilder<ureq::typestate::WithoutBody>,
-    ) -> ureq::RequestBuilder<ureq::typestate::WithoutBody> {
-        match &self.token {
-            Some(token) => request.header("Authorization", format!("Bearer {token}")),
-            None => request,
-        }
     }
 
     /// Sends JSON.

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::io::{Read, Write as _};
+use std::io::Write as _;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -16,7 +16,7 @@ use umbra_store::api::{
     AccessLog, ArtifactInfo, BlobReceipt, DependencyRequest, PublishRequest, PublishResponse, SearchQuery, SearchResponse, artifact_path,
     version_path,
 };
-use umbra_store::names::{Candidate, resolve};
+use umbra_store::names::resolve;
 use umbra_store::policy::EVERYONE_ELSE;
 use umbra_store::{ArtifactKind, ArtifactName, ArtifactRequest, DependencyRole, Granularity, Manifest, Policy, VersionRef, Visibility};
 use umbra_store_server::{Location, ServerLimits, Store};
@@ -297,11 +297,14 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
 fn serve(args: &ServeArgs, limits: &Limits) -> Result<ExitCode> {
     let started = std::time::Instant::now();
     let location = args.location.location()?;
-    let server_limits = ServerLimits {
-        max_body_bytes: args.max_body_bytes,
-        engine: Limits { max_nodes: limits.max_nodes.min(20_000), ..*limits },
-        ..ServerLimits::default()
+    // The store's own bounds on what it checks, tightened further by the command's limit flags.
+    let defaults = ServerLimits::default();
+    let engine = Limits {
+        max_nodes: limits.max_nodes.min(defaults.engine.max_nodes),
+        max_tree_depth: limits.max_tree_depth.min(defaults.engine.max_tree_depth),
+        ..*limits
     };
+    let server_limits = ServerLimits { max_body_bytes: args.max_body_bytes, engine, ..defaults };
     runtime()?.block_on(async {
         let store = Store::open(&location, server_limits).await?;
         umbra_store_server::serve(store, args.addr, |addr| {
@@ -499,16 +502,11 @@ fn publish(client: &Client, target: &VersionRef, bytes: &[u8], mut request: Publ
     client.send_json("PUT", &version_path(&target.artifact, &target.version.to_string()), &request)?.json()
 }
 
+/// Reads a file to push: within the file limit, or 64 MiB (the store's default body limit) for
+/// recordings and other big bodies when that is larger.
 fn read_file(path: &Path, limits: &Limits) -> Result<Vec<u8>> {
-    let mut file = std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let size = file.metadata()?.len();
-    let max = (limits.max_file_bytes as u64).max(64 << 20);
-    if size > max {
-        bail!("{}: {size} bytes is over the {max} byte limit", path.display());
-    }
-    let mut bytes = Vec::with_capacity(usize::try_from(size).unwrap_or(0));
-    file.read_to_end(&mut bytes).with_context(|| format!("cannot read {}", path.display()))?;
-    Ok(bytes)
+    let limits = Limits { max_file_bytes: limits.max_file_bytes.max(64 << 20), ..*limits };
+    Ok(umbra_files::read_bytes(path, &limits)?)
 }
 
 fn say(text: &str) {
@@ -521,13 +519,8 @@ fn say(text: &str) {
 /// Resolves `org/name[@REQ]` to an exact version through the artifact's listing.
 fn resolve_version(client: &Client, request: &ArtifactRequest) -> Result<String> {
     let info: ArtifactInfo = client.get(&artifact_path(&request.artifact))?.json()?;
-    let candidates: Vec<Candidate> = info
-        .versions
-        .iter()
-        .filter_map(|v| semver::Version::parse(&v.version).ok().map(|version| Candidate { version, yanked: v.yanked }))
-        .collect();
-    match resolve(&candidates, request.requirement.as_ref()) {
-        Some(chosen) => Ok(chosen.version.to_string()),
+    match resolve(&info.versions, request.requirement.as_ref(), |v| (v.version.as_str(), v.yanked)) {
+        Some(chosen) => Ok(chosen.version.clone()),
         None => Err(Refused(format!(
             "no version of {} matches {}",
             request.artifact,

@@ -70,6 +70,12 @@ impl FileError {
 /// Reads `path` as UTF-8 text; a file over [`Limits::max_file_bytes`] is refused before it is
 /// read (and a file that grows while being read is cut off at the limit and refused too).
 pub fn read_text(path: &Path, limits: &Limits) -> Result<String, FileError> {
+    let bytes = read_bytes(path, limits)?;
+    String::from_utf8(bytes).map_err(|error| FileError::NotUtf8 { path: path.to_owned(), offset: error.utf8_error().valid_up_to() })
+}
+
+/// Reads `path` as bytes within [`Limits::max_file_bytes`], like [`read_text`].
+pub fn read_bytes(path: &Path, limits: &Limits) -> Result<Vec<u8>, FileError> {
     let file = File::open(path).map_err(|error| FileError::io(path, "cannot read", error))?;
     let size = file.metadata().map_err(|error| FileError::io(path, "cannot read", error))?.len();
     let limit_error = |bytes: u64| FileError::Limit {
@@ -91,7 +97,7 @@ pub fn read_text(path: &Path, limits: &Limits) -> Result<String, FileError> {
     if bytes.len() as u64 > maximum {
         return Err(limit_error(bytes.len() as u64));
     }
-    String::from_utf8(bytes).map_err(|error| FileError::NotUtf8 { path: path.to_owned(), offset: error.utf8_error().valid_up_to() })
+    Ok(bytes)
 }
 
 /// The tree format of `path` by its extension.

@@ -240,29 +240,24 @@ impl FromStr for ArtifactRequest {
     }
 }
 
-/// One published version as resolution sees it.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Candidate {
-    /// The version.
-    pub version: Version,
-    /// Yanked versions are only chosen when pinned exactly.
-    pub yanked: bool,
-}
-
-/// Picks the version a requirement resolves to: an exact pin (`=1.2.3`) resolves to that
-/// version even when yanked (pinned users keep working); otherwise the highest version that
-/// matches and is not yanked. Pre-releases match only as semver says (a requirement that
-/// names a pre-release of the same `major.minor.patch`). `None` if nothing matches.
-pub fn resolve<'c>(candidates: &'c [Candidate], requirement: Option<&VersionReq>) -> Option<&'c Candidate> {
+/// Picks the version a requirement resolves to among `listed` (each item names its version and
+/// whether it is yanked; items whose version is not semver are skipped): an exact pin
+/// (`=1.2.3`) resolves to that version even when yanked (pinned users keep working); otherwise
+/// the highest version that matches and is not yanked — with no requirement, the highest
+/// release that is not a pre-release. `None` if nothing matches.
+pub fn resolve<'a, T>(listed: &'a [T], requirement: Option<&VersionReq>, version_of: impl Fn(&'a T) -> (&'a str, bool)) -> Option<&'a T> {
+    let parsed = listed.iter().filter_map(|item| {
+        let (text, yanked) = version_of(item);
+        Version::parse(text).ok().map(|version| (item, version, yanked))
+    });
     if let Some(pin) = requirement.and_then(exact_pin) {
-        return candidates.iter().find(|candidate| candidate.version == pin);
+        return parsed.into_iter().find(|(_, version, _)| *version == pin).map(|(item, ..)| item);
     }
-    candidates
-        .iter()
-        .filter(|candidate| !candidate.yanked)
-        .filter(|candidate| requirement.is_none_or(|req| req.matches(&candidate.version)))
-        .filter(|candidate| requirement.is_some() || candidate.version.pre.is_empty())
-        .max_by(|a, b| a.version.cmp(&b.version))
+    parsed
+        .filter(|(_, _, yanked)| !yanked)
+        .filter(|(_, version, _)| requirement.map_or(version.pre.is_empty(), |req| req.matches(version)))
+        .max_by(|a, b| a.1.cmp(&b.1))
+        .map(|(item, ..)| item)
 }
 
 /// The version of a requirement that is a single exact comparator with all parts given.
@@ -301,12 +296,11 @@ mod tests {
 
     #[test]
     fn resolution_prefers_the_highest_unyanked_match_and_honours_exact_pins() {
-        let candidates: Vec<Candidate> = [("1.0.0", false), ("1.2.0", true), ("1.1.0", false), ("2.0.0-rc.1", false)]
-            .iter()
-            .map(|(version, yanked)| Candidate { version: Version::parse(version).unwrap(), yanked: *yanked })
-            .collect();
-        let pick =
-            |req: Option<&str>| resolve(&candidates, req.map(|r| parse_requirement(r).unwrap()).as_ref()).map(|c| c.version.to_string());
+        let listed = [("1.0.0", false), ("1.2.0", true), ("1.1.0", false), ("2.0.0-rc.1", false)];
+        let pick = |req: Option<&str>| {
+            resolve(&listed, req.map(|r| parse_requirement(r).unwrap()).as_ref(), |&(version, yanked)| (version, yanked))
+                .map(|(version, _)| (*version).to_owned())
+        };
         assert_eq!(pick(None).as_deref(), Some("1.1.0"));
         assert_eq!(pick(Some("^1")).as_deref(), Some("1.1.0"));
         assert_eq!(pick(Some("1.2.0")).as_deref(), Some("1.2.0"), "a pinned yanked version still resolves");

@@ -260,12 +260,18 @@ pub fn decide(policy: &Policy, producer: &OrgName, principal: &Principal) -> Acc
 pub fn decide_pull(policy: &Policy, producer: &OrgName, principal: &Principal, purpose: Option<&str>) -> PullDecision {
     match decide(policy, producer, principal) {
         Access::Hidden => PullDecision::Hidden,
-        Access::Visible { granularity, producer: true } => PullDecision::Allowed(granularity),
-        Access::Visible { granularity, producer: false } => {
-            let allowed = policy.purposes.is_empty() || purpose.is_some_and(|purpose| policy.purposes.iter().any(|p| p == purpose));
-            if allowed { PullDecision::Allowed(granularity) } else { PullDecision::PurposeRefused }
+        Access::Visible { granularity, producer } => {
+            visible_pull(policy, granularity, producer, purpose).map_or(PullDecision::PurposeRefused, PullDecision::Allowed)
         }
     }
+}
+
+/// The granularity of a pull for `purpose` by a caller [`decide`] found the artifact visible to
+/// (at `granularity`; `producer` for members of the producing organisation, who may pull for
+/// any purpose), or `None` if the purpose is not allowed.
+pub fn visible_pull(policy: &Policy, granularity: Granularity, producer: bool, purpose: Option<&str>) -> Option<Granularity> {
+    let allowed = producer || policy.purposes.is_empty() || purpose.is_some_and(|purpose| policy.purposes.iter().any(|p| p == purpose));
+    allowed.then_some(granularity)
 }
 
 #[cfg(test)]

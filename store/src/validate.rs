@@ -67,49 +67,49 @@ pub struct Validated {
     pub format_version: u32,
     /// What the body exposes.
     pub interface: Interface,
-    /// For trees: the files the document names (`domain`, `problem`).
-    pub named_files: Vec<(&'static str, String)>,
+}
+
+impl Validated {
+    /// A body of a format without versions that exposes no models (a problem, a recording, …).
+    fn opaque() -> Self {
+        Self { format_version: 1, interface: Interface::default() }
+    }
 }
 
 /// Validates `body` as `kind` within `limits` and extracts its interface.
 pub fn validate_body(kind: ArtifactKind, body: &[u8], context: &CheckContext<'_>, limits: &Limits) -> Result<Validated, ValidationError> {
     limits.check_bytes(|| format!("the {kind}"), body.len()).map_err(|error| unreadable(kind, &error))?;
-    if kind == ArtifactKind::Recording {
-        return validate_recording(body).map(|()| Validated {
-            format_version: 1,
-            interface: Interface::default(),
-            named_files: Vec::new(),
-        });
-    }
-    let text = std::str::from_utf8(body).map_err(|error| unreadable(kind, &format!("not UTF-8 text: {error}")))?;
-    if let Some(position) = text.find('\0') {
-        return Err(unreadable(kind, &format!("a NUL character at byte {position}")));
-    }
     match kind {
-        ArtifactKind::Tree | ArtifactKind::Subtree => validate_tree(kind, text, context, limits),
-        ArtifactKind::Library => validate_library(text, limits),
+        ArtifactKind::Recording => validate_recording(body).map(|()| Validated::opaque()),
+        ArtifactKind::Tree | ArtifactKind::Subtree => validate_tree(kind, text_of(kind, body)?, context, limits),
+        ArtifactKind::Library => validate_library(text_of(kind, body)?, limits),
         ArtifactKind::Domain => {
-            let domain = parse_domain(text).map_err(|error| unreadable(kind, &error))?;
-            Ok(Validated { format_version: 1, interface: domain_interface(&domain), named_files: Vec::new() })
+            let domain = parse_domain(text_of(kind, body)?).map_err(|error| unreadable(kind, &error))?;
+            Ok(Validated { format_version: 1, interface: domain_interface(&domain) })
         }
         ArtifactKind::Problem => {
-            parse_problem(text).map_err(|error| unreadable(kind, &error))?;
-            Ok(Validated { format_version: 1, interface: Interface::default(), named_files: Vec::new() })
+            parse_problem(text_of(kind, body)?).map_err(|error| unreadable(kind, &error))?;
+            Ok(Validated::opaque())
         }
         ArtifactKind::Demonstrations => {
-            umbra_library::demo::parse_any("demonstrations", text, limits).map_err(|error| unreadable(kind, &error))?;
-            Ok(Validated { format_version: 1, interface: Interface::default(), named_files: Vec::new() })
+            umbra_library::demo::parse_any("demonstrations", text_of(kind, body)?, limits).map_err(|error| unreadable(kind, &error))?;
+            Ok(Validated::opaque())
         }
         ArtifactKind::Report => {
-            serde_json::from_str::<serde_json::Value>(text).map_err(|error| unreadable(kind, &format!("not JSON: {error}")))?;
-            Ok(Validated { format_version: 1, interface: Interface::default(), named_files: Vec::new() })
+            serde_json::from_str::<serde_json::Value>(text_of(kind, body)?)
+                .map_err(|error| unreadable(kind, &format!("not JSON: {error}")))?;
+            Ok(Validated::opaque())
         }
-        ArtifactKind::Recording => unreachable_kind(),
     }
 }
 
-fn unreachable_kind() -> Result<Validated, ValidationError> {
-    Err(ValidationError::Unreadable { kind: ArtifactKind::Recording, message: "internal: recordings are binary".to_owned() })
+/// The body as text: UTF-8 without NUL characters.
+fn text_of(kind: ArtifactKind, body: &[u8]) -> Result<&str, ValidationError> {
+    let text = std::str::from_utf8(body).map_err(|error| unreadable(kind, &format!("not UTF-8 text: {error}")))?;
+    match text.find('\0') {
+        Some(position) => Err(unreadable(kind, &format!("a NUL character at byte {position}"))),
+        None => Ok(text),
+    }
 }
 
 fn unreadable(kind: ArtifactKind, message: &dyn std::fmt::Display) -> ValidationError {
@@ -134,9 +134,6 @@ fn validate_tree(kind: ArtifactKind, text: &str, context: &CheckContext<'_>, lim
     let format = if text.trim_start().starts_with('<') { TreeFormat::BtCppXml } else { TreeFormat::Json };
     let read = read_document(text, Some("body"), format, &mut NoIncludes, limits).map_err(|error| unreadable(kind, &error))?;
     let document = &read.document;
-    let mut named_files = Vec::new();
-    named_files.extend(document.domain.clone().map(|file| ("domain", file)));
-    named_files.extend(document.problem.clone().map(|file| ("problem", file)));
     let domain = match (context.domain, &document.domain) {
         (Some(text), _) => Some(Arc::new(parse_domain(text).map_err(|error| unreadable(ArtifactKind::Domain, &error))?)),
         (None, Some(file)) => return Err(ValidationError::MissingDependency { role: "domain", file: file.clone() }),
@@ -170,7 +167,7 @@ fn validate_tree(kind: ArtifactKind, text: &str, context: &CheckContext<'_>, lim
         interface.predicates = domain.predicates.iter().map(|p| p.name.clone()).collect();
     }
     finish(&mut interface);
-    Ok(Validated { format_version: umbra_engine::tree::FORMAT_VERSION, interface, named_files })
+    Ok(Validated { format_version: umbra_engine::tree::FORMAT_VERSION, interface })
 }
 
 /// The interface of a tree document: each named tree's root model, and the node kinds and
@@ -287,21 +284,14 @@ fn validate_library(text: &str, limits: &Limits) -> Result<Validated, Validation
         precondition_samples: [r.precondition_samples[0] as u64, r.precondition_samples[1] as u64],
         effect_samples: r.effect_samples as u64,
     };
-    let mut kinds = BTreeSet::new();
-    let mut actions = BTreeSet::new();
-    let models = library
-        .entries
-        .iter()
-        .map(|entry| {
-            let sub = tree_interface(&entry.tree, |_, _| None, &TypedObjects::default());
-            kinds.extend(sub.node_kinds);
-            actions.extend(sub.actions);
-            (&entry.name, &entry.model, &entry.reliability)
-        })
-        .collect::<Vec<_>>();
-    for (name, model, figures) in
-        models.into_iter().chain(library.actions.iter().map(|action| (&action.name, &action.model, &action.reliability)))
-    {
+    for entry in &library.entries {
+        let used = tree_interface(&entry.tree, |_, _| None, &TypedObjects::default());
+        interface.node_kinds.extend(used.node_kinds);
+        interface.actions.extend(used.actions);
+    }
+    let behaviours = library.entries.iter().map(|entry| (&entry.name, &entry.model, &entry.reliability));
+    let actions = library.actions.iter().map(|action| (&action.name, &action.model, &action.reliability));
+    for (name, model, figures) in behaviours.chain(actions) {
         interface.models.push(ExposedModel {
             name: name.clone(),
             ports: Vec::new(),
@@ -312,10 +302,8 @@ fn validate_library(text: &str, limits: &Limits) -> Result<Validated, Validation
             reliability: Some(reliability(figures)),
         });
     }
-    interface.node_kinds = kinds.into_iter().collect();
-    interface.actions = actions.into_iter().collect();
     finish(&mut interface);
-    Ok(Validated { format_version: library.format_version, interface, named_files: Vec::new() })
+    Ok(Validated { format_version: library.format_version, interface })
 }
 
 /// Sorts and deduplicates the name lists; adds the predicates the models mention.

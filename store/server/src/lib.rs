@@ -12,7 +12,7 @@ pub mod repo;
 mod routes;
 
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -208,9 +208,4 @@ async fn shutdown_signal() {
         () = interrupt => {}
         () = terminate => {}
     }
-}
-
-/// The data directory's blob path, for tests that inspect it.
-pub fn blob_dir_of(data: &Path) -> PathBuf {
-    data.join("blobs")
 }

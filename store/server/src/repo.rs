@@ -63,30 +63,22 @@ pub struct VersionRecord {
     pub manifest: String,
 }
 
-/// A version to insert, with everything derived from it.
+/// A version to insert, with what the index derives from its manifest.
 pub struct NewVersion<'a> {
     /// The producing organisation.
     pub org: &'a str,
     /// The artifact's name.
     pub name: &'a str,
-    /// The artifact kind.
-    pub kind: &'a str,
-    /// The policy to set (or to create the artifact with).
+    /// The policy to set (or to create the artifact with; default: private).
     pub policy: Option<&'a Policy>,
-    /// The version.
-    pub version: &'a str,
-    /// The body's digest.
-    pub digest: &'a str,
-    /// The body's size.
-    pub size_bytes: i64,
-    /// The manifest JSON.
-    pub manifest: &'a str,
+    /// The manifest (version, kind, digest, size and time are read from it).
+    pub manifest: &'a umbra_store::Manifest,
+    /// The manifest as stored (JSON).
+    pub manifest_json: &'a str,
     /// The full-text words.
     pub search_text: &'a str,
     /// `(facet, value)` search terms.
     pub terms: &'a [(&'static str, String)],
-    /// Publication time (ms).
-    pub published_ms: i64,
 }
 
 /// What inserting a version did.
@@ -99,6 +91,12 @@ pub enum Inserted {
     /// The artifact exists with another kind.
     KindMismatch(String),
 }
+
+/// An artifact with its organisation's name (a `WHERE` clause follows).
+const ARTIFACT_COLUMNS: &str = "SELECT a.id, o.name AS org, a.name, a.kind, a.policy FROM artifacts a JOIN orgs o ON o.id = a.org_id";
+
+/// A version's columns (a `WHERE` clause follows).
+const VERSION_COLUMNS: &str = "SELECT id, version, digest, yanked, published_ms, manifest FROM versions";
 
 /// A token with its holder's organisation, name and role (a `WHERE` clause follows).
 const TOKEN_WITH_HOLDER: &str = "SELECT t.id, t.member_id, o.name AS org, m.name AS member, m.role, t.scope, t.expires_ms, t.revoked_ms \
@@ -183,50 +181,30 @@ impl Db {
         Ok(())
     }
 
-    /// `true` if the organisation exists.
-    pub async fn org_exists(&self, org: &str) -> Result<bool, DbError> {
-        Ok(sqlx::query("SELECT id FROM orgs WHERE name = $1").bind(org).fetch_optional(self.pool()).await?.is_some())
-    }
-
     /// The artifact `org/name`.
     pub async fn artifact(&self, org: &str, name: &str) -> Result<Option<ArtifactRecord>, DbError> {
-        let row = sqlx::query(
-            "SELECT a.id, o.name AS org, a.name, a.kind, a.policy FROM artifacts a JOIN orgs o ON o.id = a.org_id WHERE o.name = $1 AND a.name = $2",
-        )
-        .bind(org)
-        .bind(name)
-        .fetch_optional(self.pool())
-        .await?;
-        row.map(|row| {
-            Ok(ArtifactRecord {
-                id: int(&row, "id")?,
-                org: text(&row, "org")?,
-                name: text(&row, "name")?,
-                kind: text(&row, "kind")?,
-                policy: json(&row, "policy", "policy")?,
-            })
-        })
-        .transpose()
+        let row = sqlx::query(&format!("{ARTIFACT_COLUMNS} WHERE o.name = $1 AND a.name = $2"))
+            .bind(org)
+            .bind(name)
+            .fetch_optional(self.pool())
+            .await?;
+        row.as_ref().map(artifact_record).transpose()
     }
 
     /// The artifact's versions, oldest first.
     pub async fn versions(&self, artifact_id: i64) -> Result<Vec<VersionRecord>, DbError> {
         let rows =
-            sqlx::query("SELECT id, version, digest, yanked, published_ms, manifest FROM versions WHERE artifact_id = $1 ORDER BY id")
-                .bind(artifact_id)
-                .fetch_all(self.pool())
-                .await?;
+            sqlx::query(&format!("{VERSION_COLUMNS} WHERE artifact_id = $1 ORDER BY id")).bind(artifact_id).fetch_all(self.pool()).await?;
         rows.iter().map(version_record).collect()
     }
 
     /// One version of an artifact.
     pub async fn version(&self, artifact_id: i64, version: &str) -> Result<Option<VersionRecord>, DbError> {
-        let row =
-            sqlx::query("SELECT id, version, digest, yanked, published_ms, manifest FROM versions WHERE artifact_id = $1 AND version = $2")
-                .bind(artifact_id)
-                .bind(version)
-                .fetch_optional(self.pool())
-                .await?;
+        let row = sqlx::query(&format!("{VERSION_COLUMNS} WHERE artifact_id = $1 AND version = $2"))
+            .bind(artifact_id)
+            .bind(version)
+            .fetch_optional(self.pool())
+            .await?;
         row.as_ref().map(version_record).transpose()
     }
 
@@ -241,46 +219,48 @@ impl Db {
         // Another publisher committed the same version first.
         let artifact =
             self.artifact(new.org, new.name).await?.ok_or(DbError::Corrupt { what: "artifact", message: "vanished".to_owned() })?;
-        let existing =
-            self.version(artifact.id, new.version).await?.ok_or(DbError::Corrupt { what: "version", message: "vanished".to_owned() })?;
+        let existing = self
+            .version(artifact.id, &new.manifest.version)
+            .await?
+            .ok_or(DbError::Corrupt { what: "version", message: "vanished".to_owned() })?;
         Ok(Inserted::Exists(existing))
     }
 
     async fn try_insert_version(&self, new: &NewVersion<'_>) -> Result<Inserted, DbError> {
+        let manifest = new.manifest;
         let mut tx = self.pool().begin().await?;
         let default_policy = serde_json::to_string(&Policy::default()).unwrap_or_default();
-        let policy_json = new.policy.map(|policy| serde_json::to_string(policy).unwrap_or_default());
         sqlx::query(
             "INSERT INTO artifacts (org_id, name, kind, policy, created_ms) SELECT id, $2, $3, $4, $5 FROM orgs WHERE name = $1 \
              ON CONFLICT (org_id, name) DO NOTHING",
         )
         .bind(new.org)
         .bind(new.name)
-        .bind(new.kind)
-        .bind(policy_json.as_deref().unwrap_or(&default_policy))
-        .bind(new.published_ms)
+        .bind(manifest.kind.as_str())
+        .bind(&default_policy)
+        .bind(manifest.provenance.published_at_ms)
         .execute(&mut *tx)
         .await?;
-        let artifact = sqlx::query("SELECT a.id, a.kind FROM artifacts a JOIN orgs o ON o.id = a.org_id WHERE o.name = $1 AND a.name = $2")
+        let artifact = sqlx::query(&format!("{ARTIFACT_COLUMNS} WHERE o.name = $1 AND a.name = $2"))
             .bind(new.org)
             .bind(new.name)
             .fetch_one(&mut *tx)
             .await?;
         let artifact_id = int(&artifact, "id")?;
         let kind = text(&artifact, "kind")?;
-        if kind != new.kind {
+        if kind != manifest.kind.as_str() {
             return Ok(Inserted::KindMismatch(kind));
         }
-        let existing =
-            sqlx::query("SELECT id, version, digest, yanked, published_ms, manifest FROM versions WHERE artifact_id = $1 AND version = $2")
-                .bind(artifact_id)
-                .bind(new.version)
-                .fetch_optional(&mut *tx)
-                .await?;
+        let existing = sqlx::query(&format!("{VERSION_COLUMNS} WHERE artifact_id = $1 AND version = $2"))
+            .bind(artifact_id)
+            .bind(&manifest.version)
+            .fetch_optional(&mut *tx)
+            .await?;
         if let Some(row) = existing {
             return Ok(Inserted::Exists(version_record(&row)?));
         }
-        if let Some(policy) = &policy_json {
+        if let Some(policy) = new.policy {
+            let policy = serde_json::to_string(policy).unwrap_or_default();
             sqlx::query("UPDATE artifacts SET policy = $2 WHERE id = $1").bind(artifact_id).bind(policy).execute(&mut *tx).await?;
         }
         let row = sqlx::query(
@@ -288,11 +268,11 @@ impl Db {
              VALUES ($1, $2, $3, $4, $5, 0, $6, $7) RETURNING id",
         )
         .bind(artifact_id)
-        .bind(new.version)
-        .bind(new.digest)
-        .bind(new.size_bytes)
-        .bind(new.manifest)
-        .bind(new.published_ms)
+        .bind(&manifest.version)
+        .bind(&manifest.digest)
+        .bind(i64::try_from(manifest.size_bytes).unwrap_or(i64::MAX))
+        .bind(new.manifest_json)
+        .bind(manifest.provenance.published_at_ms)
         .bind(new.search_text)
         .fetch_one(&mut *tx)
         .await?;
@@ -409,6 +389,16 @@ fn token_record(row: &sqlx::any::AnyRow) -> Result<TokenRecord, DbError> {
     })
 }
 
+fn artifact_record(row: &sqlx::any::AnyRow) -> Result<ArtifactRecord, DbError> {
+    Ok(ArtifactRecord {
+        id: int(row, "id")?,
+        org: text(row, "org")?,
+        name: text(row, "name")?,
+        kind: text(row, "kind")?,
+        policy: json(row, "policy", "policy")?,
+    })
+}
+
 fn version_record(row: &sqlx::any::AnyRow) -> Result<VersionRecord, DbError> {
     Ok(VersionRecord {
         id: int(row, "id")?,
@@ -494,15 +484,15 @@ impl Db {
             .collect()
     }
 
-    /// Counts rows of `table` (for tests and the crash check).
-    pub async fn count(&self, table: &str) -> Result<i64, DbError> {
-        let table = match table {
-            "versions" => "versions",
-            "artifacts" => "artifacts",
-            "access_log" => "access_log",
-            _ => "orgs",
-        };
-        let row = sqlx::query(&format!("SELECT COUNT(*) AS n FROM {table}")).fetch_one(self.pool()).await?;
+    /// The number of published versions.
+    pub async fn count_versions(&self) -> Result<i64, DbError> {
+        let row = sqlx::query("SELECT COUNT(*) AS n FROM versions").fetch_one(self.pool()).await?;
         Ok(row.try_get::<i64, _>("n")?)
+    }
+
+    /// Answers once the index does (for health checks).
+    pub async fn ping(&self) -> Result<(), DbError> {
+        sqlx::query("SELECT 1").execute(self.pool()).await?;
+        Ok(())
     }
 }

@@ -152,7 +152,7 @@ fn hostile_inputs_get_clear_errors_and_store_nothing() {
     for engine in engines() {
         let server = Server::start(engine);
         let acme = server.create_org("acme");
-        let versions_before = server.runtime.block_on(server.store.db().count("versions")).unwrap();
+        let versions_before = server.runtime.block_on(server.store.db().count_versions()).unwrap();
 
         // 100 MB announced: refused from the headers, before the body is sent.
         let addr = server.base.trim_start_matches("http://");
@@ -200,7 +200,7 @@ fn hostile_inputs_get_clear_errors_and_store_nothing() {
         assert!(statuses[..30].iter().all(|&s| s == 401) && statuses[30..].iter().all(|&s| s == 429), "{statuses:?}");
 
         assert_eq!(server.call("GET", "/api/health", None, None).status, 200, "the server keeps serving");
-        assert_eq!(server.runtime.block_on(server.store.db().count("versions")).unwrap(), versions_before, "nothing stored");
+        assert_eq!(server.runtime.block_on(server.store.db().count_versions()).unwrap(), versions_before, "nothing stored");
     }
 }
 

@@ -10,11 +10,11 @@ use umbra_store::api::{
     AccessLog, ArtifactInfo, BlobReceipt, GRANULARITY_HEADER, INTERFACE_MEDIA_TYPE, InterfaceDocument, Problem, PublishRequest,
     PublishResponse, PullQuery, VersionSummary, YankRequest,
 };
-use umbra_store::names::{Candidate, check_segment, parse_version, resolve};
-use umbra_store::policy::Role;
+use umbra_store::names::{check_segment, parse_version, resolve};
+use umbra_store::policy::{Role, visible_pull};
 use umbra_store::{
     Access, ArtifactKind, ArtifactName, ArtifactRequest, CheckContext, Dependency, DependencyRole, Granularity, Manifest, OrgName, Policy,
-    Provenance, PullDecision, ValidationError, VersionRef, decide, decide_pull, validate_body,
+    Provenance, ValidationError, VersionRef, decide, validate_body,
 };
 
 use super::{Caller, State, org_name};
@@ -60,6 +60,15 @@ fn require_publisher(caller: &Caller, org: &OrgName) -> Result<(), ApiError> {
     }
 }
 
+/// The bytes of a stored blob, read on the blocking pool; `None` if it is not stored.
+async fn read_blob(store: &State, digest: &str) -> Result<Option<Vec<u8>>, ApiError> {
+    let (blobs, digest) = (store.blobs.clone(), digest.to_owned());
+    tokio::task::spawn_blocking(move || blobs.get(&digest))
+        .await
+        .map_err(|error| ApiError::internal(&error))?
+        .map_err(|error| ApiError::internal(&error))
+}
+
 /// Publishes a version of `org/name` from an uploaded blob: validated (trees by `umbra check`
 /// against their pinned domain), its dependencies pinned, committed in one transaction. The same
 /// bytes again answer `200`; other bytes `409`.
@@ -82,7 +91,7 @@ pub(super) async fn publish(
     let version = parse_version(&version).map_err(|error| ApiError::bad_request(error.to_string()))?.to_string();
     let Json(request) = request?;
     check_request(&request)?;
-    let Some(body) = store.blobs.get(&request.digest).map_err(|error| ApiError::internal(&error))? else {
+    let Some(body) = read_blob(&store, &request.digest).await? else {
         return Err(ApiError::unprocessable(format!("no blob {} was uploaded (POST it to /api/orgs/{org}/blobs first)", request.digest)));
     };
     if let Some(existing) = existing_version(&store, &artifact, &version).await? {
@@ -92,30 +101,25 @@ pub(super) async fn publish(
     for reference in request.derived_from.iter().chain(&request.learned_from) {
         visible_version(&store, &caller, reference).await?;
     }
-    let mut context_texts = (None, None);
+    let (mut domain, mut problem) = (None, None);
     for dependency in &dependencies {
-        let text = || -> Result<String, ApiError> {
-            let bytes = store
-                .blobs
-                .get(&dependency.digest)
-                .map_err(|error| ApiError::internal(&error))?
-                .ok_or_else(|| ApiError::internal(&"a pinned blob is missing"))?;
-            String::from_utf8(bytes)
-                .map_err(|_| ApiError::unprocessable(format!("dependency {}@{} is not text", dependency.artifact, dependency.version)))
+        let slot = match dependency.role {
+            DependencyRole::Domain => &mut domain,
+            DependencyRole::Problem => &mut problem,
+            DependencyRole::Subtree | DependencyRole::Library => continue,
         };
-        match dependency.role {
-            DependencyRole::Domain => context_texts.0 = Some(text()?),
-            DependencyRole::Problem => context_texts.1 = Some(text()?),
-            DependencyRole::Subtree | DependencyRole::Library => {}
-        }
+        let bytes = read_blob(&store, &dependency.digest).await?.ok_or_else(|| ApiError::internal(&"a pinned blob is missing"))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| ApiError::unprocessable(format!("dependency {}@{} is not text", dependency.artifact, dependency.version)))?;
+        *slot = Some(text);
     }
     let kind = request.kind;
     let limits = store.limits.engine;
+    let (size_bytes, media_type) = (body.len(), kind.media_type(&body).to_owned());
     let permit = store.validations.acquire().await.map_err(|error| ApiError::internal(&error))?;
-    let body_for_check = body.clone();
     let validated = tokio::task::spawn_blocking(move || {
-        let context = CheckContext { domain: context_texts.0.as_deref(), problem: context_texts.1.as_deref() };
-        validate_body(kind, &body_for_check, &context, &limits)
+        let context = CheckContext { domain: domain.as_deref(), problem: problem.as_deref() };
+        validate_body(kind, &body, &context, &limits)
     })
     .await
     .map_err(|error| ApiError::internal(&error))?;
@@ -130,8 +134,8 @@ pub(super) async fn publish(
         tags: request.tags.clone(),
         licence: request.licence.clone(),
         digest: request.digest.clone(),
-        size_bytes: body.len() as u64,
-        media_type: kind.media_type(&body).to_owned(),
+        size_bytes: size_bytes as u64,
+        media_type,
         interface: validated.interface,
         dependencies,
         provenance: Provenance {
@@ -151,15 +155,11 @@ pub(super) async fn publish(
         .insert_version(&NewVersion {
             org: org.as_str(),
             name: artifact.name(),
-            kind: kind.as_str(),
             policy: request.policy.as_ref(),
-            version: &version,
-            digest: &request.digest,
-            size_bytes: i64::try_from(body.len()).unwrap_or(i64::MAX),
-            manifest: &manifest_json,
+            manifest: &manifest,
+            manifest_json: &manifest_json,
             search_text: &search_text,
             terms: &terms,
-            published_ms: manifest.provenance.published_at_ms,
         })
         .await?;
     match inserted {
@@ -222,9 +222,7 @@ fn same_or_conflict(
             existing.digest
         )));
     }
-    let mut manifest: Manifest = serde_json::from_str(&existing.manifest).map_err(|error| ApiError::internal(&error))?;
-    manifest.yanked = existing.yanked;
-    Ok((StatusCode::OK, Json(PublishResponse { created: false, manifest })))
+    Ok((StatusCode::OK, Json(PublishResponse { created: false, manifest: manifest_of(existing)? })))
 }
 
 async fn existing_version(store: &State, artifact: &ArtifactName, version: &str) -> Result<Option<VersionRecord>, ApiError> {
@@ -249,7 +247,7 @@ async fn pin_dependencies(store: &State, caller: &Caller, request: &PublishReque
             )));
         }
         let versions = store.db.versions(record.id).await?;
-        let version = resolve_in(&versions, wanted.requirement.as_ref()).ok_or_else(missing)?;
+        let version = resolve(&versions, wanted.requirement.as_ref(), |v| (v.version.as_str(), v.yanked)).ok_or_else(missing)?;
         pinned.push(Dependency {
             artifact: wanted.artifact.to_string(),
             version: version.version.clone(),
@@ -260,35 +258,34 @@ async fn pin_dependencies(store: &State, caller: &Caller, request: &PublishReque
     Ok(pinned)
 }
 
-fn resolve_in<'v>(versions: &'v [VersionRecord], requirement: Option<&semver::VersionReq>) -> Option<&'v VersionRecord> {
-    let candidates: Vec<Candidate> = versions
-        .iter()
-        .filter_map(|v| semver::Version::parse(&v.version).ok().map(|version| Candidate { version, yanked: v.yanked }))
-        .collect();
-    let chosen = resolve(&candidates, requirement)?;
-    versions.iter().find(|v| semver::Version::parse(&v.version).is_ok_and(|version| version == chosen.version))
+/// What a caller who may see an artifact gets.
+#[derive(Clone, Copy)]
+pub(super) struct Seen {
+    /// The granularity of their pulls.
+    granularity: Granularity,
+    /// `true` for members of the producing organisation.
+    producer: bool,
 }
 
 /// The artifact if the caller may see it, else `404`.
-pub(super) async fn visible_artifact(
-    store: &State,
-    caller: &Caller,
-    artifact: &ArtifactName,
-) -> Result<(ArtifactRecord, Access), ApiError> {
+pub(super) async fn visible_artifact(store: &State, caller: &Caller, artifact: &ArtifactName) -> Result<(ArtifactRecord, Seen), ApiError> {
     let not_found = || ApiError::not_found(&format!("artifact `{artifact}`"));
     let record = store.db.artifact(artifact.org().as_str(), artifact.name()).await?.ok_or_else(not_found)?;
     match decide(&record.policy, artifact.org(), &caller.principal) {
         Access::Hidden => Err(not_found()),
-        access @ Access::Visible { .. } => Ok((record, access)),
+        Access::Visible { granularity, producer } => Ok((record, Seen { granularity, producer })),
     }
 }
 
+/// Checks that a provenance reference names a version the caller may see (else `422`).
 async fn visible_version(store: &State, caller: &Caller, reference: &str) -> Result<(), ApiError> {
     let pinned: VersionRef =
         reference.parse().map_err(|error: umbra_store::NameError| ApiError::bad_request(format!("provenance: {error}")))?;
-    let missing = || ApiError::unprocessable(format!("provenance `{reference}` does not exist or is not visible to you"));
-    let (record, _) = visible_artifact(store, caller, &pinned.artifact).await.map_err(|_| missing())?;
-    store.db.version(record.id, &pinned.version.to_string()).await?.map(|_| ()).ok_or_else(missing)
+    let (org, name) = (pinned.artifact.org().as_str(), pinned.artifact.name());
+    match visible_version_record(store, caller, org, name, &pinned.version.to_string()).await {
+        Ok(_) => Ok(()),
+        Err(_) => Err(ApiError::unprocessable(format!("provenance `{reference}` does not exist or is not visible to you"))),
+    }
 }
 
 fn artifact_from_path(org: &str, name: &str) -> Result<ArtifactName, ApiError> {
@@ -301,13 +298,13 @@ async fn visible_version_record(
     org: &str,
     name: &str,
     version: &str,
-) -> Result<(ArtifactName, ArtifactRecord, Access, VersionRecord), ApiError> {
+) -> Result<(ArtifactName, ArtifactRecord, Seen, VersionRecord), ApiError> {
     let artifact = artifact_from_path(org, name)?;
     let version = parse_version(version).map_err(|error| ApiError::bad_request(error.to_string()))?.to_string();
-    let (record, access) = visible_artifact(store, caller, &artifact).await?;
+    let (record, seen) = visible_artifact(store, caller, &artifact).await?;
     let found =
         store.db.version(record.id, &version).await?.ok_or_else(|| ApiError::not_found(&format!("version `{artifact}@{version}`")))?;
-    Ok((artifact, record, access, found))
+    Ok((artifact, record, seen, found))
 }
 
 fn manifest_of(record: &VersionRecord) -> Result<Manifest, ApiError> {
@@ -357,8 +354,7 @@ pub(super) async fn info(
     Path((org, name)): Path<(String, String)>,
 ) -> Result<Json<ArtifactInfo>, ApiError> {
     let artifact = artifact_from_path(&org, &name)?;
-    let (record, access) = visible_artifact(&store, &caller, &artifact).await?;
-    let Access::Visible { granularity, producer } = access else { return Err(ApiError::not_found(&format!("artifact `{artifact}`"))) };
+    let (record, Seen { granularity, producer }) = visible_artifact(&store, &caller, &artifact).await?;
     let versions = store.db.versions(record.id).await?;
     Ok(Json(ArtifactInfo {
         artifact: artifact.to_string(),
@@ -396,17 +392,13 @@ pub(super) async fn pull(
     if let Some(purpose) = &query.purpose {
         check_segment("purpose", purpose).map_err(|error| ApiError::bad_request(error.to_string()))?;
     }
-    let (artifact, record, _, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
+    let (artifact, record, seen, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
     let consumer = caller.principal.display_name();
     let purpose = query.purpose.as_deref();
-    let granularity = match decide_pull(&record.policy, artifact.org(), &caller.principal, purpose) {
-        PullDecision::Hidden => return Err(ApiError::not_found(&format!("artifact `{artifact}`"))),
-        PullDecision::PurposeRefused => {
-            store.db.log_access(record.id, &found.version, &consumer, purpose, "refused").await?;
-            let allowed = record.policy.purposes.join(", ");
-            return Err(ApiError::forbidden(format!("{artifact} may be pulled only for: {allowed} (give `purpose`)")));
-        }
-        PullDecision::Allowed(granularity) => granularity,
+    let Some(granularity) = visible_pull(&record.policy, seen.granularity, seen.producer, purpose) else {
+        store.db.log_access(record.id, &found.version, &consumer, purpose, "refused").await?;
+        let allowed = record.policy.purposes.join(", ");
+        return Err(ApiError::forbidden(format!("{artifact} may be pulled only for: {allowed} (give `purpose`)")));
     };
     let manifest = manifest_of(&found)?;
     let (media_type, suffix) = match granularity {
@@ -427,11 +419,7 @@ pub(super) async fn pull(
         return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, tag)]).into_response());
     }
     let body = match granularity {
-        Granularity::Full => store
-            .blobs
-            .get(&found.digest)
-            .map_err(|error| ApiError::internal(&error))?
-            .ok_or_else(|| ApiError::internal(&"a published blob is missing"))?,
+        Granularity::Full => read_blob(&store, &found.digest).await?.ok_or_else(|| ApiError::internal(&"a published blob is missing"))?,
         Granularity::Interface => serde_json::to_vec_pretty(&InterfaceDocument {
             format: "umbra-interface".to_owned(),
             version: format!("{artifact}@{}", found.version),
@@ -472,24 +460,23 @@ pub(super) async fn yank(
     Path((org, name, version)): Path<(String, String, String)>,
     request: Result<Json<YankRequest>, JsonRejection>,
 ) -> Result<Json<Manifest>, ApiError> {
-    let (artifact, _, access, mut found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
-    require_producer_write(&caller, &artifact, access)?;
+    let (artifact, _, _, mut found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
+    require_producer_write(&caller, &artifact)?;
     let Json(request) = request?;
     store.db.set_yanked(found.id, request.yanked).await?;
     found.yanked = request.yanked;
     Ok(Json(manifest_of(&found)?))
 }
 
-fn require_producer_write(caller: &Caller, artifact: &ArtifactName, access: Access) -> Result<(), ApiError> {
+/// For a caller who may see the artifact: `Ok` for its maintainers and owners with a publish
+/// token, `403` for other members of any organisation, `401` for anonymous callers.
+fn require_producer_write(caller: &Caller, artifact: &ArtifactName) -> Result<(), ApiError> {
     if caller.principal.may_act_for(artifact.org(), Role::Maintainer, true) {
-        return Ok(());
-    }
-    match access {
-        Access::Visible { .. } if caller.principal.org().is_some() => {
-            Err(ApiError::forbidden(format!("only maintainers of `{}` with a publish token may do this", artifact.org())))
-        }
-        Access::Visible { .. } => Err(ApiError::unauthorized("this needs a token (`Authorization: Bearer umbra_…`)")),
-        Access::Hidden => Err(ApiError::not_found(&format!("artifact `{artifact}`"))),
+        Ok(())
+    } else if caller.principal.org().is_some() {
+        Err(ApiError::forbidden(format!("only maintainers of `{}` with a publish token may do this", artifact.org())))
+    } else {
+        Err(ApiError::unauthorized("this needs a token (`Authorization: Bearer umbra_…`)"))
     }
 }
 
@@ -505,8 +492,8 @@ pub(super) async fn set_policy(
     request: Result<Json<Policy>, JsonRejection>,
 ) -> Result<Json<Policy>, ApiError> {
     let artifact = artifact_from_path(&org, &name)?;
-    let (record, access) = visible_artifact(&store, &caller, &artifact).await?;
-    require_producer_write(&caller, &artifact, access)?;
+    let (record, _) = visible_artifact(&store, &caller, &artifact).await?;
+    require_producer_write(&caller, &artifact)?;
     let Json(policy) = request?;
     policy.validate().map_err(|error| ApiError::bad_request(error.to_string()))?;
     store.db.set_policy(record.id, &policy).await?;
@@ -525,12 +512,9 @@ pub(super) async fn access_log(
     Path((org, name)): Path<(String, String)>,
 ) -> Result<Json<AccessLog>, ApiError> {
     let artifact = artifact_from_path(&org, &name)?;
-    let (record, access) = visible_artifact(&store, &caller, &artifact).await?;
-    if !caller.principal.may_act_for(artifact.org(), Role::Reader, false) {
-        return match access {
-            Access::Visible { .. } => Err(ApiError::forbidden(format!("only members of `{}` may read its access log", artifact.org()))),
-            Access::Hidden => Err(ApiError::not_found(&format!("artifact `{artifact}`"))),
-        };
+    let (record, seen) = visible_artifact(&store, &caller, &artifact).await?;
+    if !seen.producer {
+        return Err(ApiError::forbidden(format!("only members of `{}` may read its access log", artifact.org())));
     }
     Ok(Json(AccessLog { artifact: artifact.to_string(), entries: store.db.access_log(record.id, 1000).await? }))
 }

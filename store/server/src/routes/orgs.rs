@@ -117,6 +117,6 @@ pub(super) async fn whoami(caller: Caller) -> Json<WhoAmI> {
 /// Liveness for load balancers: `ok` once the index answers.
 #[utoipa::path(get, path = "/api/health", tag = "meta", responses((status = 200, body = String), (status = 500, body = Problem)))]
 pub(super) async fn health(StateOf(store): StateOf<State>) -> Result<&'static str, ApiError> {
-    store.db.count("orgs").await?;
+    store.db.ping().await?;
     Ok("ok")
 }

@@ -91,15 +91,16 @@ pub(super) async fn search(
     let kind_name = kind.map(ArtifactKind::as_str);
     let candidates = store.db.search(&IndexQuery { words: &words, kind: kind_name, terms: &terms }).await?;
 
+    let uses_name = uses.as_ref().map(|uses| uses.artifact.to_string());
     let structured = achieves.is_some() || requires.is_some() || deletes.is_some();
     let mut hits = Vec::new();
     for candidate in candidates {
         let Ok(org) = OrgName::new(&candidate.org) else { continue };
         let Access::Visible { granularity, .. } = decide(&candidate.policy, &org, &caller.principal) else { continue };
         let manifest: Manifest = serde_json::from_str(&candidate.manifest).map_err(|error| ApiError::internal(&error))?;
-        if let Some(uses) = &uses
+        if let (Some(uses), Some(uses_name)) = (&uses, &uses_name)
             && !manifest.dependencies.iter().any(|d| {
-                d.artifact == uses.artifact.to_string()
+                d.artifact == *uses_name
                     && uses.requirement.as_ref().is_none_or(|req| semver::Version::parse(&d.version).is_ok_and(|v| req.matches(&v)))
             })
         {
