@@ -3,7 +3,7 @@
 //! refused purpose, an anonymous pull, the producer's access log), and a server killed with
 //! SIGKILL while publishers run, restarted, and checked.
 
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::print_stderr)]
 
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -26,9 +26,21 @@ fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
+/// `--data DIR` for a data directory.
+fn data_args(data: &std::path::Path) -> Vec<String> {
+    vec!["--data".to_owned(), data.to_str().unwrap().to_owned()]
+}
+
 fn serve(data: &std::path::Path, port: u16) -> Served {
+    serve_at(&data_args(data), port)
+}
+
+/// `umbra store serve LOCATION --addr 127.0.0.1:PORT`, once it accepts connections.
+fn serve_at(location: &[String], port: u16) -> Served {
     let child = Command::new(umbra_binary())
-        .args(["store", "serve", "--data", data.to_str().unwrap(), "--addr", &format!("127.0.0.1:{port}")])
+        .args(["store", "serve"])
+        .args(location)
+        .args(["--addr", &format!("127.0.0.1:{port}")])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -123,20 +135,42 @@ fn the_readme_sequence_shares_an_interface_with_a_partner_under_its_purpose() {
 #[test]
 fn every_acknowledged_version_survives_a_killed_server() {
     let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("D");
+    survives_kills(&data_args(&dir.path().join("D")), "acme", dir.path());
+    // The same on PostgreSQL (the cluster scripts/test.sh starts), with a blob directory, under an
+    // organisation of its own.
+    match std::env::var("UMBRA_TEST_POSTGRES_URL") {
+        Ok(url) if !url.is_empty() => {
+            let blobs = dir.path().join("pg-blobs").to_str().unwrap().to_owned();
+            let org = format!(
+                "crash-{}-{}",
+                std::process::id(),
+                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_millis()
+            );
+            survives_kills(&["--database".to_owned(), url, "--blobs".to_owned(), blobs], &org, dir.path());
+        }
+        _ if std::env::var("CI").is_ok_and(|ci| ci == "true") => {
+            panic!("CI=true but UMBRA_TEST_POSTGRES_URL is not set (scripts/test.sh sets it)")
+        }
+        _ => eprintln!("SKIPPING the PostgreSQL half: UMBRA_TEST_POSTGRES_URL is not set (scripts/test.sh sets it)"),
+    }
+}
+
+/// Publishers push while the server at `location` is killed with SIGKILL three times; after a
+/// restart every acknowledged version is there with its digest, and every listed one is whole.
+fn survives_kills(location: &[String], org: &str, scratch: &std::path::Path) {
     let token = {
-        let output =
-            Command::new(umbra_binary()).args(["store", "admin", "create-org", "acme", "--data", data.to_str().unwrap()]).output().unwrap();
+        let output = Command::new(umbra_binary()).args(["store", "admin", "create-org", org]).args(location).output().unwrap();
+        assert!(output.status.success(), "{}", stderr(&output));
         stdout(&output).trim().to_owned()
     };
     let port = free_port();
     let mut acknowledged: Vec<(String, String)> = Vec::new();
     for round in 0..3 {
-        let server = serve(&data, port);
+        let server = serve_at(location, port);
         let url = server.url.clone();
         let publishers: Vec<_> = (0..3)
             .map(|publisher| {
-                let (url, token) = (url.clone(), token.clone());
+                let (url, token, org) = (url.clone(), token.clone(), org.to_owned());
                 std::thread::spawn(move || {
                     let mut done = Vec::new();
                     for i in 0..200 {
@@ -144,7 +178,7 @@ fn every_acknowledged_version_survives_a_killed_server() {
                         let body = format!("(define (domain d{round}x{publisher}x{i}) (:requirements :strips) (:predicates (p)) (:action a :parameters () :precondition () :effect (p)))");
                         std::fs::write(&file, &body).unwrap();
                         let version = format!("{round}.{publisher}.{i}");
-                        let output = store(&url, Some(&token), &["push", file.to_str().unwrap(), "--as", &format!("acme/crash@{version}")]);
+                        let output = store(&url, Some(&token), &["push", file.to_str().unwrap(), "--as", &format!("{org}/crash@{version}")]);
                         let _ = std::fs::remove_file(&file);
                         if !output.status.success() {
                             break;
@@ -162,8 +196,8 @@ fn every_acknowledged_version_survives_a_killed_server() {
         }
     }
     assert!(acknowledged.len() >= 3, "the publishers got versions through before the kills");
-    let server = serve(&data, port);
-    let info = store(&server.url, Some(&token), &["info", "acme/crash", "--format", "json"]);
+    let server = serve_at(location, port);
+    let info = store(&server.url, Some(&token), &["info", &format!("{org}/crash"), "--format", "json"]);
     assert!(info.status.success(), "{}", stderr(&info));
     let info: serde_json::Value = serde_json::from_str(&stdout(&info)).unwrap();
     let listed: std::collections::BTreeMap<String, String> = info["versions"]
@@ -177,8 +211,8 @@ fn every_acknowledged_version_survives_a_killed_server() {
     }
     // Every listed version (acknowledged or not) is whole: its body pulls and hashes to its digest.
     for (version, digest) in &listed {
-        let out = dir.path().join("pulled");
-        let pull = store(&server.url, Some(&token), &["pull", &format!("acme/crash@{version}"), "--out", out.to_str().unwrap()]);
+        let out = scratch.join("pulled");
+        let pull = store(&server.url, Some(&token), &["pull", &format!("{org}/crash@{version}"), "--out", out.to_str().unwrap()]);
         assert!(pull.status.success(), "{version}: {}", stderr(&pull));
         assert_eq!(&umbra_store::digest_of(&std::fs::read(&out).unwrap()), digest);
     }

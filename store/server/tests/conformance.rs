@@ -123,6 +123,41 @@ fn publish_screwing_tree_only(server: &Server, token: &str, body: &[u8], policy:
 }
 
 #[test]
+fn a_manifest_hides_the_dependencies_its_reader_may_not_see() {
+    for engine in engines() {
+        let server = Server::start(engine);
+        let (acme, globex) = (server.create_org("acme"), server.create_org("globex"));
+        let private = json!({"visibility": {"type": "private"}, "granularity": {}, "purposes": []});
+        let partners = json!({"visibility": {"type": "partners", "orgs": ["globex"]}, "granularity": {}, "purposes": []});
+        assert_eq!(
+            server.publish(&acme, "acme/secret-domain", "1.0.0", "domain", DOMAIN.as_bytes(), json!({"policy": private})).status,
+            201
+        );
+        assert_eq!(
+            server.publish(&acme, "acme/shared-problem", "1.0.0", "problem", PROBLEM.as_bytes(), json!({"policy": partners})).status,
+            201
+        );
+        let dependencies = json!([{"reference": "acme/secret-domain@1.0.0", "role": "domain"}, {"reference": "acme/shared-problem@1.0.0", "role": "problem"}]);
+        let tree = server.publish(
+            &acme,
+            "acme/screwing",
+            "1.0.0",
+            "tree",
+            TREE.as_bytes(),
+            json!({"policy": partners, "dependencies": dependencies, "derived_from": ["acme/secret-domain@1.0.0"]}),
+        );
+        assert_eq!(tree.status, 201, "{}", tree.text());
+        let manifest = |token: &str| server.call("GET", "/api/artifacts/acme/screwing/versions/1.0.0", Some(token), None);
+        let seen_by_partner = manifest(&globex);
+        assert!(!seen_by_partner.text().contains("secret-domain"), "{engine:?}: {}", seen_by_partner.text());
+        assert_eq!(seen_by_partner.json()["dependencies"][0]["artifact"], "acme/shared-problem");
+        let seen_by_producer = manifest(&acme).json();
+        assert_eq!(seen_by_producer["dependencies"].as_array().unwrap().len(), 2);
+        assert_eq!(seen_by_producer["provenance"]["derived_from"][0], "acme/secret-domain@1.0.0");
+    }
+}
+
+#[test]
 fn trees_that_fail_the_check_are_refused_with_its_diagnostics() {
     for engine in engines() {
         let server = Server::start(engine);

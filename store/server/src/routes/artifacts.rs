@@ -334,13 +334,47 @@ pub(super) async fn manifest(
     headers: HeaderMap,
     Path((org, name, version)): Path<(String, String, String)>,
 ) -> Result<Response, ApiError> {
-    let (_, _, _, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
-    // The yank flag is the one mutable part of a manifest; it is in the tag.
-    let tag = etag(&found.digest, if found.yanked { "-manifest-yanked" } else { "-manifest" });
+    let (_, _, seen, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
+    let mut manifest = manifest_of(&found)?;
+    let hidden = if seen.producer { 0 } else { hide_invisible_references(&store, &caller, &mut manifest).await? };
+    // The yank flag is the one mutable part of a manifest, and what is hidden depends on the
+    // caller: both are in the tag.
+    let tag = etag(&found.digest, &format!("-manifest{}-{hidden}", if found.yanked { "-yanked" } else { "" }));
     if not_modified(&headers, &tag) {
         return Ok((StatusCode::NOT_MODIFIED, [(header::ETAG, tag)]).into_response());
     }
-    Ok(([(header::ETAG, tag)], Json(manifest_of(&found)?)).into_response())
+    Ok(([(header::ETAG, tag)], Json(manifest)).into_response())
+}
+
+/// Leaves out of a manifest the dependencies and provenance entries naming artifacts the caller
+/// may not see (their names, versions and digests would tell that they exist); the number left
+/// out.
+async fn hide_invisible_references(store: &State, caller: &Caller, manifest: &mut Manifest) -> Result<usize, ApiError> {
+    let mut visible = std::collections::BTreeMap::new();
+    let references = manifest.dependencies.iter().map(|dependency| dependency.artifact.clone()).chain(
+        manifest
+            .provenance
+            .derived_from
+            .iter()
+            .chain(&manifest.provenance.learned_from)
+            .map(|reference| reference.split('@').next().unwrap_or_default().to_owned()),
+    );
+    for reference in references.collect::<Vec<_>>() {
+        if visible.contains_key(&reference) {
+            continue;
+        }
+        let seen = match reference.parse::<ArtifactName>() {
+            Ok(artifact) => visible_artifact(store, caller, &artifact).await.is_ok(),
+            Err(_) => false,
+        };
+        visible.insert(reference, seen);
+    }
+    let before = manifest.dependencies.len() + manifest.provenance.derived_from.len() + manifest.provenance.learned_from.len();
+    let shown = |reference: &str| visible.get(reference.split('@').next().unwrap_or_default()).copied().unwrap_or(false);
+    manifest.dependencies.retain(|dependency| shown(&dependency.artifact));
+    manifest.provenance.derived_from.retain(|reference| shown(reference));
+    manifest.provenance.learned_from.retain(|reference| shown(reference));
+    Ok(before - manifest.dependencies.len() - manifest.provenance.derived_from.len() - manifest.provenance.learned_from.len())
 }
 
 /// An artifact and its versions (the policy only for its producer).
