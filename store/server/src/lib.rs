@@ -6,6 +6,7 @@
 
 mod auth;
 mod blobs;
+mod cache;
 pub mod db;
 mod error;
 pub mod repo;
@@ -95,6 +96,7 @@ pub struct Store {
     limits: ServerLimits,
     failures: auth::FailureLimiter,
     validations: tokio::sync::Semaphore,
+    manifests: cache::ManifestCache,
 }
 
 impl Store {
@@ -110,6 +112,8 @@ impl Store {
             limits,
             failures: auth::FailureLimiter::new(limits.token_failures_per_minute, Duration::from_mins(1)),
             validations: tokio::sync::Semaphore::new(limits.concurrent_validations.max(1)),
+            // About 2 kB each: ~200 MB at most.
+            manifests: cache::ManifestCache::new(100_000),
         }))
     }
 

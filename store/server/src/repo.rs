@@ -410,17 +410,16 @@ fn version_record(row: &sqlx::any::AnyRow) -> Result<VersionRecord, DbError> {
     })
 }
 
-/// A search candidate: a version with what visibility and matching need.
+/// A search candidate: a version with what visibility needs (its manifest is fetched for the
+/// visible ones only, [`Db::manifests`]).
 #[derive(Debug)]
 pub struct Candidate {
+    /// The version's id.
+    pub version_id: i64,
     /// The producing organisation.
     pub org: String,
-    /// The artifact.
-    pub name: String,
-    /// The artifact's policy.
-    pub policy: Policy,
-    /// The manifest JSON.
-    pub manifest: String,
+    /// The artifact's policy (shared by the candidates of one artifact).
+    pub policy: std::sync::Arc<Policy>,
 }
 
 /// The index side of a search: full-text words, kind and `(facet, value)` terms that must all
@@ -438,7 +437,7 @@ impl Db {
     /// The versions matching `query`, in a stable order (organisation, artifact, publication).
     pub async fn search(&self, query: &IndexQuery<'_>) -> Result<Vec<Candidate>, DbError> {
         let mut sql = String::from(
-            "SELECT o.name AS org, a.name AS name, a.policy AS policy, v.manifest AS manifest \
+            "SELECT v.id AS id, o.name AS org, a.policy AS policy \
              FROM versions v JOIN artifacts a ON a.id = v.artifact_id JOIN orgs o ON o.id = a.org_id WHERE v.yanked = 0",
         );
         let mut parameter = 0;
@@ -472,16 +471,40 @@ impl Db {
             statement = statement.bind(*facet).bind(value.as_str());
         }
         let rows = statement.fetch_all(self.pool()).await?;
+        // Rows come ordered by artifact: each artifact's policy is read once.
+        let mut last: Option<(String, std::sync::Arc<Policy>)> = None;
         rows.iter()
             .map(|row| {
-                Ok(Candidate {
-                    org: text(row, "org")?,
-                    name: text(row, "name")?,
-                    policy: json(row, "policy", "policy")?,
-                    manifest: text(row, "manifest")?,
-                })
+                let policy_text = text(row, "policy")?;
+                let policy = match &last {
+                    Some((text, policy)) if *text == policy_text => std::sync::Arc::clone(policy),
+                    _ => {
+                        let policy = std::sync::Arc::new(json::<Policy>(row, "policy", "policy")?);
+                        last = Some((policy_text, std::sync::Arc::clone(&policy)));
+                        policy
+                    }
+                };
+                Ok(Candidate { version_id: int(row, "id")?, org: text(row, "org")?, policy })
             })
             .collect()
+    }
+
+    /// The manifests (JSON) of the versions `ids`, as `(id, manifest)` in any order.
+    pub async fn manifests(&self, ids: &[i64]) -> Result<Vec<(i64, String)>, DbError> {
+        let mut found = Vec::with_capacity(ids.len());
+        // At most 500 parameters a statement (SQLite allows 32,766, PostgreSQL 65,535).
+        for chunk in ids.chunks(500) {
+            let placeholders: Vec<String> = (1..=chunk.len()).map(|n| format!("${n}")).collect();
+            let sql = format!("SELECT id, manifest FROM versions WHERE id IN ({})", placeholders.join(", "));
+            let mut statement = sqlx::query(&sql);
+            for id in chunk {
+                statement = statement.bind(*id);
+            }
+            for row in statement.fetch_all(self.pool()).await? {
+                found.push((int(&row, "id")?, text(&row, "manifest")?));
+            }
+        }
+        Ok(found)
     }
 
     /// The number of published versions.

@@ -93,11 +93,19 @@ pub(super) async fn search(
 
     let uses_name = uses.as_ref().map(|uses| uses.artifact.to_string());
     let structured = achieves.is_some() || requires.is_some() || deletes.is_some();
-    let mut hits = Vec::new();
+    let mut visible = Vec::new();
     for candidate in candidates {
         let Ok(org) = OrgName::new(&candidate.org) else { continue };
-        let Access::Visible { granularity, .. } = decide(&candidate.policy, &org, &caller.principal) else { continue };
-        let manifest: Manifest = serde_json::from_str(&candidate.manifest).map_err(|error| ApiError::internal(&error))?;
+        if let Access::Visible { granularity, .. } = decide(&candidate.policy, &org, &caller.principal) {
+            visible.push((candidate.version_id, granularity));
+        }
+    }
+    let ids: Vec<i64> = visible.iter().map(|(id, _)| *id).collect();
+    let manifests = store.manifests.get(&store.db, &ids).await?;
+    // Every hit the caller may see (for the total and the facets); the page is built from them.
+    let mut hits = Vec::new();
+    for (id, granularity) in visible {
+        let Some(manifest) = manifests.get(&id) else { continue };
         if let (Some(uses), Some(uses_name)) = (&uses, &uses_name)
             && !manifest.dependencies.iter().any(|d| {
                 d.artifact == *uses_name
@@ -106,37 +114,36 @@ pub(super) async fn search(
         {
             continue;
         }
-        let models: Vec<String> = manifest
-            .interface
-            .models
-            .iter()
-            .filter(|model| {
-                achieves.as_ref().is_none_or(|p| p.achieved_by(model))
-                    && requires.as_ref().is_none_or(|p| model.pre.iter().any(|literal| p.unifies_with(&literal.atom)))
-                    && deletes.as_ref().is_none_or(|p| model.del.iter().any(|atom| p.unifies_with(atom)))
-            })
-            .map(|model| model.name.clone())
-            .collect();
-        if structured && models.is_empty() {
+        let matches = |model: &&umbra_store::ExposedModel| {
+            achieves.as_ref().is_none_or(|p| p.achieved_by(model))
+                && requires.as_ref().is_none_or(|p| model.pre.iter().any(|literal| p.unifies_with(&literal.atom)))
+                && deletes.as_ref().is_none_or(|p| model.del.iter().any(|atom| p.unifies_with(atom)))
+        };
+        if structured && !manifest.interface.models.iter().any(|model| matches(&model)) {
             continue;
         }
-        hits.push(SearchHit {
-            artifact: manifest.artifact,
-            version: manifest.version,
-            kind: manifest.kind,
-            description: manifest.description,
-            tags: manifest.tags,
-            granularity,
-            models,
-        });
+        hits.push((manifest, granularity, matches));
     }
     let mut facets = Facets::default();
-    for hit in &hits {
-        *facets.kind.entry(hit.kind.as_str().to_owned()).or_default() += 1;
-        *facets.org.entry(hit.artifact.split('/').next().unwrap_or_default().to_owned()).or_default() += 1;
+    for (manifest, ..) in &hits {
+        *facets.kind.entry(manifest.kind.as_str().to_owned()).or_default() += 1;
+        *facets.org.entry(manifest.artifact.split('/').next().unwrap_or_default().to_owned()).or_default() += 1;
     }
     let total = hits.len() as u64;
     let start = usize::try_from((u64::from(page) - 1) * u64::from(per_page)).unwrap_or(usize::MAX);
-    let hits = hits.into_iter().skip(start).take(per_page as usize).collect();
+    let hits = hits
+        .into_iter()
+        .skip(start)
+        .take(per_page as usize)
+        .map(|(manifest, granularity, matches)| SearchHit {
+            artifact: manifest.artifact.clone(),
+            version: manifest.version.clone(),
+            kind: manifest.kind,
+            description: manifest.description.clone(),
+            tags: manifest.tags.clone(),
+            granularity,
+            models: manifest.interface.models.iter().filter(|model| matches(model)).map(|model| model.name.clone()).collect(),
+        })
+        .collect();
     Ok(Json(SearchResponse { total, page, per_page, facets, hits }))
 }
