@@ -6,7 +6,8 @@
 //! Then the latency of publishing 1,000-node trees, validation included. SQLite always;
 //! PostgreSQL too when `UMBRA_TEST_POSTGRES_URL` names a server (scripts/postgres.sh).
 //!
-//! `cargo bench --workspace --bench store_load`
+//! `cargo bench --workspace --bench store_load` (`UMBRA_BENCH_ONLY=search` runs the rows whose
+//! name contains `search`, besides the baseline).
 
 #![allow(clippy::unwrap_used, clippy::print_stdout, clippy::print_stderr, missing_docs)]
 
@@ -150,7 +151,8 @@ fn main() {
         ];
         let duration = Duration::from_secs(seconds);
         let mut baseline = [0.0; 3];
-        for (name, path) in &scenarios {
+        let only = std::env::var("UMBRA_BENCH_ONLY").unwrap_or_default();
+        for (name, path) in scenarios.iter().filter(|(name, path)| path == "/api/health" || name.contains(only.as_str())) {
             for (slot, clients) in [1, 16, 64].into_iter().enumerate() {
                 let row = load(&server.base, &consumer, path, clients, duration);
                 if path == "/api/health" {

@@ -177,6 +177,14 @@ impl Backend {
         }
     }
 
+    /// An aggregate of a group's version ids as comma-separated text.
+    pub fn id_list(self) -> &'static str {
+        match self {
+            Self::Sqlite => "group_concat(v.id)",
+            Self::Postgres => "string_agg(v.id::text, ',')",
+        }
+    }
+
     /// The parameter of [`Self::full_text_condition`] for `words` (non-empty).
     pub fn full_text_query(self, words: &[String]) -> String {
         match self {

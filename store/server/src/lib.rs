@@ -4,6 +4,7 @@
 //! is [`umbra_store::decide`]; the OpenAPI 3.1 document is generated from the handlers and served
 //! at `/api/openapi.json`.
 
+mod access_log;
 mod auth;
 mod blobs;
 mod cache;
@@ -97,6 +98,7 @@ pub struct Store {
     failures: auth::FailureLimiter,
     validations: tokio::sync::Semaphore,
     manifests: cache::ManifestCache,
+    access_log: access_log::AccessLogWriter,
 }
 
 impl Store {
@@ -106,7 +108,9 @@ impl Store {
         let connections = if url.starts_with("sqlite:") { 8 } else { 16 };
         let db = Db::connect(&url, connections).await.with_context(|| format!("cannot open the store's database {}", redact(&url)))?;
         let blobs = BlobStore::open(&blob_dir).with_context(|| format!("cannot open the blob directory {}", blob_dir.display()))?;
+        let access_log = access_log::AccessLogWriter::start(db.clone());
         Ok(Arc::new(Self {
+            access_log,
             db,
             blobs,
             limits,

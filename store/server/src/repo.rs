@@ -81,6 +81,23 @@ pub struct NewVersion<'a> {
     pub terms: &'a [(&'static str, String)],
 }
 
+/// One pull, for the access log.
+#[derive(Clone, Debug)]
+pub struct Pull {
+    /// The artifact's id.
+    pub artifact_id: i64,
+    /// The pulled version.
+    pub version: String,
+    /// `org/member` or `anonymous`.
+    pub consumer: String,
+    /// The stated purpose.
+    pub purpose: Option<String>,
+    /// `full`, `interface` or `refused`.
+    pub outcome: &'static str,
+    /// When (ms since the Unix epoch).
+    pub at_ms: i64,
+}
+
 /// What inserting a version did.
 #[derive(Debug)]
 pub enum Inserted {
@@ -309,24 +326,21 @@ impl Db {
         Ok(())
     }
 
-    /// Writes one pull to the access log.
-    pub async fn log_access(
-        &self,
-        artifact_id: i64,
-        version: &str,
-        consumer: &str,
-        purpose: Option<&str>,
-        outcome: &str,
-    ) -> Result<(), DbError> {
-        sqlx::query("INSERT INTO access_log (artifact_id, version, consumer, purpose, outcome, at_ms) VALUES ($1, $2, $3, $4, $5, $6)")
-            .bind(artifact_id)
-            .bind(version)
-            .bind(consumer)
-            .bind(purpose)
-            .bind(outcome)
-            .bind(now_ms())
-            .execute(self.pool())
-            .await?;
+    /// Writes pulls to the access log in one transaction.
+    pub async fn log_accesses(&self, pulls: &[Pull]) -> Result<(), DbError> {
+        let mut tx = self.pool().begin().await?;
+        for pull in pulls {
+            sqlx::query("INSERT INTO access_log (artifact_id, version, consumer, purpose, outcome, at_ms) VALUES ($1, $2, $3, $4, $5, $6)")
+                .bind(pull.artifact_id)
+                .bind(&pull.version)
+                .bind(&pull.consumer)
+                .bind(pull.purpose.as_deref())
+                .bind(pull.outcome)
+                .bind(pull.at_ms)
+                .execute(&mut *tx)
+                .await?;
+        }
+        tx.commit().await?;
         Ok(())
     }
 
@@ -410,16 +424,16 @@ fn version_record(row: &sqlx::any::AnyRow) -> Result<VersionRecord, DbError> {
     })
 }
 
-/// A search candidate: a version with what visibility needs (its manifest is fetched for the
-/// visible ones only, [`Db::manifests`]).
+/// A search candidate: an artifact with what visibility needs and its matching versions
+/// (their manifests are fetched for the visible ones only, [`Db::manifests`]).
 #[derive(Debug)]
 pub struct Candidate {
-    /// The version's id.
-    pub version_id: i64,
     /// The producing organisation.
     pub org: String,
-    /// The artifact's policy (shared by the candidates of one artifact).
-    pub policy: std::sync::Arc<Policy>,
+    /// The artifact's policy.
+    pub policy: Policy,
+    /// The matching versions' ids, in publication order.
+    pub version_ids: Vec<i64>,
 }
 
 /// The index side of a search: full-text words, kind and `(facet, value)` terms that must all
@@ -434,11 +448,13 @@ pub struct IndexQuery<'a> {
 }
 
 impl Db {
-    /// The versions matching `query`, in a stable order (organisation, artifact, publication).
+    /// The versions matching `query`, one row per artifact (a thousand matching versions are a
+    /// few rows, not a thousand), in a stable order (organisation, artifact, publication).
     pub async fn search(&self, query: &IndexQuery<'_>) -> Result<Vec<Candidate>, DbError> {
-        let mut sql = String::from(
-            "SELECT v.id AS id, o.name AS org, a.policy AS policy \
+        let mut sql = format!(
+            "SELECT o.name AS org, a.policy AS policy, {} AS ids \
              FROM versions v JOIN artifacts a ON a.id = v.artifact_id JOIN orgs o ON o.id = a.org_id WHERE v.yanked = 0",
+            self.backend().id_list()
         );
         let mut parameter = 0;
         let mut next = || {
@@ -454,12 +470,10 @@ impl Db {
         }
         for _ in query.terms {
             let (facet, value) = (next(), next());
-            let _ = write!(
-                sql,
-                " AND EXISTS (SELECT 1 FROM version_terms t WHERE t.version_id = v.id AND t.facet = ${facet} AND t.value = ${value})"
-            );
+            // Driven by the terms' index: the versions holding the term, then looked up by id.
+            let _ = write!(sql, " AND v.id IN (SELECT t.version_id FROM version_terms t WHERE t.facet = ${facet} AND t.value = ${value})");
         }
-        sql.push_str(" ORDER BY o.name, a.name, v.id");
+        sql.push_str(" GROUP BY a.id, o.name, a.name, a.policy ORDER BY o.name, a.name");
         let mut statement = sqlx::query(&sql);
         if !query.words.is_empty() {
             statement = statement.bind(self.backend().full_text_query(query.words));
@@ -471,20 +485,17 @@ impl Db {
             statement = statement.bind(*facet).bind(value.as_str());
         }
         let rows = statement.fetch_all(self.pool()).await?;
-        // Rows come ordered by artifact: each artifact's policy is read once.
-        let mut last: Option<(String, std::sync::Arc<Policy>)> = None;
         rows.iter()
             .map(|row| {
-                let policy_text = text(row, "policy")?;
-                let policy = match &last {
-                    Some((text, policy)) if *text == policy_text => std::sync::Arc::clone(policy),
-                    _ => {
-                        let policy = std::sync::Arc::new(json::<Policy>(row, "policy", "policy")?);
-                        last = Some((policy_text, std::sync::Arc::clone(&policy)));
-                        policy
-                    }
-                };
-                Ok(Candidate { version_id: int(row, "id")?, org: text(row, "org")?, policy })
+                let ids = text(row, "ids")?;
+                let mut version_ids = ids
+                    .split(',')
+                    .map(|id| {
+                        id.trim().parse::<i64>().map_err(|error| DbError::Corrupt { what: "version id list", message: error.to_string() })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                version_ids.sort_unstable();
+                Ok(Candidate { org: text(row, "org")?, policy: json(row, "policy", "policy")?, version_ids })
             })
             .collect()
     }

@@ -19,7 +19,7 @@ use umbra_store::{
 
 use super::{Caller, State, org_name};
 use crate::error::ApiError;
-use crate::repo::{ArtifactRecord, Inserted, NewVersion, VersionRecord};
+use crate::repo::{ArtifactRecord, Inserted, NewVersion, Pull, VersionRecord};
 
 /// The most tags, dependencies and provenance entries of a version, and the longest description.
 const MAX_LIST: usize = 64;
@@ -427,10 +427,9 @@ pub(super) async fn pull(
         check_segment("purpose", purpose).map_err(|error| ApiError::bad_request(error.to_string()))?;
     }
     let (artifact, record, seen, found) = visible_version_record(&store, &caller, &org, &name, &version).await?;
-    let consumer = caller.principal.display_name();
     let purpose = query.purpose.as_deref();
     let Some(granularity) = visible_pull(&record.policy, seen.granularity, seen.producer, purpose) else {
-        store.db.log_access(record.id, &found.version, &consumer, purpose, "refused").await?;
+        log_pull(&store, &record, &found, &caller, purpose, "refused").await?;
         let allowed = record.policy.purposes.join(", ");
         return Err(ApiError::forbidden(format!("{artifact} may be pulled only for: {allowed} (give `purpose`)")));
     };
@@ -446,7 +445,7 @@ pub(super) async fn pull(
             format!("this pull is served as `{media_type}`, which the Accept header excludes"),
         ));
     }
-    store.db.log_access(record.id, &found.version, &consumer, purpose, granularity.as_str()).await?;
+    log_pull(&store, &record, &found, &caller, purpose, granularity.as_str()).await?;
     let tag = etag(&found.digest, suffix);
     let granularity_header = HeaderValue::from_static(granularity.as_str());
     if not_modified(&headers, &tag) {
@@ -471,6 +470,26 @@ pub(super) async fn pull(
     response_headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("private, max-age=31536000, immutable"));
     response_headers.insert(GRANULARITY_HEADER, granularity_header);
     Ok(response)
+}
+
+/// Writes a pull to the producer's access log (committed before the pull is answered).
+async fn log_pull(
+    store: &State,
+    artifact: &ArtifactRecord,
+    version: &VersionRecord,
+    caller: &Caller,
+    purpose: Option<&str>,
+    outcome: &'static str,
+) -> Result<(), ApiError> {
+    let pull = Pull {
+        artifact_id: artifact.id,
+        version: version.version.clone(),
+        consumer: caller.principal.display_name(),
+        purpose: purpose.map(str::to_owned),
+        outcome,
+        at_ms: crate::db::now_ms(),
+    };
+    Ok(store.access_log.write(pull).await?)
 }
 
 /// `true` unless an Accept header lists types and none matches `media_type`.

@@ -97,7 +97,7 @@ pub(super) async fn search(
     for candidate in candidates {
         let Ok(org) = OrgName::new(&candidate.org) else { continue };
         if let Access::Visible { granularity, .. } = decide(&candidate.policy, &org, &caller.principal) {
-            visible.push((candidate.version_id, granularity));
+            visible.extend(candidate.version_ids.iter().map(|&id| (id, granularity)));
         }
     }
     let ids: Vec<i64> = visible.iter().map(|(id, _)| *id).collect();
