@@ -102,6 +102,11 @@ pub(super) async fn search(
     }
     let ids: Vec<i64> = visible.iter().map(|(id, _)| *id).collect();
     let manifests = store.manifests.get(&store.db, &ids).await?;
+    let matches = |model: &&umbra_store::ExposedModel| {
+        achieves.as_ref().is_none_or(|p| p.achieved_by(model))
+            && requires.as_ref().is_none_or(|p| model.pre.iter().any(|literal| p.unifies_with(&literal.atom)))
+            && deletes.as_ref().is_none_or(|p| model.del.iter().any(|atom| p.unifies_with(atom)))
+    };
     // Every hit the caller may see (for the total and the facets); the page is built from them.
     let mut hits = Vec::new();
     for (id, granularity) in visible {
@@ -114,15 +119,10 @@ pub(super) async fn search(
         {
             continue;
         }
-        let matches = |model: &&umbra_store::ExposedModel| {
-            achieves.as_ref().is_none_or(|p| p.achieved_by(model))
-                && requires.as_ref().is_none_or(|p| model.pre.iter().any(|literal| p.unifies_with(&literal.atom)))
-                && deletes.as_ref().is_none_or(|p| model.del.iter().any(|atom| p.unifies_with(atom)))
-        };
         if structured && !manifest.interface.models.iter().any(|model| matches(&model)) {
             continue;
         }
-        hits.push((manifest, granularity, matches));
+        hits.push((manifest, granularity));
     }
     let mut facets = Facets::default();
     for (manifest, ..) in &hits {
@@ -135,7 +135,7 @@ pub(super) async fn search(
         .into_iter()
         .skip(start)
         .take(per_page as usize)
-        .map(|(manifest, granularity, matches)| SearchHit {
+        .map(|(manifest, granularity)| SearchHit {
             artifact: manifest.artifact.clone(),
             version: manifest.version.clone(),
             kind: manifest.kind,
