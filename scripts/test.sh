@@ -4,7 +4,7 @@
 # target, the wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's
 # web build with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32
 # target, rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk,
-# wasm-bindgen-cli (cargo install), rerun-sdk and openapi-spec-validator (pip), binaryen and
+# wasm-bindgen-cli (cargo install), rerun-sdk, openapi-spec-validator and moto's S3 server (pip), binaryen and
 # playwright-core (npm), PostgreSQL 15 (apt; a throw-away cluster for the store's tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -87,16 +87,21 @@ cargo test --workspace --all-targets --no-run --locked --timings
 # and rebuild half the dependency graph).
 target_dir=$(cargo_target_dir)
 
-step "PostgreSQL 15 for the store's conformance suite (a throw-away cluster)"
+step "PostgreSQL 15 and an S3-compatible server (moto) for the store's conformance suite (throw-away)"
 # shellcheck source=postgres.sh
 source scripts/postgres.sh
+# shellcheck source=s3.sh
+source scripts/s3.sh
+trap 'stop_test_postgres; stop_test_s3' EXIT
 start_test_postgres
-trap stop_test_postgres EXIT
 echo "test cluster: $UMBRA_TEST_POSTGRES_URL"
+start_test_s3
+echo "test bucket: $UMBRA_TEST_S3_URL at $AWS_ENDPOINT"
 
 step "tests (nextest)"
 cargo nextest run --workspace --locked --no-fail-fast
 stop_test_postgres
+stop_test_s3
 
 step "store: the served OpenAPI document validates (openapi-spec-validator)"
 if ! python3 -c "import openapi_spec_validator" 2>/dev/null; then

@@ -133,11 +133,72 @@ fn the_readme_sequence_shares_an_interface_with_a_partner_under_its_purpose() {
 }
 
 #[test]
+fn a_bt_cpp_tree_is_pushed_with_the_subtree_files_it_includes_nested_ones_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = dir.path().join("files");
+    std::fs::create_dir_all(files.join("child/child")).unwrap();
+    // The layout of BT.CPP's own include tests: the parent includes `child/…`, which includes
+    // `child/…` relative to itself.
+    std::fs::write(
+        files.join("parent.xml"),
+        r#"<root BTCPP_format="4" main_tree_to_execute="Parent"><include path="child/middle.xml"/>
+           <BehaviorTree ID="Parent"><Sequence><SubTree ID="Middle"/><AlwaysSuccess/></Sequence></BehaviorTree></root>"#,
+    )
+    .unwrap();
+    std::fs::write(
+        files.join("child/middle.xml"),
+        r#"<root BTCPP_format="4"><include path="child/leaf.xml"/>
+           <BehaviorTree ID="Middle"><Sequence><SubTree ID="Leaf"/><AlwaysSuccess/></Sequence></BehaviorTree></root>"#,
+    )
+    .unwrap();
+    std::fs::write(
+        files.join("child/child/leaf.xml"),
+        r#"<root BTCPP_format="4"><BehaviorTree ID="Leaf"><AlwaysSuccess/></BehaviorTree></root>"#,
+    )
+    .unwrap();
+    let port = free_port();
+    let server = serve(&dir.path().join("D"), port);
+    let created =
+        Command::new(umbra_binary()).args(["store", "admin", "create-org", "acme"]).args(data_args(&dir.path().join("D"))).output();
+    let token = stdout(&created.unwrap()).trim().to_owned();
+    let parent = files.join("parent.xml");
+    let pushed = store(&server.url, Some(&token), &["push", parent.to_str().unwrap(), "--as", "acme/parent@1.0.0"]);
+    assert!(pushed.status.success(), "{}", stderr(&pushed));
+    let said = stderr(&pushed);
+    let (leaf, middle) = (said.find("pushed acme/leaf@1.0.0").unwrap(), said.find("pushed acme/middle@1.0.0").unwrap());
+    assert!(leaf < middle && middle < said.find("pushed acme/parent@1.0.0").unwrap(), "nested includes first: {said}");
+
+    let info = |artifact: &str| {
+        let output = store(&server.url, Some(&token), &["info", artifact, "--format", "json"]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        serde_json::from_str::<serde_json::Value>(&stdout(&output)).unwrap()
+    };
+    let pinned = |artifact: &str| info(&format!("{artifact}@1.0.0"))["dependencies"].clone();
+    assert_eq!(pinned("acme/parent")[0]["artifact"], "acme/middle");
+    assert_eq!(pinned("acme/parent")[0]["file"], "child/middle.xml");
+    assert_eq!(pinned("acme/middle")[0]["artifact"], "acme/leaf");
+    assert_eq!(pinned("acme/middle")[0]["file"], "child/leaf.xml");
+
+    // Pushing again is idempotent all the way down.
+    let again = store(&server.url, Some(&token), &["push", parent.to_str().unwrap(), "--as", "acme/parent@1.0.0"]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(stderr(&again).contains("already published: acme/leaf@1.0.0"), "{}", stderr(&again));
+
+    // An include that is missing on disk is named, and nothing of the tree is published.
+    std::fs::remove_file(files.join("child/child/leaf.xml")).unwrap();
+    let missing = store(&server.url, Some(&token), &["push", parent.to_str().unwrap(), "--as", "acme/parent@2.0.0"]);
+    assert_eq!(missing.status.code(), Some(2), "{}", stderr(&missing));
+    assert!(stderr(&missing).contains("leaf.xml"), "{}", stderr(&missing));
+    let versions = info("acme/parent")["versions"].as_array().unwrap().len();
+    assert_eq!(versions, 1, "2.0.0 was not published");
+}
+
+#[test]
 fn every_acknowledged_version_survives_a_killed_server() {
     let dir = tempfile::tempdir().unwrap();
     survives_kills(&data_args(&dir.path().join("D")), "acme", dir.path());
-    // The same on PostgreSQL (the cluster scripts/test.sh starts), with a blob directory, under an
-    // organisation of its own.
+    // The same on PostgreSQL (the cluster scripts/test.sh starts), with a blob directory and with
+    // an S3 bucket, each under an organisation of its own.
     match std::env::var("UMBRA_TEST_POSTGRES_URL") {
         Ok(url) if !url.is_empty() => {
             let blobs = dir.path().join("pg-blobs").to_str().unwrap().to_owned();
@@ -146,7 +207,18 @@ fn every_acknowledged_version_survives_a_killed_server() {
                 std::process::id(),
                 std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_millis()
             );
-            survives_kills(&["--database".to_owned(), url, "--blobs".to_owned(), blobs], &org, dir.path());
+            survives_kills(&["--database".to_owned(), url.clone(), "--blobs".to_owned(), blobs], &org, dir.path());
+            // And with the blobs in the S3-compatible server scripts/test.sh starts.
+            match std::env::var("UMBRA_TEST_S3_URL") {
+                Ok(bucket) if !bucket.is_empty() => {
+                    let blobs = format!("{bucket}/{org}");
+                    survives_kills(&["--database".to_owned(), url, "--blobs".to_owned(), blobs], &format!("{org}-s3"), dir.path());
+                }
+                _ if std::env::var("CI").is_ok_and(|ci| ci == "true") => {
+                    panic!("CI=true but UMBRA_TEST_S3_URL is not set (scripts/test.sh sets it)")
+                }
+                _ => eprintln!("SKIPPING the S3 half: UMBRA_TEST_S3_URL is not set (scripts/test.sh sets it)"),
+            }
         }
         _ if std::env::var("CI").is_ok_and(|ci| ci == "true") => {
             panic!("CI=true but UMBRA_TEST_POSTGRES_URL is not set (scripts/test.sh sets it)")

@@ -10,6 +10,7 @@ mod pddl_cmd;
 mod sim_cmd;
 mod store_client;
 mod store_cmd;
+mod store_push;
 mod tree_cmd;
 
 use std::process::ExitCode;

@@ -1,32 +1,26 @@
 //! `umbra store …`: run a World Wide Lab store, and publish to, search and pull from one.
 //! Thin over `umbra_store_server` (serve, admin) and the HTTP client (everything else).
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context as _, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
 use umbra_engine::Limits;
-use umbra_store::api::{
-    AccessLog, ArtifactInfo, BlobReceipt, DependencyRequest, PublishRequest, PublishResponse, SearchQuery, SearchResponse, artifact_path,
-    version_path,
-};
+use umbra_store::api::{AccessLog, ArtifactInfo, SearchQuery, SearchResponse, artifact_path, version_path};
 use umbra_store::names::resolve;
-use umbra_store::policy::EVERYONE_ELSE;
-use umbra_store::{ArtifactKind, ArtifactName, ArtifactRequest, DependencyRole, Granularity, Manifest, Policy, VersionRef, Visibility};
-use umbra_store_server::{Location, ServerLimits, Store};
+use umbra_store::{ArtifactKind, ArtifactName, ArtifactRequest, Manifest, VersionRef};
+use umbra_store_server::{BlobLocation, Location, ServerLimits, Store};
 
 use crate::store_client::{Client, Refused};
 
 /// `umbra store` subcommands.
 #[derive(Subcommand)]
 pub enum StoreCommand {
-    /// Run a store: embedded (`--data DIR`: SQLite and blobs) or at scale (`--database URL --blobs DIR`).
+    /// Run a store: embedded (`--data DIR`: SQLite and blobs) or at scale (`--database URL --blobs DIR|s3://BUCKET`).
     Serve(ServeArgs),
     /// Administer a store directly (no server needed).
     #[command(subcommand)]
@@ -39,8 +33,8 @@ pub enum StoreCommand {
     },
     /// Forget the saved token.
     Logout,
-    /// Publish a file as `org/name@VERSION` (a tree's domain and problem files are pushed alongside and pinned).
-    Push(PushArgs),
+    /// Publish a file as `org/name@VERSION` (the domain, problem and included subtree files a tree names are pushed alongside and pinned).
+    Push(crate::store_push::PushArgs),
     /// Pull a version for a purpose (the body, or its interface when that is all you may see).
     Pull(PullArgs),
     /// Search by text, by what behaviours achieve, by use, provenance, kind.
@@ -113,17 +107,18 @@ pub struct LocationArgs {
     /// PostgreSQL URL (`postgres://user@host:port/db`).
     #[arg(long, requires = "blobs")]
     database: Option<String>,
-    /// The blob directory every replica shares (with --database).
+    /// The blobs every replica shares (with --database): a directory, or `s3://bucket[/prefix]`
+    /// (credentials, region and endpoint from the `AWS_*` environment variables).
     #[arg(long)]
-    blobs: Option<PathBuf>,
+    blobs: Option<String>,
 }
 
 impl LocationArgs {
     fn location(&self) -> Result<Location> {
         match (&self.data, &self.database, &self.blobs) {
             (Some(data), None, None) => Ok(Location::DataDir(data.clone())),
-            (None, Some(url), Some(blobs)) => Ok(Location::Database { url: url.clone(), blobs: blobs.clone() }),
-            _ => bail!("give either --data DIR, or --database URL with --blobs DIR"),
+            (None, Some(url), Some(blobs)) => Ok(Location::Database { url: url.clone(), blobs: BlobLocation::parse(blobs) }),
+            _ => bail!("give either --data DIR, or --database URL with --blobs DIR|s3://BUCKET[/PREFIX]"),
         }
     }
 }
@@ -141,46 +136,6 @@ pub enum AdminCommand {
         #[command(flatten)]
         location: LocationArgs,
     },
-}
-
-/// Arguments of `umbra store push`.
-#[derive(Args)]
-pub struct PushArgs {
-    /// The file: a tree (.json/.xml), library (.json), PDDL domain or problem (.pddl), recording (.rrd), demonstrations (.csv), report (.json with --kind report).
-    file: PathBuf,
-    /// `org/name@VERSION`.
-    #[arg(long = "as", value_name = "ORG/NAME@VERSION")]
-    target: String,
-    /// The kind (default: from the file).
-    #[arg(long)]
-    kind: Option<ArtifactKind>,
-    /// `private`, `public` or `partners:ORG[,ORG…]` (default: private).
-    #[arg(long, default_value = "private")]
-    visibility: String,
-    /// `ORG=full|interface`, or `*=…` for everyone else; repeatable.
-    #[arg(long, value_name = "AUDIENCE=GRANULARITY")]
-    granularity: Vec<String>,
-    /// A purpose consumers may pull for; repeatable (default: any).
-    #[arg(long)]
-    purpose: Vec<String>,
-    /// What it does.
-    #[arg(long, default_value = "")]
-    description: String,
-    /// A search tag; repeatable.
-    #[arg(long)]
-    tag: Vec<String>,
-    /// SPDX licence expression.
-    #[arg(long)]
-    licence: Option<String>,
-    /// A version it was derived from (`org/name@VERSION`); repeatable.
-    #[arg(long)]
-    derived_from: Vec<String>,
-    /// A demonstration set it was learned from (`org/name@VERSION`); repeatable.
-    #[arg(long)]
-    learned_from: Vec<String>,
-    /// The store's URL (default: $UMBRA_STORE).
-    #[arg(long)]
-    store: Option<String>,
 }
 
 /// Arguments of `umbra store pull`.
@@ -262,7 +217,7 @@ pub fn run(command: StoreCommand, limits: &Limits) -> Result<ExitCode> {
                 Err(error) => Err(error).with_context(|| format!("cannot remove {}", path.display())),
             }
         }
-        StoreCommand::Push(args) => push(&args, limits),
+        StoreCommand::Push(args) => crate::store_push::push(&args, limits),
         StoreCommand::Pull(args) => pull(&args),
         StoreCommand::Search(args) => search(&args),
         StoreCommand::Info { artifact, common } => info(&artifact, &common),
@@ -377,139 +332,8 @@ fn login(token: Option<String>) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The policy of `--visibility`, `--granularity` and `--purpose`.
-fn policy_of(args: &PushArgs) -> Result<Policy> {
-    let visibility = match args.visibility.as_str() {
-        "private" => Visibility::Private,
-        "public" => Visibility::Public,
-        other => match other.strip_prefix("partners:") {
-            Some(orgs) => Visibility::Partners { orgs: orgs.split(',').map(str::to_owned).collect() },
-            None => bail!("--visibility `{other}`: expected private, public or partners:ORG[,ORG…]"),
-        },
-    };
-    let mut granularity = BTreeMap::new();
-    for entry in &args.granularity {
-        let Some((audience, level)) = entry.split_once('=') else { bail!("--granularity `{entry}`: expected AUDIENCE=full|interface") };
-        let level = Granularity::parse(level).with_context(|| format!("--granularity `{entry}`: expected full or interface after `=`"))?;
-        granularity.insert(if audience == EVERYONE_ELSE { EVERYONE_ELSE.to_owned() } else { audience.to_owned() }, level);
-    }
-    let policy = Policy { visibility, granularity, purposes: args.purpose.clone() };
-    policy.validate()?;
-    Ok(policy)
-}
-
-/// The kind of a file, from its extension and (for JSON and PDDL) its content.
-fn kind_of(path: &Path, bytes: &[u8]) -> Result<ArtifactKind> {
-    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or_default().to_ascii_lowercase();
-    let text = std::str::from_utf8(bytes).unwrap_or_default();
-    Ok(match extension.as_str() {
-        "xml" => ArtifactKind::Tree,
-        "rrd" => ArtifactKind::Recording,
-        "csv" => ArtifactKind::Demonstrations,
-        "pddl" if text.to_ascii_lowercase().contains("(:domain") => ArtifactKind::Problem,
-        "pddl" => ArtifactKind::Domain,
-        "json" => {
-            match serde_json::from_str::<serde_json::Value>(text).ok().as_ref().and_then(|v| v.get("format")).and_then(|f| f.as_str()) {
-                Some("umbra-tree") => ArtifactKind::Tree,
-                Some(umbra_library::library::FORMAT_NAME) => ArtifactKind::Library,
-                _ => bail!("{}: cannot tell the kind of this JSON file; give --kind", path.display()),
-            }
-        }
-        _ => bail!("{}: cannot tell the kind from the extension; give --kind", path.display()),
-    })
-}
-
-fn push(args: &PushArgs, limits: &Limits) -> Result<ExitCode> {
-    let target: VersionRef = args.target.parse().context("--as")?;
-    let policy = policy_of(args)?;
-    let bytes = read_file(&args.file, limits)?;
-    let kind = match args.kind {
-        Some(kind) => kind,
-        None => kind_of(&args.file, &bytes)?,
-    };
-    let client = Client::new(args.store.as_deref())?;
-    let mut dependencies = Vec::new();
-    if matches!(kind, ArtifactKind::Tree | ArtifactKind::Subtree) {
-        let document = crate::files::read_tree(&args.file, limits)?.document;
-        let base = args.file.parent().unwrap_or_else(|| Path::new("."));
-        for (role, file, dependency_kind) in [
-            (DependencyRole::Domain, &document.domain, ArtifactKind::Domain),
-            (DependencyRole::Problem, &document.problem, ArtifactKind::Problem),
-        ] {
-            let Some(file) = file else { continue };
-            let path = base.join(file);
-            let dependency_bytes = read_file(&path, limits)
-                .with_context(|| format!("the tree names {dependency_kind} `{file}`, which cannot be pushed alongside"))?;
-            let name = dependency_name(&path, &target.artifact, dependency_kind)?;
-            let pinned = VersionRef { artifact: name, version: target.version.clone() };
-            let request = publish_request(args, dependency_kind, &policy, Vec::new());
-            let response = publish(&client, &pinned, &dependency_bytes, request)?;
-            say(&format!(
-                "{} {pinned} ({dependency_kind} `{file}` of the tree) as {}",
-                if response.created { "pushed" } else { "already published:" },
-                response.manifest.digest
-            ));
-            dependencies.push(DependencyRequest { reference: format!("{}@={}", pinned.artifact, pinned.version), role });
-        }
-    }
-    let request = publish_request(args, kind, &policy, dependencies);
-    let response = publish(&client, &target, &bytes, request)?;
-    say(&format!(
-        "{} {target} ({kind}, {} bytes, {})",
-        if response.created { "pushed" } else { "already published with the same bytes:" },
-        response.manifest.size_bytes,
-        response.manifest.digest
-    ));
-    Ok(ExitCode::SUCCESS)
-}
-
-/// The name a tree's domain or problem file is pushed under: `ORG/<file stem>`, or
-/// `ORG/<file stem>-<kind>` when the stem is the tree's own name.
-fn dependency_name(path: &Path, tree: &ArtifactName, kind: ArtifactKind) -> Result<ArtifactName> {
-    let stem = path.file_stem().and_then(|s| s.to_str()).with_context(|| format!("{}: no file name", path.display()))?.to_ascii_lowercase();
-    let name = if stem == tree.name() { format!("{stem}-{kind}") } else { stem };
-    ArtifactName::new(tree.org(), &name).with_context(|| format!("{} cannot be named in the store", path.display()))
-}
-
-fn publish_request(args: &PushArgs, kind: ArtifactKind, policy: &Policy, dependencies: Vec<DependencyRequest>) -> PublishRequest {
-    PublishRequest {
-        kind,
-        digest: String::new(),
-        description: args.description.clone(),
-        tags: args.tag.clone(),
-        licence: args.licence.clone(),
-        dependencies,
-        derived_from: args.derived_from.clone(),
-        learned_from: args.learned_from.clone(),
-        produced_by: Some(format!("umbra {}", env!("CARGO_PKG_VERSION"))),
-        policy: Some(policy.clone()),
-    }
-}
-
-/// Uploads the body (with a progress bar when it is big) and publishes the version.
-fn publish(client: &Client, target: &VersionRef, bytes: &[u8], mut request: PublishRequest) -> Result<PublishResponse> {
-    let bar = if bytes.len() >= 1 << 20 { ProgressBar::new(bytes.len() as u64) } else { ProgressBar::hidden() };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} {bar:30} {bytes}/{total_bytes} {bytes_per_sec}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_message(format!("uploading {target}"));
-    let mut reader = bar.wrap_read(bytes);
-    let receipt: BlobReceipt =
-        client.send("POST", &format!("/api/orgs/{}/blobs", target.artifact.org()), "application/octet-stream", &mut reader)?.json()?;
-    bar.finish_and_clear();
-    request.digest = receipt.digest;
-    client.send_json("PUT", &version_path(&target.artifact, &target.version.to_string()), &request)?.json()
-}
-
-/// Reads a file to push: within the file limit, or 64 MiB (the store's default body limit) for
-/// recordings and other big bodies when that is larger.
-fn read_file(path: &Path, limits: &Limits) -> Result<Vec<u8>> {
-    let limits = Limits { max_file_bytes: limits.max_file_bytes.max(64 << 20), ..*limits };
-    Ok(umbra_files::read_bytes(path, &limits)?)
-}
-
-fn say(text: &str) {
+/// Says what happened, on standard error (standard output carries the answers).
+pub(crate) fn say(text: &str) {
     #[allow(clippy::print_stderr)]
     {
         eprintln!("{text}");

@@ -53,6 +53,11 @@ pub struct DependencyRequest {
     pub reference: String,
     /// What it is to the dependent.
     pub role: crate::manifest::DependencyRole,
+    /// For a subtree a BT.CPP tree includes: the path of its `<include path>`, which the check
+    /// resolves to this dependency. Without it a subtree dependency is a library of trees its
+    /// SubTrees may name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
 }
 
 /// Publishes a version whose body was uploaded before (its digest).

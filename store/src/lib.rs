@@ -20,4 +20,4 @@ pub use manifest::{ArtifactKind, Dependency, DependencyRole, ExposedModel, Inter
 pub use names::{ArtifactName, ArtifactRequest, NameError, OrgName, VersionRef};
 pub use policy::{Access, Granularity, Policy, Principal, PullDecision, Role, Scope, Visibility, decide, decide_pull};
 pub use query::AtomPattern;
-pub use validate::{CheckContext, Validated, ValidationError, validate_body};
+pub use validate::{CheckContext, PinnedIncludes, Validated, ValidationError, validate_body};

@@ -262,6 +262,9 @@ pub struct Dependency {
     pub digest: String,
     /// What it is to the dependent.
     pub role: DependencyRole,
+    /// For an included subtree: the path the dependent's `<include path>` names it by.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
 }
 
 /// Where a version came from.

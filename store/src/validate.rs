@@ -3,13 +3,13 @@
 //! check, [`umbra_engine::analysis::analyze`]); the accepted body's [`Interface`] is extracted on
 //! the way.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
 use thiserror::Error;
 use umbra_engine::analysis::models::{NodeModel, infer_node_model};
 use umbra_engine::analysis::{CheckWorld, analyze};
-use umbra_engine::format::btcpp::NoIncludes;
+use umbra_engine::format::btcpp::IncludeLoader;
 use umbra_engine::format::{TreeFormat, read_document};
 use umbra_engine::model::{Literal, ModelAtom};
 use umbra_engine::pddl::{Domain, TypedObjects, parse_domain, parse_problem, schema_model};
@@ -58,6 +58,56 @@ pub struct CheckContext<'a> {
     pub domain: Option<&'a str>,
     /// The PDDL problem's text.
     pub problem: Option<&'a str>,
+    /// The files a BT.CPP tree's `<include>`s resolve to.
+    pub includes: PinnedIncludes,
+    /// Tree documents (subtree dependencies without an include path) whose trees the tree's
+    /// SubTrees may name.
+    pub libraries: Vec<&'a str>,
+}
+
+/// The name the top-level body is read under; its includes are looked up under it.
+const TOP_FILE: &str = "body";
+
+/// The files a tree's `<include>`s resolve to, fetched from its pinned subtree dependencies
+/// (and, for nested includes, from theirs) before the check runs: keyed by the including file
+/// and the path as its `<include path>` writes it. An included file is named by the version it
+/// resolved to (`org/name@version`), which is also the name its own includes are keyed under.
+#[derive(Clone, Debug, Default)]
+pub struct PinnedIncludes {
+    files: BTreeMap<(String, String), (String, String)>,
+}
+
+impl PinnedIncludes {
+    /// Records that `path`, included by `from` (`None`: the body being published; else the
+    /// resolved name of an included file), is the version `resolved` with text `text`.
+    pub fn insert(&mut self, from: Option<&str>, path: &str, resolved: String, text: String) {
+        self.files.insert((from.unwrap_or(TOP_FILE).to_owned(), path.to_owned()), (resolved, text));
+    }
+
+    /// How many include edges are recorded.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// `true` when nothing is recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+}
+
+/// Reads includes from [`PinnedIncludes`] only (never from a file system).
+struct PinnedLoader<'a>(&'a PinnedIncludes);
+
+impl IncludeLoader for PinnedLoader<'_> {
+    fn load(&mut self, path: &str, from: Option<&str>) -> Result<(String, String), String> {
+        let from = from.unwrap_or(TOP_FILE);
+        self.0.files.get(&(from.to_owned(), path.to_owned())).cloned().ok_or_else(|| {
+            let by = if from == TOP_FILE { String::new() } else { format!(" (by {from})") };
+            format!("`{path}` is included{by}, but no subtree dependency is pinned for it (publish it and give it as a `subtree` dependency with `file` = `{path}`)")
+        })
+    }
 }
 
 /// What validation found in an accepted body.
@@ -132,8 +182,19 @@ fn validate_recording(body: &[u8]) -> Result<(), ValidationError> {
 
 fn validate_tree(kind: ArtifactKind, text: &str, context: &CheckContext<'_>, limits: &Limits) -> Result<Validated, ValidationError> {
     let format = if text.trim_start().starts_with('<') { TreeFormat::BtCppXml } else { TreeFormat::Json };
-    let read = read_document(text, Some("body"), format, &mut NoIncludes, limits).map_err(|error| unreadable(kind, &error))?;
+    let read = read_document(text, Some(TOP_FILE), format, &mut PinnedLoader(&context.includes), limits)
+        .map_err(|error| unreadable(kind, &error))?;
     let document = &read.document;
+    let libraries = context
+        .libraries
+        .iter()
+        .map(|library| {
+            let format = if library.trim_start().starts_with('<') { TreeFormat::BtCppXml } else { TreeFormat::Json };
+            read_document(library, Some("subtree dependency"), format, &mut PinnedLoader(&context.includes), limits)
+                .map(|read| read.document)
+                .map_err(|error| unreadable(ArtifactKind::Subtree, &error))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let domain = match (context.domain, &document.domain) {
         (Some(text), _) => Some(Arc::new(parse_domain(text).map_err(|error| unreadable(ArtifactKind::Domain, &error))?)),
         (None, Some(file)) => return Err(ValidationError::MissingDependency { role: "domain", file: file.clone() }),
@@ -155,7 +216,8 @@ fn validate_tree(kind: ArtifactKind, text: &str, context: &CheckContext<'_>, lim
             None => world.with_domain(Arc::clone(domain), None),
         };
     }
-    let input = world.input(document, &read.warnings);
+    let mut input = world.input(document, &read.warnings);
+    input.libraries = libraries.iter().collect();
     let report = analyze(&input);
     if report.has_errors() {
         let json = serde_json::from_str(&report.to_json()).unwrap_or(serde_json::Value::Null);
@@ -334,7 +396,7 @@ mod tests {
 
     #[test]
     fn a_checked_tree_exposes_its_roots_inferred_model_with_typed_objects() {
-        let context = CheckContext { domain: Some(SCREWING_DOMAIN), problem: Some(SCREWING_PROBLEM) };
+        let context = CheckContext { domain: Some(SCREWING_DOMAIN), problem: Some(SCREWING_PROBLEM), ..CheckContext::default() };
         let validated = validate_body(ArtifactKind::Tree, SCREWING_TREE.as_bytes(), &context, &Limits::default()).unwrap();
         let model = &validated.interface.models[0];
         assert_eq!(model.name, "FastenLamp");
@@ -350,7 +412,7 @@ mod tests {
     fn a_tree_without_its_pinned_domain_or_with_check_errors_is_refused() {
         let error = validate_body(ArtifactKind::Tree, SCREWING_TREE.as_bytes(), &CheckContext::default(), &Limits::default()).unwrap_err();
         assert!(matches!(error, ValidationError::MissingDependency { role: "domain", .. }), "{error}");
-        let context = CheckContext { domain: Some(SCREWING_DOMAIN), problem: Some(SCREWING_PROBLEM) };
+        let context = CheckContext { domain: Some(SCREWING_DOMAIN), problem: Some(SCREWING_PROBLEM), ..CheckContext::default() };
         let error = validate_body(ArtifactKind::Tree, SCREWING_MISTAKES.as_bytes(), &context, &Limits::default()).unwrap_err();
         let ValidationError::Check { errors, report } = error else { panic!("{error}") };
         assert!(errors > 0 && report["diagnostics"].is_array(), "{report}");

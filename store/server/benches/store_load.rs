@@ -126,9 +126,15 @@ fn main() {
     // `cargo bench` passes `--bench`; this harness takes no arguments.
     let seconds = env_number("UMBRA_BENCH_SECS", 3);
     let versions = usize::try_from(env_number("UMBRA_BENCH_VERSIONS", 10_000)).unwrap();
+    let set = |variable: &str| std::env::var(variable).is_ok_and(|value| !value.is_empty());
     let mut engines = vec![Engine::Sqlite];
-    if std::env::var(support::POSTGRES_ENV).is_ok_and(|url| !url.is_empty()) {
+    if set(support::POSTGRES_ENV) {
         engines.push(Engine::Postgres);
+        if set(support::S3_ENV) {
+            engines.push(Engine::PostgresS3);
+        } else {
+            eprintln!("PostgreSQL with S3 blobs skipped: {} is not set", support::S3_ENV);
+        }
     } else {
         eprintln!("PostgreSQL skipped: {} is not set", support::POSTGRES_ENV);
     }

@@ -1,6 +1,6 @@
 //! The World Wide Lab store's server (thesis §4.1.3–4.1.4, §4.3): an axum HTTP API over the
-//! index (SQLite embedded, or PostgreSQL shared by stateless replicas) and a content-addressed
-//! blob directory. Publish validation is the engine's document check; every access decision
+//! index (SQLite embedded, or PostgreSQL shared by stateless replicas) and content-addressed
+//! blobs (a directory, or an S3-compatible bucket). Publish validation is the engine's document check; every access decision
 //! is [`umbra_store::decide`]; the OpenAPI 3.1 document is generated from the handlers and served
 //! at `/api/openapi.json`.
 
@@ -28,7 +28,7 @@ use tower_http::timeout::TimeoutLayer;
 use umbra_engine::Limits;
 
 pub use auth::{MAX_TOKEN_LIFETIME_SECS, hash_token, new_token};
-pub use blobs::BlobStore;
+pub use blobs::{BlobLocation, BlobStore};
 pub use db::{Backend, Db};
 pub use error::ApiError;
 pub use routes::{openapi, routes_of};
@@ -38,25 +38,26 @@ pub use routes::{openapi, routes_of};
 pub enum Location {
     /// Embedded: `DIR/store.db` (SQLite) and `DIR/blobs/`.
     DataDir(PathBuf),
-    /// At scale: a PostgreSQL URL and a blob directory every replica shares.
+    /// At scale: a PostgreSQL URL and a blob store every replica shares (a directory or an
+    /// S3-compatible bucket).
     Database {
         /// `postgres://…`.
         url: String,
-        /// The shared blob directory.
-        blobs: PathBuf,
+        /// The shared blobs.
+        blobs: BlobLocation,
     },
 }
 
 impl Location {
-    /// The database URL and blob directory.
-    fn resolve(&self) -> Result<(String, PathBuf)> {
+    /// The database URL and blob location.
+    fn resolve(&self) -> Result<(String, BlobLocation)> {
         match self {
             Self::DataDir(dir) => {
                 std::fs::create_dir_all(dir).with_context(|| format!("cannot create the data directory {}", dir.display()))?;
                 let dir = dir.canonicalize().with_context(|| format!("cannot resolve {}", dir.display()))?;
                 let db = dir.join("store.db");
                 let path = db.to_str().with_context(|| format!("the data directory {} is not UTF-8", dir.display()))?;
-                Ok((format!("sqlite://{path}?mode=rwc"), dir.join("blobs")))
+                Ok((format!("sqlite://{path}?mode=rwc"), BlobLocation::Directory(dir.join("blobs"))))
             }
             Self::Database { url, blobs } => Ok((url.clone(), blobs.clone())),
         }
@@ -104,10 +105,10 @@ pub struct Store {
 impl Store {
     /// Opens the store at `location` (creating and migrating it).
     pub async fn open(location: &Location, limits: ServerLimits) -> Result<Arc<Self>> {
-        let (url, blob_dir) = location.resolve()?;
+        let (url, blob_location) = location.resolve()?;
         let connections = if url.starts_with("sqlite:") { 8 } else { 16 };
         let db = Db::connect(&url, connections).await.with_context(|| format!("cannot open the store's database {}", redact(&url)))?;
-        let blobs = BlobStore::open(&blob_dir).with_context(|| format!("cannot open the blob directory {}", blob_dir.display()))?;
+        let blobs = BlobStore::open(&blob_location).await.with_context(|| format!("cannot open the blob store {blob_location}"))?;
         let access_log = access_log::AccessLogWriter::start(db.clone());
         Ok(Arc::new(Self {
             access_log,
@@ -126,7 +127,7 @@ impl Store {
         &self.db
     }
 
-    /// The blob directory.
+    /// The blobs.
     pub fn blobs(&self) -> &BlobStore {
         &self.blobs
     }

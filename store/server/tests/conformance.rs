@@ -182,6 +182,44 @@ fn trees_that_fail_the_check_are_refused_with_its_diagnostics() {
 }
 
 #[test]
+fn includes_and_subtree_references_resolve_to_pinned_subtrees_the_publisher_may_pull_in_full() {
+    const LEAF: &str = r#"<root BTCPP_format="4"><BehaviorTree ID="Leaf"><AlwaysSuccess/></BehaviorTree></root>"#;
+    const PARENT: &str = r#"<root BTCPP_format="4" main_tree_to_execute="Parent"><include path="parts/leaf.xml"/>
+        <BehaviorTree ID="Parent"><Sequence><SubTree ID="Leaf"/><AlwaysSuccess/></Sequence></BehaviorTree></root>"#;
+    const REFERENCING: &str = r#"{"format": "umbra-tree", "format_version": 1, "main_tree": "Uses",
+        "trees": {"Uses": {"root": 0, "nodes": [{"id": 0, "kind": {"type": "sub_tree", "tree": "Leaf"}}]}}}"#;
+    for engine in engines() {
+        let server = Server::start(engine);
+        let (acme, globex) = (server.create_org("acme"), server.create_org("globex"));
+        let shared = json!({"policy": {"visibility": {"type": "partners", "orgs": ["globex"]}, "granularity": {"globex": "interface"}, "purposes": []}});
+        assert_eq!(server.publish(&acme, "acme/leaf", "1.0.0", "subtree", LEAF.as_bytes(), shared).status, 201);
+
+        let include = json!({"dependencies": [{"reference": "acme/leaf@1.0.0", "role": "subtree", "file": "parts/leaf.xml"}]});
+        let published = server.publish(&acme, "acme/parent", "1.0.0", "tree", PARENT.as_bytes(), include.clone());
+        assert_eq!(published.status, 201, "{engine:?}: {}", published.text());
+        assert_eq!(published.json()["manifest"]["dependencies"][0]["file"], "parts/leaf.xml");
+
+        let unpinned = server.publish(&acme, "acme/parent", "2.0.0", "tree", PARENT.as_bytes(), json!({}));
+        assert_eq!(unpinned.status, 422, "{}", unpinned.text());
+        assert!(unpinned.json()["detail"].as_str().unwrap().contains("`parts/leaf.xml` is included"), "{}", unpinned.text());
+
+        // A JSON tree's SubTree resolves to a subtree dependency without a file.
+        let library = json!({"dependencies": [{"reference": "acme/leaf@1.0.0", "role": "subtree"}]});
+        let referencing = server.publish(&acme, "acme/uses", "1.0.0", "tree", REFERENCING.as_bytes(), library);
+        assert_eq!(referencing.status, 201, "{}", referencing.text());
+        let dangling = server.publish(&acme, "acme/uses", "2.0.0", "tree", REFERENCING.as_bytes(), json!({}));
+        assert_eq!(dangling.status, 422, "the SubTree names no tree: {}", dangling.text());
+
+        // globex sees acme/leaf as its interface only: it cannot build a tree on its body.
+        let theirs = server.publish(&globex, "globex/parent", "1.0.0", "tree", PARENT.as_bytes(), include);
+        assert_eq!(theirs.status, 422, "{}", theirs.text());
+        assert!(theirs.json()["detail"].as_str().unwrap().contains("interface only"), "{}", theirs.text());
+        let misplaced = json!({"dependencies": [{"reference": "acme/leaf@1.0.0", "role": "domain", "file": "x.pddl"}]});
+        assert_eq!(server.publish(&acme, "acme/parent", "3.0.0", "tree", PARENT.as_bytes(), misplaced).status, 400);
+    }
+}
+
+#[test]
 fn hostile_inputs_get_clear_errors_and_store_nothing() {
     use std::io::{Read as _, Write as _};
     for engine in engines() {
@@ -241,7 +279,7 @@ fn hostile_inputs_get_clear_errors_and_store_nothing() {
 
 #[test]
 fn two_replicas_on_one_database_agree_and_one_of_two_racing_publishes_wins() {
-    for engine in engines().into_iter().filter(|engine| *engine == Engine::Postgres) {
+    for engine in engines().into_iter().filter(|engine| *engine != Engine::Sqlite) {
         let first = Server::start(engine);
         let second = first.replica();
         let acme = first.create_org("acme");

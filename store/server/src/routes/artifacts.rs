@@ -10,13 +10,14 @@ use umbra_store::api::{
     AccessLog, ArtifactInfo, BlobReceipt, GRANULARITY_HEADER, INTERFACE_MEDIA_TYPE, InterfaceDocument, Problem, PublishRequest,
     PublishResponse, PullQuery, VersionSummary, YankRequest,
 };
-use umbra_store::names::{check_segment, parse_version, resolve};
+use umbra_store::names::{check_segment, parse_version};
 use umbra_store::policy::{Role, visible_pull};
 use umbra_store::{
-    Access, ArtifactKind, ArtifactName, ArtifactRequest, CheckContext, Dependency, DependencyRole, Granularity, Manifest, OrgName, Policy,
-    Provenance, ValidationError, VersionRef, decide, validate_body,
+    Access, ArtifactName, CheckContext, Granularity, Manifest, OrgName, Policy, Provenance, ValidationError, VersionRef, decide,
+    validate_body,
 };
 
+use super::dependencies::{dependency_bodies, pin_dependencies};
 use super::{Caller, State, org_name};
 use crate::error::ApiError;
 use crate::repo::{ArtifactRecord, Inserted, NewVersion, Pull, VersionRecord};
@@ -40,12 +41,8 @@ pub(super) async fn upload_blob(
     let org = org_name(&org)?;
     require_publisher(&caller, &org)?;
     let body = body?;
-    let blobs = store.blobs.clone();
     let size = body.len() as u64;
-    let digest = tokio::task::spawn_blocking(move || blobs.put(&body))
-        .await
-        .map_err(|error| ApiError::internal(&error))?
-        .map_err(|error| ApiError::internal(&error))?;
+    let digest = store.blobs.put(body).await.map_err(|error| ApiError::internal(&error))?;
     Ok((StatusCode::CREATED, Json(BlobReceipt { digest, size_bytes: size })))
 }
 
@@ -60,13 +57,9 @@ fn require_publisher(caller: &Caller, org: &OrgName) -> Result<(), ApiError> {
     }
 }
 
-/// The bytes of a stored blob, read on the blocking pool; `None` if it is not stored.
-async fn read_blob(store: &State, digest: &str) -> Result<Option<Vec<u8>>, ApiError> {
-    let (blobs, digest) = (store.blobs.clone(), digest.to_owned());
-    tokio::task::spawn_blocking(move || blobs.get(&digest))
-        .await
-        .map_err(|error| ApiError::internal(&error))?
-        .map_err(|error| ApiError::internal(&error))
+/// The bytes of a stored blob; `None` if it is not stored.
+pub(super) async fn read_blob(store: &State, digest: &str) -> Result<Option<Vec<u8>>, ApiError> {
+    store.blobs.get(digest).await.map_err(|error| ApiError::internal(&error))
 }
 
 /// Publishes a version of `org/name` from an uploaded blob: validated (trees by `umbra check`
@@ -101,24 +94,18 @@ pub(super) async fn publish(
     for reference in request.derived_from.iter().chain(&request.learned_from) {
         visible_version(&store, &caller, reference).await?;
     }
-    let (mut domain, mut problem) = (None, None);
-    for dependency in &dependencies {
-        let slot = match dependency.role {
-            DependencyRole::Domain => &mut domain,
-            DependencyRole::Problem => &mut problem,
-            DependencyRole::Subtree | DependencyRole::Library => continue,
-        };
-        let bytes = read_blob(&store, &dependency.digest).await?.ok_or_else(|| ApiError::internal(&"a pinned blob is missing"))?;
-        let text = String::from_utf8(bytes)
-            .map_err(|_| ApiError::unprocessable(format!("dependency {}@{} is not text", dependency.artifact, dependency.version)))?;
-        *slot = Some(text);
-    }
+    let bodies = dependency_bodies(&store, &caller, &dependencies).await?;
     let kind = request.kind;
     let limits = store.limits.engine;
     let (size_bytes, media_type) = (body.len(), kind.media_type(&body).to_owned());
     let permit = store.validations.acquire().await.map_err(|error| ApiError::internal(&error))?;
     let validated = tokio::task::spawn_blocking(move || {
-        let context = CheckContext { domain: domain.as_deref(), problem: problem.as_deref() };
+        let context = CheckContext {
+            domain: bodies.domain.as_deref(),
+            problem: bodies.problem.as_deref(),
+            includes: bodies.includes,
+            libraries: bodies.libraries.iter().map(String::as_str).collect(),
+        };
         validate_body(kind, &body, &context, &limits)
     })
     .await
@@ -230,39 +217,11 @@ async fn existing_version(store: &State, artifact: &ArtifactName, version: &str)
     Ok(store.db.version(record.id, version).await?)
 }
 
-/// Resolves and pins each dependency the caller names: it must be visible to them, of a kind
-/// the role accepts, and match the requirement.
-async fn pin_dependencies(store: &State, caller: &Caller, request: &PublishRequest) -> Result<Vec<Dependency>, ApiError> {
-    let mut pinned = Vec::new();
-    for dependency in &request.dependencies {
-        let wanted: ArtifactRequest =
-            dependency.reference.parse().map_err(|error: umbra_store::NameError| ApiError::bad_request(error.to_string()))?;
-        let missing = || ApiError::unprocessable(format!("dependency `{}` does not exist or is not visible to you", dependency.reference));
-        let (record, _) = visible_artifact(store, caller, &wanted.artifact).await.map_err(|_| missing())?;
-        let kind: ArtifactKind = record.kind.parse().map_err(|error: String| ApiError::internal(&error))?;
-        if !dependency.role.accepts(kind) {
-            return Err(ApiError::unprocessable(format!(
-                "dependency `{}` is a {kind}, which cannot be a {:?} dependency",
-                dependency.reference, dependency.role
-            )));
-        }
-        let versions = store.db.versions(record.id).await?;
-        let version = resolve(&versions, wanted.requirement.as_ref(), |v| (v.version.as_str(), v.yanked)).ok_or_else(missing)?;
-        pinned.push(Dependency {
-            artifact: wanted.artifact.to_string(),
-            version: version.version.clone(),
-            digest: version.digest.clone(),
-            role: dependency.role,
-        });
-    }
-    Ok(pinned)
-}
-
 /// What a caller who may see an artifact gets.
 #[derive(Clone, Copy)]
 pub(super) struct Seen {
     /// The granularity of their pulls.
-    granularity: Granularity,
+    pub(super) granularity: Granularity,
     /// `true` for members of the producing organisation.
     producer: bool,
 }

@@ -2,6 +2,7 @@
 //! document are built from the same list ([`utoipa_axum`]), so the document cannot miss a route.
 
 mod artifacts;
+mod dependencies;
 mod orgs;
 mod search;
 

@@ -1,6 +1,7 @@
 //! A store server per test, on SQLite (a temporary data directory) or on the PostgreSQL server
 //! that `scripts/test.sh` starts (`UMBRA_TEST_POSTGRES_URL`; each server gets a fresh database),
-//! and a small HTTP client.
+//! with blobs in a directory or in the local S3-compatible server the script starts
+//! (`UMBRA_TEST_S3_URL`; each server gets a fresh key prefix), and a small HTTP client.
 
 #![allow(dead_code, clippy::unwrap_used, clippy::print_stderr, missing_docs)]
 
@@ -8,30 +9,55 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use umbra_store_server::{Location, ServerLimits, Store};
+use umbra_store_server::{BlobLocation, Location, ServerLimits, Store};
 
 /// The environment variable naming a PostgreSQL server the tests may create databases on.
 pub const POSTGRES_ENV: &str = "UMBRA_TEST_POSTGRES_URL";
 
+/// The environment variable naming a bucket (`s3://bucket`) on the S3-compatible server the
+/// test script starts; the `AWS_*` variables it exports reach it.
+pub const S3_ENV: &str = "UMBRA_TEST_S3_URL";
+
 /// Which engine a server runs on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
+    /// SQLite and a blob directory (the embedded store).
     Sqlite,
+    /// PostgreSQL and a blob directory.
     Postgres,
+    /// PostgreSQL and an S3-compatible bucket (the scale-out store).
+    PostgresS3,
 }
 
-/// The engines to run on: SQLite always; PostgreSQL when the test script started one (in CI it
-/// must have).
+/// The engines to run on: SQLite always; PostgreSQL, and PostgreSQL with S3 blobs, when the test
+/// script started them (in CI it must have).
 pub fn engines() -> Vec<Engine> {
     let mut engines = vec![Engine::Sqlite];
-    if std::env::var(POSTGRES_ENV).is_ok_and(|url| !url.is_empty()) {
+    if is_set(POSTGRES_ENV) {
         engines.push(Engine::Postgres);
     } else if std::env::var("CI").is_ok_and(|ci| ci == "true") {
         panic!("CI=true but {POSTGRES_ENV} is not set: scripts/test.sh starts PostgreSQL for these tests");
     } else {
         eprintln!("SKIPPING the PostgreSQL half of this test: {POSTGRES_ENV} is not set (scripts/test.sh sets it)");
     }
+    if is_set(POSTGRES_ENV) && is_set(S3_ENV) {
+        engines.push(Engine::PostgresS3);
+    } else if std::env::var("CI").is_ok_and(|ci| ci == "true") {
+        panic!("CI=true but {S3_ENV} is not set: scripts/test.sh starts a local S3 server for these tests");
+    } else {
+        eprintln!("SKIPPING the S3 part of this test: {S3_ENV} is not set (scripts/test.sh sets it)");
+    }
     engines
+}
+
+fn is_set(variable: &str) -> bool {
+    std::env::var(variable).is_ok_and(|value| !value.is_empty())
+}
+
+/// A fresh key prefix in the test bucket.
+pub fn fresh_s3_prefix() -> String {
+    let bucket = std::env::var(S3_ENV).unwrap();
+    format!("{}/umbra-test-{}-{}", bucket.trim_end_matches('/'), std::process::id(), DATABASES.fetch_add(1, Ordering::Relaxed))
 }
 
 static DATABASES: AtomicU64 = AtomicU64::new(0);
@@ -72,12 +98,15 @@ impl Server {
         let dir = tempfile::tempdir().unwrap();
         let location = match engine {
             Engine::Sqlite => Location::DataDir(dir.path().join("data")),
-            Engine::Postgres => Location::Database { url: fresh_postgres_database(&runtime), blobs: dir.path().join("blobs") },
+            Engine::Postgres => {
+                Location::Database { url: fresh_postgres_database(&runtime), blobs: BlobLocation::Directory(dir.path().join("blobs")) }
+            }
+            Engine::PostgresS3 => Location::Database { url: fresh_postgres_database(&runtime), blobs: BlobLocation::S3(fresh_s3_prefix()) },
         };
         Self::start_at(engine, location, limits, runtime, dir)
     }
 
-    /// Another server (a replica) on the same database and blob directory.
+    /// Another server (a replica) on the same database and blobs.
     pub fn replica(&self) -> Self {
         let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
         Self::start_at(self.engine, self.location.clone(), ServerLimits::default(), runtime, tempfile::tempdir().unwrap())
@@ -107,7 +136,7 @@ impl Server {
 
     /// Stores a blob directly (as an upload would).
     pub fn blobs_put(&self, bytes: &[u8]) {
-        self.store.blobs().put(bytes).unwrap();
+        self.runtime.block_on(self.store.blobs().put(bytes.to_vec().into())).unwrap();
     }
 
     /// A request.
