@@ -10,7 +10,9 @@ use std::path::PathBuf;
 use std::rc::Rc;
 use std::sync::Arc;
 
-use umbra_engine::analysis::{AnalysisCache, CheckWorld, Code, Report, SlicedAnalysis, Step, UNITS_PER_STEP, analyze_with_cache};
+use umbra_engine::analysis::{
+    AnalysisCache, CheckWorld, Code, Report, SlicedAnalysis, Step, UNITS_PER_STEP, analyze_unless, analyze_with_cache,
+};
 use umbra_engine::format::json::from_json;
 use umbra_engine::pddl::{parse_domain, parse_problem};
 use umbra_engine::tree::Position;
@@ -65,6 +67,20 @@ fn the_example_trees_get_the_same_report_in_slices() {
         }
     }
     assert!(findings > 10, "the examples give findings to compare: {findings}");
+}
+
+#[test]
+fn a_check_asked_to_stop_stops_between_steps_and_one_never_asked_gives_the_full_report() {
+    let (_, world) = worlds().pop().unwrap();
+    let document = from_json(&asset("trees/screwing_mistakes.json")).unwrap();
+    let input = world.input(&document, &[]);
+    assert_eq!(analyze_unless(&input, || false), Some(in_one_go(&world, &document)));
+    let mut asked = 0;
+    let stopped = analyze_unless(&input, || {
+        asked += 1;
+        asked > 2
+    });
+    assert_eq!((stopped, asked), (None, 3), "stopped at the third question, before the check finished");
 }
 
 /// A station: a guard, a fallback between waiting and working, actions with models; `broken`

@@ -5,10 +5,11 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use thiserror::Error;
 use umbra_engine::analysis::models::{NodeModel, infer_node_model};
-use umbra_engine::analysis::{CheckWorld, analyze};
+use umbra_engine::analysis::{CheckWorld, analyze_unless};
 use umbra_engine::format::btcpp::IncludeLoader;
 use umbra_engine::format::{TreeFormat, read_document};
 use umbra_engine::model::{Literal, ModelAtom};
@@ -49,6 +50,9 @@ pub enum ValidationError {
     /// The library's entries fail the engine checks.
     #[error("the library fails its checks: {0}")]
     Library(String),
+    /// The check was stopped because nobody waits for it ([`CheckContext::abandoned`]).
+    #[error("the check was abandoned before it finished")]
+    Abandoned,
 }
 
 /// The pinned dependencies' bodies a tree is checked with.
@@ -63,6 +67,9 @@ pub struct CheckContext<'a> {
     /// Tree documents (subtree dependencies without an include path) whose trees the tree's
     /// SubTrees may name.
     pub libraries: Vec<&'a str>,
+    /// Set when nobody waits for the answer any more (the request timed out): the check stops
+    /// at its next step and the body is refused as [`ValidationError::Abandoned`].
+    pub abandoned: Option<&'a AtomicBool>,
 }
 
 /// The name the top-level body is read under; its includes are looked up under it.
@@ -218,7 +225,8 @@ fn validate_tree(kind: ArtifactKind, text: &str, context: &CheckContext<'_>, lim
     }
     let mut input = world.input(document, &read.warnings);
     input.libraries = libraries.iter().collect();
-    let report = analyze(&input);
+    let abandoned = || context.abandoned.is_some_and(|flag| flag.load(Ordering::Relaxed));
+    let report = analyze_unless(&input, abandoned).ok_or(ValidationError::Abandoned)?;
     if report.has_errors() {
         let json = serde_json::from_str(&report.to_json()).unwrap_or(serde_json::Value::Null);
         return Err(ValidationError::Check { errors: report.count(umbra_engine::analysis::Severity::Error), report: json });

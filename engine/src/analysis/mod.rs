@@ -198,6 +198,14 @@ pub fn analyze_with_cache(input: &AnalysisInput<'_>, cache: &mut AnalysisCache) 
     sliced::run_to_end(analyze_in_slices(input, cache, None))
 }
 
+/// [`analyze`], abandoned as soon as `stop()` says so: it is asked between steps of
+/// [`UNITS_PER_STEP`] units of work, so a server can give up the check of a request that timed
+/// out instead of finishing it for nobody. `None` when stopped.
+pub fn analyze_unless(input: &AnalysisInput<'_>, stop: impl FnMut() -> bool) -> Option<Report> {
+    let mut cache = AnalysisCache::new();
+    sliced::run_unless(analyze_in_slices(input, &mut cache, Some(UNITS_PER_STEP)), stop)
+}
+
 /// [`analyze_with_cache`] as a future that, with `pause_every`, is pending after that many units
 /// of work (see [`UNITS_PER_STEP`]) and continues where it stopped when polled again; without
 /// it, it is ready at the first poll.

@@ -84,6 +84,21 @@ pub(super) fn run_to_end<T>(future: impl Future<Output = T>) -> T {
     }
 }
 
+/// Polls `future` until it is ready, or until `stop()` (asked before every poll) is true: `None`
+/// then.
+pub(super) fn run_unless<T>(future: impl Future<Output = T>, mut stop: impl FnMut() -> bool) -> Option<T> {
+    let mut future = std::pin::pin!(future);
+    let mut context = Context::from_waker(Waker::noop());
+    loop {
+        if stop() {
+            return None;
+        }
+        if let Poll::Ready(value) = future.as_mut().poll(&mut context) {
+            return Some(value);
+        }
+    }
+}
+
 /// Counts units of work of an analysis and pauses it once per `every` units (never without).
 pub(super) struct Pacer {
     every: Option<u32>,

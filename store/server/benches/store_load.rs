@@ -104,24 +104,6 @@ fn load(base: &str, token: &str, path: &str, clients: usize, duration: Duration)
     Row { requests: latencies.len(), throughput: latencies.len() as f64 / duration.as_secs_f64(), p50_ms: at(50), p99_ms: at(99) }
 }
 
-/// A tree of 1,000 nodes: a sequence of 333 fallbacks, each a condition on its own atom and an
-/// action (no domain, so the check is structure and guard satisfiability over 333 guards).
-fn thousand_node_tree(seed: usize) -> Vec<u8> {
-    let mut nodes = Vec::new();
-    let mut children = Vec::new();
-    for i in 0..333 {
-        let (condition, action, fallback) = (3 * i, 3 * i + 1, 3 * i + 2);
-        nodes.push(json!({"id": condition, "kind": {"type": "condition", "formula": format!("(done{seed}x{i})")}}));
-        nodes.push(json!({"id": action, "kind": {"type": "action", "name": format!("step{i}"), "args": []}}));
-        nodes.push(json!({"id": fallback, "kind": {"type": "fallback", "mode": "memory"}, "children": [condition, action]}));
-        children.push(fallback);
-    }
-    nodes.push(json!({"id": 999, "kind": {"type": "sequence", "mode": "memory"}, "children": children}));
-    let document =
-        json!({"format": "umbra-tree", "format_version": 1, "main_tree": "Big", "trees": {"Big": {"root": 999, "nodes": nodes}}});
-    serde_json::to_vec(&document).unwrap()
-}
-
 fn main() {
     // `cargo bench` passes `--bench`; this harness takes no arguments.
     let seconds = env_number("UMBRA_BENCH_SECS", 3);
@@ -173,7 +155,7 @@ fn main() {
         }
         let mut publish_ms: Vec<f64> = (0..20)
             .map(|i| {
-                let body = thousand_node_tree(i);
+                let body = support::fallback_chain_tree(333, i);
                 let start = Instant::now();
                 let answer = server.publish(&producer, "acme/big", &format!("1.0.{i}"), "tree", &body, json!({}));
                 assert_eq!(answer.status, 201, "{}", answer.text());

@@ -97,7 +97,8 @@ pub struct Store {
     blobs: BlobStore,
     limits: ServerLimits,
     failures: auth::FailureLimiter,
-    validations: tokio::sync::Semaphore,
+    validations: Arc<tokio::sync::Semaphore>,
+    abandoned_checks: std::sync::atomic::AtomicU64,
     manifests: cache::ManifestCache,
     access_log: access_log::AccessLogWriter,
 }
@@ -116,7 +117,8 @@ impl Store {
             blobs,
             limits,
             failures: auth::FailureLimiter::new(limits.token_failures_per_minute, Duration::from_mins(1)),
-            validations: tokio::sync::Semaphore::new(limits.concurrent_validations.max(1)),
+            abandoned_checks: std::sync::atomic::AtomicU64::new(0),
+            validations: Arc::new(tokio::sync::Semaphore::new(limits.concurrent_validations.max(1))),
             // About 2 kB each: ~200 MB at most.
             manifests: cache::ManifestCache::new(100_000),
         }))
@@ -125,6 +127,12 @@ impl Store {
     /// The index.
     pub fn db(&self) -> &Db {
         &self.db
+    }
+
+    /// How many publish checks were stopped because their request was gone (timed out or
+    /// disconnected) before they finished.
+    pub fn abandoned_checks(&self) -> u64 {
+        self.abandoned_checks.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// The blobs.

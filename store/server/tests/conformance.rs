@@ -220,6 +220,34 @@ fn includes_and_subtree_references_resolve_to_pinned_subtrees_the_publisher_may_
 }
 
 #[test]
+fn a_check_whose_request_timed_out_is_abandoned_and_stores_nothing() {
+    // 150,001 nodes: several seconds of checking in a debug build (about 7 s on this project's
+    // 2-core machines), far over the 2 s the request may take, while the work before the check
+    // (reading and hashing the 10 MB body) takes a fraction of that.
+    let limits = umbra_store_server::ServerLimits {
+        request_timeout: std::time::Duration::from_secs(2),
+        engine: umbra_engine::Limits { max_nodes: 200_000, ..umbra_store_server::ServerLimits::default().engine },
+        ..Default::default()
+    };
+    let server = Server::start_with(Engine::Sqlite, limits);
+    let acme = server.create_org("acme");
+    let tree = support::fallback_chain_tree(50_000, 0);
+    // The body is stored directly, so the one timed request is the publish (the check).
+    server.blobs_put(&tree);
+    let request = json!({"kind": "tree", "digest": umbra_store::digest_of(&tree)}).to_string();
+    let timed_out =
+        server.call("PUT", "/api/artifacts/acme/big/versions/1.0.0", Some(&acme), Some(("application/json", request.as_bytes())));
+    assert_eq!(timed_out.status, 408, "{}", timed_out.text());
+    assert!(timed_out.content_type.starts_with("application/problem+json"));
+    let deadline = std::time::Instant::now() + std::time::Duration::from_mins(1);
+    while server.store.abandoned_checks() == 0 {
+        assert!(std::time::Instant::now() < deadline, "the check was not abandoned");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert_eq!(server.call("GET", "/api/artifacts/acme/big", Some(&acme), None).status, 404, "nothing stored");
+}
+
+#[test]
 fn hostile_inputs_get_clear_errors_and_store_nothing() {
     use std::io::{Read as _, Write as _};
     for engine in engines() {

@@ -1,5 +1,8 @@
 //! Blobs, publishing, manifests, pulls, yanks, policies and access logs.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, JsonRejection, QueryRejection};
@@ -98,19 +101,29 @@ pub(super) async fn publish(
     let kind = request.kind;
     let limits = store.limits.engine;
     let (size_bytes, media_type) = (body.len(), kind.media_type(&body).to_owned());
-    let permit = store.validations.acquire().await.map_err(|error| ApiError::internal(&error))?;
+    // The slot is held by the check itself, and the check is abandoned (it stops at its next
+    // step) when this request is dropped — when it times out or the client goes away.
+    let permit = Arc::clone(&store.validations).acquire_owned().await.map_err(|error| ApiError::internal(&error))?;
+    let abandoned = AbandonOnDrop(Arc::new(AtomicBool::new(false)));
+    let (flag, counting) = (Arc::clone(&abandoned.0), Arc::clone(&store));
     let validated = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
         let context = CheckContext {
             domain: bodies.domain.as_deref(),
             problem: bodies.problem.as_deref(),
             includes: bodies.includes,
             libraries: bodies.libraries.iter().map(String::as_str).collect(),
+            abandoned: Some(&flag),
         };
-        validate_body(kind, &body, &context, &limits)
+        let validated = validate_body(kind, &body, &context, &limits);
+        if matches!(validated, Err(ValidationError::Abandoned)) {
+            counting.abandoned_checks.fetch_add(1, Ordering::Relaxed);
+        }
+        validated
     })
     .await
     .map_err(|error| ApiError::internal(&error))?;
-    drop(permit);
+    drop(abandoned);
     let validated = validated.map_err(validation_error)?;
     let manifest = Manifest {
         artifact: artifact.to_string(),
@@ -188,7 +201,19 @@ fn check_request(request: &PublishRequest) -> Result<(), ApiError> {
     Ok(())
 }
 
+/// Sets its flag when dropped: the check it was handed to stops.
+struct AbandonOnDrop(Arc<AtomicBool>);
+
+impl Drop for AbandonOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
 fn validation_error(error: ValidationError) -> ApiError {
+    if matches!(error, ValidationError::Abandoned) {
+        return ApiError::new(StatusCode::REQUEST_TIMEOUT, "timeout", error.to_string());
+    }
     let mut api = ApiError::unprocessable(error.to_string());
     if let ValidationError::Check { report, .. } = error {
         api.slug = "check-failed";

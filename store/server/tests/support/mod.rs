@@ -231,3 +231,22 @@ pub fn domain(word: &str) -> Vec<u8> {
     )
     .into_bytes()
 }
+
+/// A tree of `3 * fallbacks + 1` nodes: a sequence of fallbacks, each a condition on its own atom
+/// and an action (no domain, so the check is structure and guard satisfiability over the
+/// guards); `seed` makes its atoms, and so its bytes, distinct.
+pub fn fallback_chain_tree(fallbacks: usize, seed: usize) -> Vec<u8> {
+    let mut nodes = Vec::new();
+    let mut children = Vec::new();
+    for i in 0..fallbacks {
+        let (condition, action, fallback) = (3 * i, 3 * i + 1, 3 * i + 2);
+        nodes.push(serde_json::json!({"id": condition, "kind": {"type": "condition", "formula": format!("(done{seed}x{i})")}}));
+        nodes.push(serde_json::json!({"id": action, "kind": {"type": "action", "name": format!("step{i}"), "args": []}}));
+        nodes.push(serde_json::json!({"id": fallback, "kind": {"type": "fallback", "mode": "memory"}, "children": [condition, action]}));
+        children.push(fallback);
+    }
+    let root = 3 * fallbacks;
+    nodes.push(serde_json::json!({"id": root, "kind": {"type": "sequence", "mode": "memory"}, "children": children}));
+    let document = serde_json::json!({"format": "umbra-tree", "format_version": 1, "main_tree": "Big", "trees": {"Big": {"root": root, "nodes": nodes}}});
+    serde_json::to_vec(&document).unwrap()
+}
