@@ -26,6 +26,7 @@ pub mod cells;
 pub mod geometry;
 pub mod random;
 mod registry;
+pub mod remote;
 mod runner;
 pub mod safety;
 pub mod scene;

@@ -7,6 +7,7 @@ mod files;
 mod learn_cmd;
 mod limits_args;
 mod pddl_cmd;
+mod serve_cmd;
 mod sim_cmd;
 mod store_client;
 mod store_cmd;
@@ -42,6 +43,8 @@ enum Command {
     Learn(learn_cmd::LearnArgs),
     /// Run a tree in a simulated work cell; stream it to the rerun viewer (--save/--connect/--spawn).
     Sim(sim_cmd::SimArgs),
+    /// The studio, the World Wide Lab store and simulation runs in rerun's web viewer, at one URL.
+    Serve(serve_cmd::ServeArgs),
     /// The World Wide Lab store: serve one, publish to it, search it, pull from it (exit 1 when
     /// the store refuses or finds nothing).
     #[command(subcommand)]
@@ -85,6 +88,7 @@ fn run(command: Command, limits: &Limits) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check_cmd::run(&args, limits),
         Command::Learn(args) => learn_cmd::run(&args, limits),
         Command::Sim(args) => sim_cmd::run(&args, limits),
+        Command::Serve(args) => serve_cmd::run(&args, limits),
         Command::Store(command) => store_cmd::run(command, limits),
     }
 }

@@ -229,6 +229,7 @@ fn publish_request(args: &PushArgs, kind: ArtifactKind, policy: &Policy, depende
         derived_from: args.derived_from.clone(),
         learned_from: args.learned_from.clone(),
         produced_by: Some(format!("umbra {}", env!("CARGO_PKG_VERSION"))),
+        parameters: BTreeMap::new(),
         policy: Some(policy.clone()),
     }
 }

@@ -33,22 +33,26 @@ impl RecordingSummary {
     pub fn from_messages(messages: &[LogMsg]) -> Self {
         let mut summary = Self::default();
         for message in messages {
-            let store = message.store_id();
-            if store.is_blueprint() {
-                summary.blueprint_messages += 1;
-                continue;
-            }
-            let LogMsg::ArrowMsg(_, arrow) = message else { continue };
-            let Ok(chunk) = Chunk::from_arrow_msg(arrow) else {
-                summary.undecodable += 1;
-                continue;
-            };
-            let entry = summary.entities.entry(chunk.entity_path().to_string()).or_default();
-            entry.rows += chunk.num_rows();
-            entry.components.extend(chunk.component_descriptors().map(ToString::to_string));
-            entry.timelines.extend(chunk.timelines().keys().map(ToString::to_string));
+            summary.add(message);
         }
         summary
+    }
+
+    /// Adds one message (as a sink receives them).
+    pub fn add(&mut self, message: &LogMsg) {
+        if message.store_id().is_blueprint() {
+            self.blueprint_messages += 1;
+            return;
+        }
+        let LogMsg::ArrowMsg(_, arrow) = message else { return };
+        let Ok(chunk) = Chunk::from_arrow_msg(arrow) else {
+            self.undecodable += 1;
+            return;
+        };
+        let entry = self.entities.entry(chunk.entity_path().to_string()).or_default();
+        entry.rows += chunk.num_rows();
+        entry.components.extend(chunk.component_descriptors().map(ToString::to_string));
+        entry.timelines.extend(chunk.timelines().keys().map(ToString::to_string));
     }
 
     /// Entities whose path starts with `prefix`.

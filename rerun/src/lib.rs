@@ -22,6 +22,7 @@
 
 mod inspect;
 mod layout;
+mod served;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
@@ -32,6 +33,7 @@ use umbra_engine::Status;
 
 pub use inspect::{EntitySummary, RecordingSummary};
 pub use layout::{slug, status_color, status_name, tree_positions};
+pub use served::{ServedRecording, open_served};
 
 use umbra_cells::scene::{Scene, SceneItem, Shape};
 use umbra_cells::{CellError, EventLevel, Observer, SimulationReport, SimulationView};
@@ -57,8 +59,12 @@ pub fn recording_id(cell: &str, seed: u64) -> String {
 }
 
 fn builder(cell: &str, seed: u64) -> RecordingStreamBuilder {
+    builder_with_id(cell, &recording_id(cell, seed))
+}
+
+fn builder_with_id(cell: &str, recording_id: &str) -> RecordingStreamBuilder {
     RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(format!("umbra_{cell}")))
-        .recording_id(recording_id(cell, seed))
+        .recording_id(recording_id)
         .with_blueprint(blueprint())
 }
 

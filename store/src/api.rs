@@ -1,6 +1,8 @@
 //! The store's HTTP API as data: paths, request and response bodies, problem details (RFC 9457).
 //! The server and every client (the CLI, the studio) use these types, so they cannot drift.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::manifest::{ArtifactKind, Interface, Manifest};
@@ -90,6 +92,10 @@ pub struct PublishRequest {
     /// The tool that produced it.
     #[serde(default)]
     pub produced_by: Option<String>,
+    /// How the tool produced it, as names and values (for a simulation run's recording: the
+    /// cell, seed, configuration and tick budget).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, String>,
     /// The artifact's policy: required when the artifact is new (else private); replaces the
     /// policy when given for an existing artifact.
     #[serde(default)]

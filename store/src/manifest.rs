@@ -3,6 +3,7 @@
 //! kinds and actions it uses), its pinned dependencies and its provenance (thesis §4.1.3: where
 //! a Digital Shadow's knowledge came from).
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::str::FromStr;
 
@@ -277,6 +278,9 @@ pub struct Provenance {
     pub learned_from: Vec<String>,
     /// The tool that produced the body, e.g. `umbra 0.1.0`.
     pub produced_by: Option<String>,
+    /// How the tool produced it (for a run's recording: cell, seed, configuration, ticks).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, String>,
     /// Who published it: `org/member`.
     pub publisher: String,
     /// When it was published, milliseconds since the Unix epoch (UTC).

@@ -6,7 +6,8 @@ use axum::response::{IntoResponse, Response};
 use umbra_store::api::{PROBLEM_MEDIA_TYPE, Problem};
 
 /// An error answer.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{status}: {detail}")]
 pub struct ApiError {
     /// The status.
     pub status: StatusCode,

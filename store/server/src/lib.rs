@@ -206,7 +206,8 @@ pub async fn serve(store: Arc<Store>, addr: SocketAddr, ready: impl FnOnce(Socke
     Ok(())
 }
 
-async fn shutdown_signal() {
+/// Resolves on Ctrl-C or SIGTERM: the graceful-shutdown signal of every server of the project.
+pub async fn shutdown_signal() {
     let interrupt = async {
         let _ = tokio::signal::ctrl_c().await;
     };

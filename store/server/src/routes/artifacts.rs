@@ -142,6 +142,7 @@ pub(super) async fn publish(
             derived_from: request.derived_from.clone(),
             learned_from: request.learned_from.clone(),
             produced_by: request.produced_by.clone(),
+            parameters: request.parameters.clone(),
             publisher: caller.principal.display_name(),
             published_at_ms: crate::db::now_ms(),
         },
@@ -189,6 +190,15 @@ fn check_request(request: &PublishRequest) -> Result<(), ApiError> {
     }
     for tag in &request.tags {
         check_segment("tag", tag).map_err(|error| ApiError::bad_request(error.to_string()))?;
+    }
+    if request.parameters.len() > MAX_LIST
+        || request.parameters.iter().any(|(name, value)| {
+            check_segment("parameter", name).is_err() || value.len() > MAX_DESCRIPTION_CHARS || value.chars().any(char::is_control)
+        })
+    {
+        return bad(format!(
+            "at most {MAX_LIST} parameters, each a name like a tag and a value of at most {MAX_DESCRIPTION_CHARS} bytes without control characters"
+        ));
     }
     for text in request.licence.iter().chain(&request.produced_by) {
         if text.len() > 256 || text.chars().any(char::is_control) {
