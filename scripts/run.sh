@@ -1,14 +1,21 @@
 #!/usr/bin/env bash
-# Serves Umbra Studio to a browser: builds the web app (release, offline) and serves it on
-# http://127.0.0.1:8080 (set PORT to change). It opens with embedded defaults — the thesis
-# Fig 2.5 pick-and-place tree and the conveyor scenario to run it against — so there is nothing
-# else to start. Installs what it needs, once: the wasm32 target, Trunk and wasm-bindgen-cli.
-# The native app is `cargo run --release -p umbra_studio`.
+# Starts Umbra for a browser: builds the studio's web app (release, offline; once, and again
+# when its sources change) and the `umbra` binary, then runs `umbra serve`: the studio, the World
+# Wide Lab store (embedded, in ./umbra-data) and simulation runs streamed to rerun's web viewer,
+# at http://127.0.0.1:8080 (set PORT to change; extra arguments go to `umbra serve`). A new data
+# directory gets a local organisation, an owner token the studio signs in with, and the example
+# trees, domains and a node library learned from the forging cell. Installs what it needs, once:
+# the wasm32 target, Trunk, wasm-bindgen-cli and binaryen. Nothing is downloaded at run time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=../web/install-tools.sh
 source web/install-tools.sh
 install_web_tools
 port="${PORT:-8080}"
-echo "Umbra Studio will be at http://127.0.0.1:$port once built (Ctrl+C stops)."
-exec env "${WEB_BUILD_ENV[@]}" trunk serve --release --offline --address 127.0.0.1 --port "$port" "$@"
+echo "building the studio for the web (Trunk, release)…"
+env "${WEB_BUILD_ENV[@]}" trunk build --release --offline
+echo "building umbra (release)…"
+cargo build --release --locked --bin umbra
+# shellcheck source=lib.sh
+source scripts/lib.sh
+exec "$(cargo_target_dir)/release/umbra" serve --dist dist --data umbra-data --addr "127.0.0.1:$port" "$@"

@@ -2,7 +2,7 @@
 # Runs every check CI runs: formatting, clippy (native and wasm32), the whole test suite, a
 # recorded simulation checked by the rerun viewer's tooling, a few seconds of fuzzing per fuzz
 # target, the wasm32 build of the wasm-compatible crates, the dependency guard, and the studio's
-# web build with a headless-Chromium smoke test. Installs what it needs (idempotently): the wasm32
+# web build with a headless-Chromium smoke test, and `umbra serve` end to end in Chromium. Installs what it needs (idempotently): the wasm32
 # target, rustfmt/clippy components, cargo-nextest, lavapipe and Chromium (apt), Trunk,
 # wasm-bindgen-cli (cargo install), rerun-sdk, openapi-spec-validator and moto's S3 server (pip), binaryen and
 # playwright-core (npm), PostgreSQL 15 (apt; a throw-away cluster for the store's tests).
@@ -164,5 +164,30 @@ smoke_server=$!
 trap 'kill "$smoke_server" 2>/dev/null || true' EXIT
 timeout 300 node web/smoke-test.mjs "http://127.0.0.1:$smoke_port/" "${TMPDIR:-/tmp}/umbra-studio-smoke.png"
 kill "$smoke_server" 2>/dev/null || true
+
+step "umbra serve end to end (headless Chromium): publish from the studio, open from the store, run in rerun's web viewer"
+serve_dir=$(mktemp -d)
+shots="${TMPDIR:-/tmp}/umbra-serve-e2e"
+mkdir -p "$shots"
+serve_port=$(free_port)
+"$target_dir/debug/umbra" serve --data "$serve_dir/data" --dist dist --addr "127.0.0.1:$serve_port" --no-seed 2>"$serve_dir/serve.log" &
+serve_server=$!
+trap 'kill "$serve_server" 2>/dev/null || true' EXIT
+python3 - "$serve_port" <<'PY'
+import sys, time, urllib.request
+for _ in range(600):
+    try:
+        urllib.request.urlopen(f"http://127.0.0.1:{sys.argv[1]}/api/health", timeout=5)
+        break
+    except OSError:
+        time.sleep(0.1)
+else:
+    sys.exit("umbra serve did not answer within 60 s")
+PY
+timeout 900 node web/serve-e2e.mjs "http://127.0.0.1:$serve_port" "$(cat "$serve_dir/data/owner-token")" "$shots"
+python3 -m rerun rrd verify "$shots/run.rrd"
+kill "$serve_server" 2>/dev/null || true
+cat "$serve_dir/serve.log"
+rm -rf "$serve_dir"
 
 step "all checks passed"

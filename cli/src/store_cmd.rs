@@ -389,7 +389,7 @@ fn search(args: &SearchArgs) -> Result<ExitCode> {
         page: Some(args.page),
         per_page: Some(args.per_page),
     };
-    let path = format!("/api/search?{}", query_string(&query)?);
+    let path = format!("/api/search?{}", query.to_query_string());
     let response: SearchResponse = Client::new(args.common.store.as_deref())?.get(&path)?.json()?;
     output(&args.common, &response, || {
         let mut text = format!("{} result(s)\n", response.total);
@@ -410,28 +410,6 @@ fn search(args: &SearchArgs) -> Result<ExitCode> {
 }
 
 /// A query string from a serializable struct (fields that are `None` are left out).
-fn query_string(query: &impl serde::Serialize) -> Result<String> {
-    let value = serde_json::to_value(query)?;
-    let mut parts = Vec::new();
-    if let serde_json::Value::Object(map) = value {
-        for (key, value) in map {
-            let text = match value {
-                serde_json::Value::Null => continue,
-                serde_json::Value::String(text) => text,
-                other => other.to_string(),
-            };
-            parts.push(format!("{key}={}", percent_encode(&text)));
-        }
-    }
-    Ok(parts.join("&"))
-}
-
-fn percent_encode(text: &str) -> String {
-    text.bytes()
-        .map(|b| if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) { char::from(b).to_string() } else { format!("%{b:02X}") })
-        .collect()
-}
-
 fn info(artifact: &str, common: &Common) -> Result<ExitCode> {
     let client = Client::new(common.store.as_deref())?;
     if artifact.contains('@') {

@@ -231,6 +231,41 @@ pub struct SearchQuery {
     pub per_page: Option<u32>,
 }
 
+impl SearchQuery {
+    /// The query as `key=value&…` (percent-encoded; unset fields left out): the one writer of
+    /// the search URL, for the CLI and the studio.
+    #[must_use]
+    pub fn to_query_string(&self) -> String {
+        let mut parts = Vec::new();
+        let mut add = |key: &str, value: Option<String>| {
+            if let Some(value) = value {
+                parts.push(format!("{key}={}", percent_encode(&value)));
+            }
+        };
+        add("q", self.q.clone());
+        add("achieves", self.achieves.clone());
+        add("requires", self.requires.clone());
+        add("deletes", self.deletes.clone());
+        add("uses", self.uses.clone());
+        add("derived_from", self.derived_from.clone());
+        add("learned_from", self.learned_from.clone());
+        add("kind", self.kind.clone());
+        add("node_kind", self.node_kind.clone());
+        add("action", self.action.clone());
+        add("page", self.page.map(|page| page.to_string()));
+        add("per_page", self.per_page.map(|per_page| per_page.to_string()));
+        parts.join("&")
+    }
+}
+
+/// Percent-encodes `text` for a URL's query (RFC 3986 unreserved characters stay).
+#[must_use]
+pub fn percent_encode(text: &str) -> String {
+    text.bytes()
+        .map(|b| if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) { char::from(b).to_string() } else { format!("%{b:02X}") })
+        .collect()
+}
+
 /// One search result: a version the caller may see.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]

@@ -172,6 +172,18 @@ pub enum Action {
     SearchFocused,
     /// Show the keyboard shortcut list.
     ShowShortcuts,
+    /// Open the dialog that publishes the document to the World Wide Lab store.
+    OpenPublishDialog,
+    /// Open the dialog that finds and opens a tree from the store.
+    OpenStoreDialog,
+    /// Open the sign-in dialog (a token for a store that hands out no session).
+    SignIn,
+    /// Forget the store token.
+    SignOut,
+    /// Run the document in the picked cell on the server, watched in rerun's web viewer.
+    RunInRerun,
+    /// Stop the server's run.
+    StopServedRun,
 }
 
 /// A keyboard shortcut and what it does, for the help window and the key handler.
@@ -216,6 +228,9 @@ pub const SHORTCUTS: &[Shortcut] = &[
     shortcut(CMD, Key::Plus, "Zoom in", |_| Some(Action::ZoomIn)),
     shortcut(CMD, Key::Equals, "Zoom in", |_| Some(Action::ZoomIn)),
     shortcut(CMD, Key::Minus, "Zoom out", |_| Some(Action::ZoomOut)),
+    shortcut(ALT, Key::P, "Publish the document to the World Wide Lab store", |_| Some(Action::OpenPublishDialog)),
+    shortcut(ALT, Key::O, "Open a tree from the World Wide Lab store", |_| Some(Action::OpenStoreDialog)),
+    shortcut(ALT, Key::R, "Run in rerun: run the tree in the picked cell on the server", |_| Some(Action::RunInRerun)),
     shortcut(ALT, Key::ArrowLeft, "Move the node left (earlier in tick order)", |_| Some(Action::Shift(-1))),
     shortcut(ALT, Key::ArrowRight, "Move the node right (later in tick order)", |_| Some(Action::Shift(1))),
     shortcut(ALT, Key::ArrowUp, "Back to the previous tree", |_| Some(Action::Back)),

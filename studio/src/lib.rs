@@ -7,6 +7,7 @@
 //! - [`layout`]: the tidy top-down tree layout (a pure function) and its incremental cache.
 //! - [`canvas`]: drawing and interacting with the laid-out tree.
 //! - [`palette`], [`inspector`], [`diagnostics`], [`run`]: the panels around the canvas.
+//! - [`remote`]: the server — `umbra serve` or a World Wide Lab store — behind one HTTP boundary.
 //! - [`StudioApp`]: everything together, as an `eframe::App`.
 //!
 //! The studio opens with embedded defaults ([`examples`]): the pick-and-place tree of thesis
@@ -24,6 +25,7 @@ pub mod layout;
 pub mod models;
 pub mod palette;
 pub mod persist;
+pub mod remote;
 pub mod run;
 pub mod visuals;
 

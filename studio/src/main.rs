@@ -16,6 +16,11 @@ fn main() -> eframe::Result {
         options,
         Box::new(|cc| {
             let mut app = umbra_studio::StudioApp::from_creation_context(cc);
+            // `--store URL`: a World Wide Lab store (or `umbra serve`) to publish to and open from.
+            let arguments: Vec<String> = std::env::args().collect();
+            if let Some(url) = arguments.windows(2).find(|pair| pair[0] == "--store").map(|pair| pair[1].clone()) {
+                app.connect(umbra_studio::remote::http::platform_http(&url), &cc.egui_ctx);
+            }
             // Diagnostics of large trees are checked off the UI thread.
             let ctx = cc.egui_ctx.clone();
             if let Err(error) = app.diagnostics.start_worker(app.limits.stack_bytes(), move || ctx.request_repaint()) {
@@ -43,6 +48,13 @@ fn main() {
                 eframe::WebOptions::default(),
                 Box::new(|cc| {
                     let mut app = umbra_studio::StudioApp::from_creation_context(cc);
+                    // Served by `umbra serve`, the page's own origin is the store and the runs;
+                    // served by anything else, the studio finds no session and works offline.
+                    app.connect(umbra_studio::remote::http::platform_http(""), &cc.egui_ctx);
+                    // `?open=org/name@version` opens a tree from the store (a link to share).
+                    if let Some(reference) = query_parameter("open") {
+                        app.open_from_store_link(&decode_component(&reference));
+                    }
                     // `?cell=NAME` links straight to running a simulated cell.
                     if let Some(name) = query_parameter("cell") {
                         app.open_cell(&name, &cc.egui_ctx);
@@ -66,6 +78,12 @@ fn main() {
             }
         }
     });
+}
+
+/// `text` with its `%XX` escapes decoded (a query parameter's value).
+#[cfg(target_arch = "wasm32")]
+fn decode_component(text: &str) -> String {
+    js_sys::decode_uri_component(text).ok().and_then(|decoded| decoded.as_string()).unwrap_or_else(|| text.to_owned())
 }
 
 /// The value of `name` in the page URL's query string (`?cell=conveyor`).

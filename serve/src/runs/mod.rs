@@ -282,7 +282,7 @@ impl Run {
             state: ended.as_ref().map_or(RunState::Running, |ended| ended.state),
             ticks: self.ticks.load(Ordering::Relaxed),
             max_ticks: self.max_ticks,
-            viewer_url: format!("/viewer/?url={}", percent_encode(&viewer_source)),
+            viewer_url: format!("/viewer/?url={}", umbra_store::api::percent_encode(&viewer_source)),
             grpc_url: live.then(|| self.grpc_url.clone()),
             recording_url,
             tree_version: self.tree_version.clone(),
@@ -324,14 +324,4 @@ impl Observer for RunObserver<'_> {
 
 fn now_ms() -> u128 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |elapsed| elapsed.as_millis())
-}
-
-/// Percent-encodes a URL for a query parameter.
-fn percent_encode(text: &str) -> String {
-    text.bytes()
-        .map(|byte| match byte {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => char::from(byte).to_string(),
-            other => format!("%{other:02X}"),
-        })
-        .collect()
 }

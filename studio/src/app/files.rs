@@ -208,7 +208,8 @@ impl StudioApp {
             PddlFile::Domain => self.sources.domain.as_ref().map(|loaded| loaded.file_name.as_str()),
             PddlFile::Problem => self.sources.problem.as_ref().map(|loaded| loaded.file_name.as_str()),
         };
-        if loaded.is_none_or(|loaded| !loaded.ends_with(reference.rsplit('/').next().unwrap_or(reference))) {
+        // A domain pulled from the store (`org/name@version`) is the one the tree pins.
+        if loaded.is_none_or(|loaded| !loaded.contains('@') && !loaded.ends_with(reference.rsplit('/').next().unwrap_or(reference))) {
             self.info(format!("The document names the {what} {reference}: open that file too (File › Open)."));
         }
     }

@@ -21,6 +21,7 @@ pub fn toolbar(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
         ui.label(RichText::new("◆ Umbra Studio").strong().color(visuals::INFO_COLOR));
         ui.separator();
         ui.menu_button("File", |ui| file_menu(ui, actions));
+        ui.menu_button("🌐 Store", |ui| store_menu(ui, app, actions));
         ui.menu_button("Edit", |ui| edit_menu(ui, &app.editor, actions));
         ui.menu_button("View", |ui| {
             if item(ui, "⛶ Fit tree to view", "Fit the tree into view", true) {
@@ -73,6 +74,48 @@ pub fn toolbar(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
             }
         });
     });
+}
+
+/// The World Wide Lab store: who the studio is signed in as, publish, open.
+fn store_menu(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
+    use crate::remote::Connection;
+    let Some(remote) = &app.remote else {
+        ui.weak("No store: start the studio with `umbra serve` (or natively with --store URL).");
+        return;
+    };
+    let signed_in = match &remote.connection {
+        Connection::SignedIn(session) => {
+            ui.label(format!("Signed in as {}", session.org));
+            true
+        }
+        Connection::Connecting | Connection::Unknown => {
+            ui.weak("Connecting…");
+            false
+        }
+        Connection::SignedOut => {
+            ui.weak("Not signed in");
+            false
+        }
+        Connection::Offline(reason) => {
+            ui.weak(format!("Offline: {reason}"));
+            false
+        }
+    };
+    ui.separator();
+    if ui.add_enabled(signed_in, Button::new("📤 Publish…")).clicked() {
+        actions.push(Action::OpenPublishDialog);
+    }
+    if ui.add_enabled(!matches!(remote.connection, Connection::Offline(_)), Button::new("📥 Open from store…")).clicked() {
+        actions.push(Action::OpenStoreDialog);
+    }
+    ui.separator();
+    if signed_in {
+        if ui.button("Sign out").clicked() {
+            actions.push(Action::SignOut);
+        }
+    } else if ui.button("Sign in…").clicked() {
+        actions.push(Action::SignIn);
+    }
 }
 
 fn file_menu(ui: &mut Ui, actions: &mut Vec<Action>) {

@@ -8,6 +8,7 @@ pub mod menus;
 mod panels;
 mod perform;
 mod state;
+mod store_ui;
 
 use std::collections::HashMap;
 use std::rc::Rc;
@@ -30,6 +31,7 @@ use crate::run::RunSession;
 use crate::{examples, visuals};
 pub use state::{BottomTab, LoadedDomain, LoadedLibrary, LoadedProblem, LogLine, Sources, View};
 use state::{PaletteKey, Panels};
+pub use store_ui::{Audience, OpenForm, PublishForm, StoreUi};
 
 /// Trees with more nodes open collapsed below their third level.
 pub const LARGE_TREE_NODES: usize = 1_500;
@@ -54,6 +56,8 @@ pub struct StudioApp {
     pub log: Vec<LogLine>,
     /// The resource budgets for what the studio opens, saves, runs and analyses.
     pub limits: Limits,
+    /// The server (`umbra serve` or a store), if the studio has one.
+    pub remote: Option<crate::remote::Remote>,
 }
 
 impl Default for StudioApp {
@@ -94,6 +98,7 @@ impl StudioApp {
             panels: Panels::default(),
             log: Vec::new(),
             limits: Limits::default(),
+            remote: None,
         }
     }
 
@@ -187,6 +192,15 @@ impl StudioApp {
         } else {
             self.perform(Action::LoadCellTree(name.to_owned()), ctx);
         }
+    }
+
+    /// Talks to the server behind `http` from now on: asks for the session it hands to a studio
+    /// on this machine (signed in at once when served by `umbra serve`).
+    pub fn connect(&mut self, http: Box<dyn crate::remote::Http>, ctx: &egui::Context) {
+        let ctx = ctx.clone();
+        let mut remote = crate::remote::Remote::new(http, move || ctx.request_repaint());
+        remote.connect();
+        self.remote = Some(remote);
     }
 
     /// Loads a learned node-library file (`umbra-library` JSON) into the palette.
@@ -397,6 +411,7 @@ impl StudioApp {
         }
         let mut actions = Vec::new();
         self.diagnostics.receive();
+        self.poll_remote(&ctx);
         self.collect_input(&ctx, &mut actions);
         let now = ctx.input(|input| input.time);
         if self.run.playing {
@@ -428,6 +443,7 @@ impl StudioApp {
             actions.extend(self.canvas.show(ui, &self.editor, &overlay));
         });
         self.dialogs_ui(&ctx, &mut actions);
+        self.store_dialogs_ui(&ctx);
         for action in actions {
             self.perform(action, &ctx);
         }

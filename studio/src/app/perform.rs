@@ -128,6 +128,18 @@ impl StudioApp {
             Action::FocusSearch => self.view.focus_search = true,
             Action::SearchFocused => self.view.focus_search = false,
             Action::ShowShortcuts => self.view.show_shortcuts = !self.view.show_shortcuts,
+            // The store and the server.
+            Action::OpenPublishDialog => self.open_publish_dialog(),
+            Action::OpenStoreDialog => self.panels.store.open = Some(crate::app::OpenForm::default()),
+            Action::SignIn => self.panels.store.sign_in = Some((String::new(), String::new())),
+            Action::SignOut => {
+                if let Some(remote) = self.remote.as_mut() {
+                    remote.sign_out();
+                    self.info("Signed out of the store.");
+                }
+            }
+            Action::RunInRerun => self.run_in_rerun(),
+            Action::StopServedRun => self.stop_served_run(),
             // The run.
             Action::Step => self.step(),
             Action::TogglePlay => {

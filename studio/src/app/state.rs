@@ -99,6 +99,7 @@ pub(super) struct Panels {
     pub palette: Palette,
     pub inspector: Inspector,
     pub dialogs: Dialogs,
+    pub store: super::store_ui::StoreUi,
     pub palette_cache: Option<(PaletteKey, Rc<Vec<PaletteEntry>>)>,
     pub theme_applied: Option<bool>,
     pub fonts_installed: bool,

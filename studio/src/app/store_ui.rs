@@ -1,0 +1,648 @@
+//! The studio's side of the server: the *Publish…* and *Open from store…* dialogs, signing in,
+//! and *Run in rerun* (a run on the server, watched in rerun's web viewer). Answers arrive as
+//! [`Event`]s from the [`crate::remote::Remote`]; errors are shown where they happened and in
+//! the log, and the document is never touched by a failure.
+
+use egui::{Context, RichText};
+use umbra_cells::remote::{RunInfo, RunRequest, RunState};
+use umbra_engine::format::{TreeFormat, write_document};
+use umbra_store::api::{ArtifactInfo, SearchQuery, SearchResponse};
+use umbra_store::{ArtifactKind, ArtifactName, DependencyRole, Granularity, Manifest, Policy, VersionRef, Visibility};
+
+use super::StudioApp;
+use crate::remote::{Connection, Event, Publication};
+use crate::visuals;
+
+/// The dialogs' and the served run's state.
+#[derive(Default)]
+pub struct StoreUi {
+    /// The publish dialog, when open.
+    pub publish: Option<PublishForm>,
+    /// The open-from-store dialog, when open.
+    pub open: Option<OpenForm>,
+    /// The sign-in dialog, when open: organisation and token.
+    pub sign_in: Option<(String, String)>,
+    /// The latest run on the server.
+    pub run: Option<RunInfo>,
+    /// Why the last run was refused, with the compile problems.
+    pub run_refused: Option<(String, Vec<String>)>,
+    /// When the run was last asked about (input time, seconds).
+    last_run_poll_secs: f64,
+    /// The store version the document was opened from (`org/name@version`).
+    pub opened_from: Option<String>,
+    /// A version to open once the server answers (a `?open=org/name@version` link).
+    pending_open: Option<(String, String)>,
+}
+
+/// Who sees a publication.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Audience {
+    /// The own organisation.
+    Private,
+    /// Named partner organisations.
+    Partners,
+    /// Everyone.
+    Public,
+}
+
+/// The publish dialog.
+#[derive(Clone, Debug)]
+pub struct PublishForm {
+    /// `org/name`'s name.
+    pub name: String,
+    /// Semantic version.
+    pub version: String,
+    /// What it does.
+    pub description: String,
+    /// Comma-separated tags.
+    pub tags: String,
+    /// Who sees it.
+    pub audience: Audience,
+    /// Comma-separated partner organisations.
+    pub partners: String,
+    /// Partners (and the public) get the interface only.
+    pub interface_only: bool,
+    /// Comma-separated allowed purposes (empty: any).
+    pub purposes: String,
+    /// The store's refusal: detail and diagnostics lines.
+    pub refused: Option<(String, Vec<String>)>,
+    /// A publication is under way.
+    pub sending: bool,
+    /// The name field got the keyboard focus (once, when the dialog opened).
+    focused: bool,
+}
+
+/// The open-from-store dialog.
+#[derive(Clone, Debug, Default)]
+pub struct OpenForm {
+    /// Full-text words.
+    pub text: String,
+    /// An atom the behaviour achieves: `(fastened ?s)`.
+    pub achieves: String,
+    /// A node kind used (`human_action`, …).
+    pub node_kind: String,
+    /// A dependency (`org/name`).
+    pub uses: String,
+    /// The last results.
+    pub results: Option<SearchResponse>,
+    /// The picked artifact's versions.
+    pub versions: Option<ArtifactInfo>,
+    /// The picked version's manifest.
+    pub manifest: Option<Manifest>,
+    /// The purpose pulls are made for.
+    pub purpose: String,
+    /// The last error.
+    pub error: Option<String>,
+}
+
+impl StudioApp {
+    /// Handles the server's answers that arrived.
+    pub(super) fn poll_remote(&mut self, ctx: &Context) {
+        let Some(remote) = self.remote.as_mut() else { return };
+        let events = remote.poll();
+        for event in events {
+            self.on_remote_event(event, ctx);
+        }
+        // A run in progress is asked about twice a second.
+        let now = ctx.input(|input| input.time);
+        let store = &mut self.panels.store;
+        if let (Some(run), Some(remote)) = (&store.run, self.remote.as_mut())
+            && run.state == RunState::Running
+        {
+            if now - store.last_run_poll_secs >= 0.5 && !remote.busy() {
+                store.last_run_poll_secs = now;
+                remote.run_status(&run.id);
+            }
+            ctx.request_repaint_after_secs(0.5);
+        }
+    }
+
+    fn on_remote_event(&mut self, event: Event, ctx: &Context) {
+        match event {
+            Event::Connection(connection) => {
+                match &connection {
+                    Connection::SignedIn(session) => self.info(format!("Signed in to the World Wide Lab store as {}.", session.org)),
+                    Connection::Offline(reason) => self.info(format!("No store here ({reason}); the studio works offline.")),
+                    _ => {}
+                }
+                if let (Some((artifact, version)), Some(remote)) = (&self.panels.store.pending_open, self.remote.as_mut())
+                    && !matches!(connection, Connection::Offline(_))
+                {
+                    remote.manifest(artifact, version);
+                }
+            }
+            Event::Published(manifests) => {
+                for manifest in &manifests {
+                    self.info(format!("Published {}@{} ({}, {}).", manifest.artifact, manifest.version, manifest.kind, manifest.digest));
+                }
+                if let Some(last) = manifests.last() {
+                    self.panels.store.opened_from = Some(format!("{}@{}", last.artifact, last.version));
+                }
+                self.panels.store.publish = None;
+            }
+            Event::PublishRefused { target, detail, diagnostics } => {
+                let lines = diagnostic_lines(diagnostics.as_ref());
+                self.error(format!("The store refused {target}: {detail}"));
+                if let Some(form) = self.panels.store.publish.as_mut() {
+                    form.sending = false;
+                    form.refused = Some((format!("{target}: {detail}"), lines));
+                }
+            }
+            Event::Found(results) => {
+                if let Some(form) = self.panels.store.open.as_mut() {
+                    form.results = Some(results);
+                    form.error = None;
+                }
+            }
+            Event::Versions(info) => {
+                if let Some(form) = self.panels.store.open.as_mut() {
+                    form.versions = Some(info);
+                }
+            }
+            Event::Manifest(manifest) => {
+                let pending = (manifest.artifact.clone(), manifest.version.clone());
+                if self.panels.store.pending_open.as_ref() == Some(&pending) {
+                    self.panels.store.pending_open = None;
+                    self.pull_with_dependencies(&manifest, None);
+                } else if let Some(form) = self.panels.store.open.as_mut() {
+                    form.manifest = Some(manifest);
+                }
+            }
+            Event::Pulled { manifest_artifact, version, role, text, granularity } => {
+                let name = format!("{manifest_artifact}@{version}");
+                match role {
+                    Some(DependencyRole::Domain) => self.load_domain(&name, &text),
+                    Some(DependencyRole::Problem) => self.load_problem(&name, &text),
+                    Some(_) => {}
+                    None if granularity == "interface" => {
+                        self.error(format!(
+                            "{name} is shared with you as its interface only: its models can be planned with, its tree is not shown."
+                        ));
+                    }
+                    None => {
+                        // Unsaved changes are never thrown away: the user is asked first.
+                        let file = format!("{name}.json");
+                        let action = crate::actions::Action::OpenText { name: file.clone(), text: text.clone() };
+                        self.guard_unsaved(action, |app| {
+                            app.open_text(&file, &text);
+                            app.panels.store.opened_from = Some(name);
+                        });
+                        self.panels.store.open = None;
+                    }
+                }
+            }
+            Event::Run(info) => {
+                let first = self.panels.store.run.as_ref().is_none_or(|run| run.id != info.id);
+                if first {
+                    self.info(format!("Running in the {} cell on the server as {}; the viewer opens in a new tab.", info.cell, info.id));
+                    ctx.open_url(egui::OpenUrl::new_tab(info.viewer_url.clone()));
+                } else if info.state != RunState::Running
+                    && self.panels.store.run.as_ref().is_some_and(|run| run.state == RunState::Running)
+                {
+                    self.info(format!("Run {} {:?} after {} ticks.", info.id, info.state, info.ticks));
+                }
+                self.panels.store.run = Some(info);
+                self.panels.store.run_refused = None;
+            }
+            Event::RunRefused { detail, problems } => {
+                self.error(format!("The server did not run the tree: {detail}"));
+                for problem in &problems {
+                    self.error(format!("  {problem}"));
+                }
+                self.panels.store.run_refused = Some((detail, problems));
+            }
+            Event::Failed(message) => {
+                self.error(message.clone());
+                if let Some(form) = self.panels.store.open.as_mut() {
+                    form.error = Some(message);
+                }
+            }
+        }
+    }
+
+    /// Opens `org/name@version` from the store once the server answers (a shared link).
+    pub fn open_from_store_link(&mut self, reference: &str) {
+        match reference.parse::<VersionRef>() {
+            Ok(pinned) => self.panels.store.pending_open = Some((pinned.artifact.to_string(), pinned.version.to_string())),
+            Err(error) => self.error(format!("?open={reference}: {error} (expected org/name@version)")),
+        }
+    }
+
+    /// Pulls the domain and problem of `manifest` (so the tree is checked in them once it
+    /// opens), then the tree, for `purpose`.
+    fn pull_with_dependencies(&mut self, manifest: &Manifest, purpose: Option<&str>) {
+        let Some(remote) = self.remote.as_mut() else { return };
+        for dependency in &manifest.dependencies {
+            if matches!(dependency.role, DependencyRole::Domain | DependencyRole::Problem) {
+                remote.pull(&dependency.artifact, &dependency.version, purpose, Some(dependency.role));
+            }
+        }
+        remote.pull(&manifest.artifact, &manifest.version, purpose, None);
+    }
+
+    /// Opens the publish dialog, prefilled from the document.
+    pub(super) fn open_publish_dialog(&mut self) {
+        let name = self
+            .editor
+            .file_name
+            .as_deref()
+            .map(|file| file.rsplit(['/', '\\']).next().unwrap_or(file))
+            .and_then(|file| file.split('.').next())
+            .unwrap_or("tree")
+            .to_ascii_lowercase()
+            .replace(|c: char| !(c.is_ascii_alphanumeric() || c == '-' || c == '_'), "-");
+        self.panels.store.publish = Some(PublishForm {
+            name,
+            version: "1.0.0".to_owned(),
+            description: String::new(),
+            tags: String::new(),
+            audience: Audience::Private,
+            partners: String::new(),
+            interface_only: true,
+            purposes: String::new(),
+            refused: None,
+            sending: false,
+            focused: false,
+        });
+    }
+
+    /// Starts the current document on the server in the picked cell.
+    pub(super) fn run_in_rerun(&mut self) {
+        let Some(cell) = self.run.cell().map(|cell| (cell.name().to_owned(), cell.seed())) else {
+            self.error("Pick a simulated cell in the Run tab first: Run in rerun runs the tree in it on the server.");
+            return;
+        };
+        let document = match write_document(self.editor.document(), TreeFormat::Json, &self.limits) {
+            Ok(text) => text,
+            Err(error) => {
+                self.error(format!("Cannot send the tree: {error}"));
+                return;
+            }
+        };
+        let request = RunRequest {
+            document,
+            cell: cell.0,
+            seed: cell.1,
+            config: None,
+            max_ticks: None,
+            tree_version: self.panels.store.opened_from.clone(),
+        };
+        match self.remote.as_mut() {
+            Some(remote) if remote.session().is_some() => remote.start_run(&request),
+            _ => self.error("Run in rerun needs the studio served by `umbra serve` (signed in)."),
+        }
+    }
+
+    /// Stops the server's run.
+    pub(super) fn stop_served_run(&mut self) {
+        if let (Some(run), Some(remote)) = (&self.panels.store.run, self.remote.as_mut()) {
+            remote.stop_run(&run.id);
+        }
+    }
+
+    /// The publications of the current document: the PDDL domain and problem it names (when
+    /// loaded) as `NAME-domain` and `NAME-problem`, then the tree pinning them.
+    fn publications(&self, org: &str, form: &PublishForm) -> Result<Vec<Publication>, String> {
+        let version = umbra_store::names::parse_version(&form.version).map_err(|error| error.to_string())?;
+        let target = |name: &str| -> Result<VersionRef, String> {
+            let artifact = ArtifactName::new(&umbra_store::OrgName::new(org).map_err(|error| error.to_string())?, name)
+                .map_err(|error| error.to_string())?;
+            Ok(VersionRef { artifact, version: version.clone() })
+        };
+        let tags: Vec<String> = form.tags.split(',').map(str::trim).filter(|tag| !tag.is_empty()).map(str::to_owned).collect();
+        let document = self.editor.document();
+        let mut items = Vec::new();
+        let mut depends_on = Vec::new();
+        if let (Some(_), Some(domain)) = (&document.domain, &self.sources.domain) {
+            depends_on.push((items.len(), DependencyRole::Domain));
+            items.push(Publication {
+                target: target(&format!("{}-domain", form.name))?,
+                kind: ArtifactKind::Domain,
+                body: domain.text.clone().into_bytes(),
+                description: format!("The PDDL domain of {}", form.name),
+                tags: tags.clone(),
+                depends_on: Vec::new(),
+            });
+        }
+        if let (Some(_), Some(problem)) = (&document.problem, &self.sources.problem) {
+            depends_on.push((items.len(), DependencyRole::Problem));
+            items.push(Publication {
+                target: target(&format!("{}-problem", form.name))?,
+                kind: ArtifactKind::Problem,
+                body: problem.text.clone().into_bytes(),
+                description: format!("The PDDL problem of {}", form.name),
+                tags: tags.clone(),
+                depends_on: Vec::new(),
+            });
+        }
+        let body = write_document(document, TreeFormat::Json, &self.limits).map_err(|error| error.to_string())?.into_bytes();
+        items.push(Publication {
+            target: target(&form.name)?,
+            kind: ArtifactKind::Tree,
+            body,
+            description: form.description.clone(),
+            tags,
+            depends_on,
+        });
+        Ok(items)
+    }
+
+    fn policy_of(form: &PublishForm) -> Result<Policy, String> {
+        let list =
+            |text: &str| -> Vec<String> { text.split(',').map(str::trim).filter(|item| !item.is_empty()).map(str::to_owned).collect() };
+        let partners = list(&form.partners);
+        let visibility = match form.audience {
+            Audience::Private => Visibility::Private,
+            Audience::Public => Visibility::Public,
+            Audience::Partners => Visibility::Partners { orgs: partners.clone() },
+        };
+        let level = if form.interface_only { Granularity::Interface } else { Granularity::Full };
+        let mut granularity = std::collections::BTreeMap::new();
+        match form.audience {
+            Audience::Private => {}
+            Audience::Partners => granularity.extend(partners.iter().map(|org| (org.clone(), level))),
+            Audience::Public => {
+                granularity.insert(umbra_store::policy::EVERYONE_ELSE.to_owned(), level);
+            }
+        }
+        let policy = Policy { visibility, granularity, purposes: list(&form.purposes) };
+        policy.validate().map_err(|error| error.to_string())?;
+        Ok(policy)
+    }
+
+    /// The dialogs (drawn every frame while open).
+    pub(super) fn store_dialogs_ui(&mut self, ctx: &Context) {
+        self.publish_dialog_ui(ctx);
+        self.open_dialog_ui(ctx);
+        self.sign_in_dialog_ui(ctx);
+    }
+
+    fn publish_dialog_ui(&mut self, ctx: &Context) {
+        let Some(mut form) = self.panels.store.publish.take() else { return };
+        let org = self.remote.as_ref().and_then(|remote| remote.session()).map(|session| session.org.clone());
+        let mut open = true;
+        let mut publish = false;
+        egui::Window::new("Publish to the World Wide Lab store").open(&mut open).collapsible(false).default_width(460.0).show(ctx, |ui| {
+            let Some(org) = &org else {
+                ui.label("Sign in first (🌐 Store › Sign in…).");
+                return;
+            };
+            egui::Grid::new("publish_grid").num_columns(2).show(ui, |ui| {
+                ui.label("Artifact");
+                ui.horizontal(|ui| {
+                    ui.label(format!("{org}/"));
+                    let name = ui.add(egui::TextEdit::singleline(&mut form.name).desired_width(180.0).id_salt("publish_name"));
+                    if !form.focused {
+                        name.request_focus();
+                        form.focused = true;
+                    }
+                    // Enter in the name field publishes.
+                    publish |= name.lost_focus() && ui.input(|input| input.key_pressed(egui::Key::Enter));
+                    ui.label("@");
+                    ui.add(egui::TextEdit::singleline(&mut form.version).desired_width(70.0).id_salt("publish_version"));
+                });
+                ui.end_row();
+                ui.label("Description");
+                ui.text_edit_singleline(&mut form.description);
+                ui.end_row();
+                ui.label("Tags");
+                ui.add(egui::TextEdit::singleline(&mut form.tags).hint_text("comma-separated"));
+                ui.end_row();
+                ui.label("Visible to");
+                ui.horizontal(|ui| {
+                    ui.radio_value(&mut form.audience, Audience::Private, "my organisation");
+                    ui.radio_value(&mut form.audience, Audience::Partners, "partners");
+                    ui.radio_value(&mut form.audience, Audience::Public, "everyone");
+                });
+                ui.end_row();
+                if form.audience == Audience::Partners {
+                    ui.label("Partner orgs");
+                    ui.add(egui::TextEdit::singleline(&mut form.partners).hint_text("globex, initech"));
+                    ui.end_row();
+                }
+                if form.audience != Audience::Private {
+                    ui.label("Others get");
+                    ui.horizontal(|ui| {
+                        ui.radio_value(&mut form.interface_only, true, "the interface (models, not the tree)");
+                        ui.radio_value(&mut form.interface_only, false, "everything");
+                    });
+                    ui.end_row();
+                }
+                ui.label("Purposes");
+                ui.add(egui::TextEdit::singleline(&mut form.purposes).hint_text("any; or e.g. research, education"));
+                ui.end_row();
+            });
+            if self.sources.domain.is_some() && self.editor.document().domain.is_some() {
+                ui.weak(format!("The PDDL domain (and problem) go along as {org}/{}-domain (-problem), pinned by the tree.", form.name));
+            }
+            if let Some((detail, lines)) = &form.refused {
+                ui.separator();
+                ui.label(RichText::new(format!("⚠ {detail}")).color(visuals::ERROR_COLOR));
+                for line in lines {
+                    ui.label(RichText::new(line).small().color(visuals::ERROR_COLOR));
+                }
+            }
+            ui.separator();
+            let label = if form.sending { "Publishing…" } else { "Publish" };
+            if ui.add_enabled(!form.sending, egui::Button::new(label)).clicked() {
+                publish = true;
+            }
+        });
+        if publish && let Some(org) = org {
+            match self.publications(&org, &form).and_then(|items| Ok((items, Self::policy_of(&form)?))) {
+                Ok((items, policy)) => {
+                    form.sending = true;
+                    form.refused = None;
+                    if let Some(remote) = self.remote.as_mut() {
+                        remote.publish(items, policy);
+                    }
+                }
+                Err(error) => form.refused = Some((error, Vec::new())),
+            }
+        }
+        if open {
+            self.panels.store.publish = Some(form);
+        }
+    }
+
+    fn open_dialog_ui(&mut self, ctx: &Context) {
+        let Some(mut form) = self.panels.store.open.take() else { return };
+        let mut open = true;
+        let mut search = false;
+        let mut pick: Option<(String, String)> = None;
+        let mut pull = false;
+        egui::Window::new("Open from the World Wide Lab store").open(&mut open).collapsible(false).default_width(560.0).show(ctx, |ui| {
+            egui::Grid::new("open_grid").num_columns(2).show(ui, |ui| {
+                ui.label("Words");
+                search |= ui.add(egui::TextEdit::singleline(&mut form.text).id_salt("store_words")).lost_focus();
+                ui.end_row();
+                ui.label("Achieves");
+                ui.add(egui::TextEdit::singleline(&mut form.achieves).hint_text("(fastened ?s)"));
+                ui.end_row();
+                ui.label("Uses node kind");
+                ui.add(egui::TextEdit::singleline(&mut form.node_kind).hint_text("human_action"));
+                ui.end_row();
+                ui.label("Depends on");
+                ui.add(egui::TextEdit::singleline(&mut form.uses).hint_text("org/name"));
+                ui.end_row();
+            });
+            search |= ui.button("🔍 Search").clicked();
+            if let Some(error) = &form.error {
+                ui.label(RichText::new(error).color(visuals::ERROR_COLOR));
+            }
+            if let Some(results) = &form.results {
+                ui.label(format!("{} found", results.total));
+                egui::ScrollArea::vertical().max_height(180.0).id_salt("store_results").show(ui, |ui| {
+                    for hit in &results.hits {
+                        let text = format!("{}@{} · {} · {}", hit.artifact, hit.version, hit.kind, hit.description);
+                        if ui.selectable_label(false, text).clicked() {
+                            pick = Some((hit.artifact.clone(), hit.version.clone()));
+                        }
+                    }
+                });
+            }
+            if let Some(manifest) = &form.manifest {
+                ui.separator();
+                ui.label(RichText::new(format!("{}@{} ({})", manifest.artifact, manifest.version, manifest.kind)).strong());
+                if let Some(versions) = &form.versions {
+                    ui.horizontal_wrapped(|ui| {
+                        ui.label("Versions:");
+                        for version in &versions.versions {
+                            let label = if version.yanked { format!("{} (yanked)", version.version) } else { version.version.clone() };
+                            if ui.selectable_label(version.version == manifest.version, label).clicked() {
+                                pick = Some((manifest.artifact.clone(), version.version.clone()));
+                            }
+                        }
+                    });
+                }
+                if !manifest.description.is_empty() {
+                    ui.label(&manifest.description);
+                }
+                for model in manifest.interface.models.iter().take(8) {
+                    ui.label(RichText::new(format!("model {}", model.name)).small().monospace());
+                }
+                for dependency in &manifest.dependencies {
+                    ui.label(
+                        RichText::new(format!("needs {}@{} ({:?})", dependency.artifact, dependency.version, dependency.role)).small(),
+                    );
+                }
+                let provenance = &manifest.provenance;
+                ui.label(RichText::new(format!("published by {}", provenance.publisher)).small());
+                for source in provenance.derived_from.iter().chain(&provenance.learned_from) {
+                    ui.label(RichText::new(format!("from {source}")).small());
+                }
+                ui.horizontal(|ui| {
+                    ui.label("Purpose");
+                    ui.add(egui::TextEdit::singleline(&mut form.purpose).desired_width(120.0).hint_text("research"));
+                    pull |= ui
+                        .add_enabled(matches!(manifest.kind, ArtifactKind::Tree | ArtifactKind::Subtree), egui::Button::new("📂 Open"))
+                        .clicked();
+                });
+            }
+        });
+        if let Some(remote) = self.remote.as_mut() {
+            if search {
+                let text = |value: &str| Some(value.trim().to_owned()).filter(|value| !value.is_empty());
+                remote.search(&SearchQuery {
+                    q: text(&form.text),
+                    achieves: text(&form.achieves),
+                    node_kind: text(&form.node_kind),
+                    uses: text(&form.uses),
+                    per_page: Some(50),
+                    ..SearchQuery::default()
+                });
+            }
+            if let Some((artifact, version)) = &pick {
+                remote.manifest(artifact, version);
+                remote.versions(artifact);
+            }
+        }
+        if pull && let Some(manifest) = form.manifest.clone() {
+            let purpose = Some(form.purpose.trim().to_owned()).filter(|purpose| !purpose.is_empty());
+            self.pull_with_dependencies(&manifest, purpose.as_deref());
+        }
+        if open {
+            self.panels.store.open = Some(form);
+        }
+    }
+
+    fn sign_in_dialog_ui(&mut self, ctx: &Context) {
+        let Some((mut org, mut token)) = self.panels.store.sign_in.take() else { return };
+        let mut open = true;
+        let mut sign_in = false;
+        egui::Window::new("Sign in to the store").open(&mut open).collapsible(false).show(ctx, |ui| {
+            ui.horizontal(|ui| {
+                ui.label("Organisation");
+                ui.text_edit_singleline(&mut org);
+            });
+            ui.horizontal(|ui| {
+                ui.label("Token");
+                ui.add(egui::TextEdit::singleline(&mut token).password(true).hint_text("umbra_…"));
+            });
+            sign_in = ui.button("Sign in").clicked();
+        });
+        if sign_in && let Some(remote) = self.remote.as_mut() {
+            remote.sign_in(org.trim(), token.trim());
+            self.info(format!("Signed in as {}.", org.trim()));
+            return;
+        }
+        if open {
+            self.panels.store.sign_in = Some((org, token));
+        }
+    }
+}
+
+/// The check report's diagnostics as lines (`error: message`).
+fn diagnostic_lines(diagnostics: Option<&serde_json::Value>) -> Vec<String> {
+    let Some(list) = diagnostics.and_then(|report| report.get("diagnostics")).and_then(|list| list.as_array()) else { return Vec::new() };
+    list.iter()
+        .map(|diagnostic| {
+            let severity = diagnostic["severity"].as_str().unwrap_or("error");
+            let message = diagnostic["message"].as_str().unwrap_or_default();
+            format!("{severity}: {message}")
+        })
+        .collect()
+}
+
+/// The server's run, in the Run tab: state, ticks, the viewer, stop and download.
+pub(super) fn served_run_ui(ui: &mut egui::Ui, app: &StudioApp, actions: &mut Vec<crate::actions::Action>) {
+    use crate::actions::Action;
+    let served = app.remote.as_ref().and_then(|remote| remote.session()).is_some_and(|session| !session.cells.is_empty());
+    if !served {
+        return;
+    }
+    ui.horizontal_wrapped(|ui| {
+        let can_run = app.run.cell().is_some();
+        if ui
+            .add_enabled(can_run, egui::Button::new("🎥 Run in rerun"))
+            .on_hover_text("Runs the tree in the picked cell on the server and opens rerun's web viewer in a new tab")
+            .on_disabled_hover_text("Pick a simulated cell first")
+            .clicked()
+        {
+            actions.push(Action::RunInRerun);
+        }
+        let store = &app.panels.store;
+        if let Some(run) = &store.run {
+            ui.label(format!("{} · {:?} · tick {}/{}", run.id, run.state, run.ticks, run.max_ticks));
+            if ui.link("viewer").clicked() {
+                ui.ctx().open_url(egui::OpenUrl::new_tab(run.viewer_url.clone()));
+            }
+            if run.state == RunState::Running {
+                if ui.button("⏹ Stop").clicked() {
+                    actions.push(Action::StopServedRun);
+                }
+            } else if ui.link("download .rrd").clicked() {
+                ui.ctx().open_url(egui::OpenUrl::new_tab(run.recording_url.clone()));
+            }
+            if let Some(message) = &run.message {
+                ui.weak(message);
+            }
+        }
+        if let Some((detail, problems)) = &store.run_refused {
+            ui.label(RichText::new(format!("⚠ {detail}")).color(visuals::ERROR_COLOR));
+            for problem in problems.iter().take(5) {
+                ui.label(RichText::new(problem).small().color(visuals::ERROR_COLOR));
+            }
+        }
+    });
+}

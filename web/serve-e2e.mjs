@@ -1,0 +1,155 @@
+// End to end through `umbra serve`, in headless Chromium (Debian's, driven by playwright-core):
+// the studio served by it signs in from the session and opens with its example tree (checked,
+// no diagnostics); Alt+P publishes it to the store (the dialog's name field has the focus, Enter
+// publishes); the page is reloaded as a link that opens it from the store in the conveyor cell
+// (`?cell=conveyor&open=org/name@version`); Alt+R runs it in rerun, and rerun's web viewer opens
+// in a new tab, connected to the run's gRPC server. The test fails on any console error of the
+// studio, and on any of the viewer except the ones it makes offline (rerun's viewer fetches
+// fonts, telemetry and its examples manifest from the internet: `net::ERR_NAME_NOT_RESOLVED`
+// and the `TypeError: Failed to fetch` thrown in its `re_viewer.js` for those — nothing else).
+// Through the server it then checks the run (its tree version, the entities it logged), writes
+// the run's `.rrd` for `rerun rrd verify`, publishes the recording and finds it by provenance.
+// Screenshots of the studio and the viewer go to SHOTS_DIR.
+//
+// Usage: node web/serve-e2e.mjs BASE_URL TOKEN SHOTS_DIR
+import { writeFileSync } from 'node:fs';
+import { launchChromium } from './chromium.mjs';
+
+const [base, token, shots] = process.argv.slice(2);
+if (!base || !token || !shots) {
+  console.error('usage: node web/serve-e2e.mjs BASE_URL TOKEN SHOTS_DIR');
+  process.exit(2);
+}
+
+const problems = [];
+const fail = (message) => {
+  problems.push(message);
+};
+const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+async function api(method, path, body) {
+  const response = await fetch(base + path, {
+    method,
+    headers: { Authorization: `Bearer ${token}`, ...(body ? { 'Content-Type': 'application/json' } : {}) },
+    body: body ? JSON.stringify(body) : undefined,
+  });
+  const bytes = Buffer.from(await response.arrayBuffer());
+  return { status: response.status, bytes, json: () => JSON.parse(bytes.toString('utf8')) };
+}
+
+/// Polls `check` (async, returns a value or undefined) until it answers or `ms` pass.
+async function waitFor(what, ms, check) {
+  const deadline = Date.now() + ms;
+  for (;;) {
+    const value = await check();
+    if (value !== undefined && value !== false) return value;
+    if (Date.now() > deadline) throw new Error(`timed out after ${ms} ms waiting for ${what}`);
+    await sleep(250);
+  }
+}
+
+const browser = await launchChromium();
+const context = await browser.newContext({ viewport: { width: 1400, height: 860 } });
+
+function watch(page, label, allowed = () => false) {
+  page.on('console', (message) => {
+    if (message.type() === 'error' && !allowed(message.text())) fail(`console error (${label}): ${message.text()}`);
+  });
+  page.on('pageerror', (error) => {
+    if (!allowed(String(error.message) + String(error.stack))) fail(`page error (${label}): ${error.message}`);
+  });
+  page.on('crash', () => fail(`the page crashed (${label})`));
+}
+
+async function studioLoaded(page) {
+  await page.waitForFunction(() => !document.getElementById('umbra_loading'), null, { timeout: 120_000 });
+  await page.waitForTimeout(3_000);
+}
+
+// What the viewer may log offline, by pattern: failed loads of unresolvable internet names, and
+// the fetch errors its wasm reports for them.
+const offline = (text) => /net::ERR_NAME_NOT_RESOLVED/.test(text) || (/TypeError: Failed to fetch/.test(text) && /re_viewer\.js/.test(text));
+
+try {
+  const page = await context.newPage();
+  watch(page, 'studio');
+  await page.goto(base + '/', { waitUntil: 'load', timeout: 120_000 });
+  await studioLoaded(page);
+  await page.screenshot({ path: `${shots}/studio.png` });
+
+  // Publish the example tree (the dialog's name field has the focus; Enter publishes).
+  await page.mouse.click(700, 650);
+  await page.keyboard.press('Alt+KeyP');
+  await page.waitForTimeout(1_000);
+  await page.screenshot({ path: `${shots}/studio-publish.png` });
+  await page.keyboard.press('Enter');
+  const artifact = 'local/pick_and_place_reactive';
+  await waitFor(`${artifact}@1.0.0 in the store`, 30_000, async () => (await api('GET', `/api/artifacts/${artifact}/versions/1.0.0`)).status === 200);
+  console.log(`published ${artifact}@1.0.0 from the studio`);
+
+  // A link that opens it from the store, in the conveyor cell.
+  await page.goto(`${base}/?cell=conveyor&open=${encodeURIComponent(`${artifact}@1.0.0`)}`, { waitUntil: 'load', timeout: 120_000 });
+  await studioLoaded(page);
+  await waitFor('the studio pulling the tree', 30_000, async () => {
+    const log = (await api('GET', `/api/artifacts/${artifact}/log`)).json();
+    return log.entries?.some((entry) => entry.version === '1.0.0');
+  });
+  await page.screenshot({ path: `${shots}/studio-opened.png` });
+
+  // Run in rerun: the viewer opens in a new tab.
+  await page.mouse.click(700, 650);
+  const pressed = Date.now();
+  const popupPromise = context.waitForEvent('page', { timeout: 30_000 });
+  await page.keyboard.press('Alt+KeyR');
+  const viewer = await popupPromise;
+  watch(viewer, 'viewer', offline);
+  await viewer.waitForLoadState('load', { timeout: 120_000 });
+  const loadedMs = Date.now() - pressed;
+  // The viewer's page hides its centre text once its wasm runs; the run's frames then change the
+  // picture: the time to the first screenshot that differs clearly from the started viewer's.
+  await viewer.waitForFunction(() => document.getElementById('center_text')?.classList.contains('hidden'), null, { timeout: 120_000 });
+  const startedMs = Date.now() - pressed;
+  const first = (await viewer.screenshot()).length;
+  let framedMs;
+  for (let i = 0; i < 160 && framedMs === undefined; i++) {
+    await viewer.waitForTimeout(250);
+    if ((await viewer.screenshot()).length > first * 1.3) framedMs = Date.now() - pressed;
+  }
+  await viewer.waitForTimeout(5_000);
+  await viewer.screenshot({ path: `${shots}/viewer.png` });
+  console.log(`Run in rerun → viewer page loaded ${loadedMs} ms, viewer started ${startedMs} ms, first frame with the run ${framedMs ?? 'not seen'} ms`);
+  if (framedMs === undefined) fail('the viewer never showed the run');
+
+  // The run, through the server.
+  const run = (await api('GET', '/api/runs')).json()[0];
+  if (run?.tree_version !== `${artifact}@1.0.0`) fail(`the run does not name the tree's store version: ${JSON.stringify(run)}`);
+  const ended = await waitFor('the run to end', 300_000, async () => {
+    const info = (await api('GET', `/api/runs/${run.id}`)).json();
+    return info.state === 'running' ? undefined : info;
+  });
+  if (ended.state !== 'finished') fail(`the run ended ${ended.state}: ${ended.message}`);
+  const entities = Object.keys((await api('GET', `/api/runs/${run.id}/entities`)).json().entities);
+  for (const expected of ['/tree/graph', '/world/robot/tcp', '/log/events']) {
+    if (!entities.includes(expected)) fail(`the recording has no ${expected}: ${entities.join(', ')}`);
+  }
+  if (!entities.some((path) => path.startsWith('/tree/status/'))) fail('the recording has no status lanes');
+  const rrd = await api('GET', `/api/runs/${run.id}/recording.rrd`);
+  writeFileSync(`${shots}/run.rrd`, rrd.bytes);
+  console.log(`run ${run.id}: ${ended.ticks} ticks, ${entities.length} entities, ${rrd.bytes.length} bytes of .rrd`);
+
+  // Publish the recording; it is found by what it was derived from.
+  const published = await api('POST', `/api/runs/${run.id}/publish`, { artifact: 'local/conveyor-run@1.0.0' });
+  if (published.status !== 201) fail(`publishing the recording: ${published.status} ${published.bytes}`);
+  const found = (await api('GET', `/api/search?derived_from=${encodeURIComponent(`${artifact}@1.0.0`)}`)).json();
+  if (!found.hits?.some((hit) => hit.artifact === 'local/conveyor-run')) fail(`search by provenance did not find the recording: ${JSON.stringify(found)}`);
+} catch (error) {
+  fail(`the flow broke off: ${error.stack ?? error}`);
+} finally {
+  await browser.close();
+}
+
+if (problems.length > 0) {
+  console.error(problems.join('\n'));
+  process.exit(1);
+}
+console.log(`serve end-to-end test passed; screenshots in ${shots}`);
