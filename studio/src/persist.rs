@@ -13,6 +13,10 @@ use umbra_engine::format::TreeFormat;
 /// The storage key of the autosave.
 pub const AUTOSAVE_KEY: &str = "umbra_studio_autosave";
 
+/// The storage key of the store sign-in (`org` and token on two lines; empty when signed out),
+/// for a store that hands out no session: local storage on the web, the app's file natively.
+pub const STORE_SIGN_IN_KEY: &str = "umbra_store_sign_in";
+
 /// The current autosave format version.
 pub const AUTOSAVE_VERSION: u32 = 1;
 

@@ -203,3 +203,17 @@ fn run_in_rerun_starts_a_run_on_the_server_and_shows_it_or_the_compile_problems(
     let run: serde_json::Value = serde_json::from_slice(&sent.lock().unwrap()[1].body.as_ref().unwrap().1).unwrap();
     assert_eq!((run["cell"].as_str(), run["seed"].as_u64()), (Some("conveyor"), Some(4)));
 }
+
+#[test]
+fn a_kept_sign_in_is_used_where_the_server_hands_out_no_session() {
+    let mut app = StudioApp::new();
+    app.remember_sign_in("globex", "umbra_kept");
+    let (harness, _) = connected(app, |request| {
+        if request.path == "/api/session" {
+            return text(404, "the session is only handed to a browser on this machine");
+        }
+        answer(404, &json!({"detail": "no such route"}))
+    });
+    let session = harness.state().remote.as_ref().unwrap().session().unwrap().clone();
+    assert_eq!((session.org.as_str(), session.token.as_str(), session.typed_in), ("globex", "umbra_kept", true));
+}

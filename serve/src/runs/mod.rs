@@ -46,9 +46,10 @@ impl Default for RunLimits {
             max_ticks: 100_000,
             concurrent: 4,
             kept: 32,
-            live: 8,
+            // At most 4 × 128 MiB of history held for late viewers.
+            live: 4,
             max_recording_bytes: 512 << 20,
-            live_history_bytes: 256 << 20,
+            live_history_bytes: 128 << 20,
             engine: Limits::default(),
         }
     }
@@ -137,11 +138,6 @@ impl Runs {
             .document;
         let config = request.config.as_ref().map(serde_json::Value::to_string);
         let options = RunOptions { seed: request.seed, max_ticks: Some(max_ticks), restart_on_finish: true, limits: self.limits.engine };
-        let mut runs = self.by_id.lock().unwrap_or_else(PoisonError::into_inner);
-        let running = runs.values().filter(|run| run.ended().is_none()).count();
-        if running >= self.limits.concurrent {
-            return Err(StartError::Busy(format!("{running} runs are ticking, the most this server runs at once; stop one or wait")));
-        }
         // Compiled here, on the caller's thread, so a bad tree is refused before anything starts.
         let simulation = entry.build(config.as_deref(), Some(document.clone()), options.clone()).map_err(|error| match error {
             CellError::Compile(compile) => StartError::Invalid {
@@ -151,6 +147,12 @@ impl Runs {
             other => invalid(other.to_string()),
         })?;
         drop(simulation);
+        // Counting and registering under one lock, so two requests cannot both take the last slot.
+        let mut runs = self.by_id.lock().unwrap_or_else(PoisonError::into_inner);
+        let running = runs.values().filter(|run| run.ended().is_none()).count();
+        if running >= self.limits.concurrent {
+            return Err(StartError::Busy(format!("{running} runs are ticking, the most this server runs at once; stop one or wait")));
+        }
         let id = format!("run-{}-{}", now_ms(), self.counter.fetch_add(1, Ordering::Relaxed));
         let rrd = self.dir.join(format!("{id}.rrd"));
         let served = open_served(&request.cell, &id, &rrd, self.limits.live_history_bytes)

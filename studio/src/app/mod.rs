@@ -109,6 +109,13 @@ impl StudioApp {
         if let Some(text) = text {
             app.restore_autosave(&text);
         }
+        let sign_in = cc.storage.and_then(|storage| storage.get_string(crate::persist::STORE_SIGN_IN_KEY)).unwrap_or_default();
+        if let Some((org, token)) = sign_in.split_once('\n')
+            && !org.is_empty()
+            && !token.is_empty()
+        {
+            app.remember_sign_in(org, token.trim());
+        }
         app
     }
 
@@ -201,6 +208,12 @@ impl StudioApp {
         let mut remote = crate::remote::Remote::new(http, move || ctx.request_repaint());
         remote.connect();
         self.remote = Some(remote);
+    }
+
+    /// Signs in with `org` and `token` whenever the server hands out no session (a sign-in kept
+    /// from the last start).
+    pub fn remember_sign_in(&mut self, org: &str, token: &str) {
+        self.panels.store.remembered = Some((org.to_owned(), token.to_owned()));
     }
 
     /// Loads a learned node-library file (`umbra-library` JSON) into the palette.
@@ -510,6 +523,12 @@ impl eframe::App for StudioApp {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         storage.set_string(AUTOSAVE_KEY, self.autosave_text());
+        // A token the user typed in is kept; the session a serving origin hands out is not.
+        let typed_in = self.remote.as_ref().and_then(|remote| remote.session()).filter(|session| session.typed_in);
+        let kept = typed_in
+            .map(|session| format!("{}\n{}", session.org, session.token))
+            .or_else(|| self.panels.store.remembered.as_ref().map(|(org, token)| format!("{org}\n{token}")));
+        storage.set_string(crate::persist::STORE_SIGN_IN_KEY, kept.unwrap_or_default());
     }
 
     fn auto_save_interval(&self) -> std::time::Duration {

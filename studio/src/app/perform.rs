@@ -135,7 +135,8 @@ impl StudioApp {
             Action::SignOut => {
                 if let Some(remote) = self.remote.as_mut() {
                     remote.sign_out();
-                    self.info("Signed out of the store.");
+                    self.panels.store.remembered = None;
+                    self.info("Signed out of the store; the token is forgotten.");
                 }
             }
             Action::RunInRerun => self.run_in_rerun(),

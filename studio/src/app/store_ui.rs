@@ -32,6 +32,8 @@ pub struct StoreUi {
     pub opened_from: Option<String>,
     /// A version to open once the server answers (a `?open=org/name@version` link).
     pending_open: Option<(String, String)>,
+    /// The sign-in kept from the last start, used if the server hands out no session.
+    pub remembered: Option<(String, String)>,
 }
 
 /// Who sees a publication.
@@ -119,18 +121,7 @@ impl StudioApp {
 
     fn on_remote_event(&mut self, event: Event, ctx: &Context) {
         match event {
-            Event::Connection(connection) => {
-                match &connection {
-                    Connection::SignedIn(session) => self.info(format!("Signed in to the World Wide Lab store as {}.", session.org)),
-                    Connection::Offline(reason) => self.info(format!("No store here ({reason}); the studio works offline.")),
-                    _ => {}
-                }
-                if let (Some((artifact, version)), Some(remote)) = (&self.panels.store.pending_open, self.remote.as_mut())
-                    && !matches!(connection, Connection::Offline(_))
-                {
-                    remote.manifest(artifact, version);
-                }
-            }
+            Event::Connection(connection) => self.on_connection(&connection),
             Event::Published(manifests) => {
                 for manifest in &manifests {
                     self.info(format!("Published {}@{} ({}, {}).", manifest.artifact, manifest.version, manifest.kind, manifest.digest));
@@ -169,27 +160,7 @@ impl StudioApp {
                 }
             }
             Event::Pulled { manifest_artifact, version, role, text, granularity } => {
-                let name = format!("{manifest_artifact}@{version}");
-                match role {
-                    Some(DependencyRole::Domain) => self.load_domain(&name, &text),
-                    Some(DependencyRole::Problem) => self.load_problem(&name, &text),
-                    Some(_) => {}
-                    None if granularity == "interface" => {
-                        self.error(format!(
-                            "{name} is shared with you as its interface only: its models can be planned with, its tree is not shown."
-                        ));
-                    }
-                    None => {
-                        // Unsaved changes are never thrown away: the user is asked first.
-                        let file = format!("{name}.json");
-                        let action = crate::actions::Action::OpenText { name: file.clone(), text: text.clone() };
-                        self.guard_unsaved(action, |app| {
-                            app.open_text(&file, &text);
-                            app.panels.store.opened_from = Some(name);
-                        });
-                        self.panels.store.open = None;
-                    }
-                }
+                self.on_pulled(format!("{manifest_artifact}@{version}"), role, &text, &granularity);
             }
             Event::Run(info) => {
                 let first = self.panels.store.run.as_ref().is_none_or(|run| run.id != info.id);
@@ -216,6 +187,48 @@ impl StudioApp {
                 if let Some(form) = self.panels.store.open.as_mut() {
                     form.error = Some(message);
                 }
+            }
+        }
+    }
+
+    fn on_connection(&mut self, connection: &Connection) {
+        match connection {
+            Connection::SignedIn(session) => self.info(format!("Signed in to the World Wide Lab store as {}.", session.org)),
+            Connection::Offline(reason) => self.info(format!("No store here ({reason}); the studio works offline.")),
+            Connection::SignedOut => {
+                if let (Some((org, token)), Some(remote)) = (self.panels.store.remembered.clone(), self.remote.as_mut()) {
+                    remote.sign_in(&org, &token);
+                    self.info(format!("Signed in to the store as {org} (with the token kept from last time)."));
+                }
+            }
+            Connection::Unknown | Connection::Connecting => {}
+        }
+        if let (Some((artifact, version)), Some(remote)) = (&self.panels.store.pending_open, self.remote.as_mut())
+            && !matches!(connection, Connection::Offline(_))
+        {
+            remote.manifest(artifact, version);
+        }
+    }
+
+    fn on_pulled(&mut self, name: String, role: Option<DependencyRole>, text: &str, granularity: &str) {
+        match role {
+            Some(DependencyRole::Domain) => self.load_domain(&name, text),
+            Some(DependencyRole::Problem) => self.load_problem(&name, text),
+            Some(_) => {}
+            None if granularity == "interface" => {
+                self.error(format!(
+                    "{name} is shared with you as its interface only: its models can be planned with, its tree is not shown."
+                ));
+            }
+            None => {
+                // Unsaved changes are never thrown away: the user is asked first.
+                let file = format!("{name}.json");
+                let action = crate::actions::Action::OpenText { name: file.clone(), text: text.to_owned() };
+                self.guard_unsaved(action, |app| {
+                    app.open_text(&file, text);
+                    app.panels.store.opened_from = Some(name);
+                });
+                self.panels.store.open = None;
             }
         }
     }

@@ -24,6 +24,10 @@ pub struct Session {
     /// The cells the server runs (empty for a store without runs).
     #[serde(default)]
     pub cells: Vec<String>,
+    /// `true` when the user signed in with a token (kept for the next start); `false` for the
+    /// session the serving origin hands out.
+    #[serde(skip)]
+    pub typed_in: bool,
 }
 
 /// Whether the server answers.
@@ -186,7 +190,7 @@ impl Remote {
 
     /// Signs in with a token (a remote store, where no session is handed out).
     pub fn sign_in(&mut self, org: &str, token: &str) {
-        self.connection = Connection::SignedIn(Session { org: org.to_owned(), token: token.to_owned(), cells: Vec::new() });
+        self.connection = Connection::SignedIn(Session { org: org.to_owned(), token: token.to_owned(), cells: Vec::new(), typed_in: true });
     }
 
     /// Forgets the token.
