@@ -129,7 +129,7 @@ pub async fn serve(options: ServeOptions, ready: impl FnOnce(&Started)) -> Resul
             }
         });
     }
-    let app = app(&served, &options.dist, store_app);
+    let app = app(&served, &options.dist, store_app)?;
     let listener = tokio::net::TcpListener::bind(options.addr).await.with_context(|| format!("cannot listen on {}", options.addr))?;
     let bound = listener.local_addr()?;
     ready(&Started { url: format!("http://{bound}/"), token, created });
@@ -140,15 +140,29 @@ pub async fn serve(options: ServeOptions, ready: impl FnOnce(&Started)) -> Resul
     Ok(())
 }
 
-/// The whole router: session, runs and viewer routes, the store's API, and the studio's files.
-pub fn app(served: &Arc<Served>, dist: &Path, store_app: Router) -> Router {
-    let studio = tower_http::services::ServeDir::new(dist).fallback(tower_http::services::ServeFile::new(dist.join("index.html")));
-    Router::new()
+/// The marker the served `index.html` carries, by which the studio knows that its origin is a
+/// server with a store and runs (a static file server's page has none, and the studio then
+/// asks nothing).
+pub const SERVED_MARKER: &str = r#"<meta name="umbra-serve" content="1">"#;
+
+/// The whole router: session, runs and viewer routes, the store's API, and the studio's files
+/// (`index.html` with [`SERVED_MARKER`], for every path that is no file, as a single-page app).
+pub fn app(served: &Arc<Served>, dist: &Path, store_app: Router) -> Result<Router> {
+    let page = std::fs::read_to_string(dist.join("index.html")).with_context(|| format!("cannot read {}/index.html", dist.display()))?;
+    let page = match page.find("</head>") {
+        Some(at) => format!("{}{SERVED_MARKER}{}", &page[..at], &page[at..]),
+        None => bail!("{}/index.html has no </head>; is it the studio's web build?", dist.display()),
+    };
+    let index = axum::routing::get(move || std::future::ready(axum::response::Html(page.clone())));
+    let studio = tower_http::services::ServeDir::new(dist).fallback(index.clone());
+    Ok(Router::new()
         .merge(session::routes(Arc::clone(served)))
         .merge(runs::routes(Arc::clone(served)))
         .merge(viewer::routes())
         .merge(store_app)
-        .fallback_service(studio)
+        .route("/", index.clone())
+        .route("/index.html", index)
+        .fallback_service(studio))
 }
 
 fn eprintln_error(message: &str) {

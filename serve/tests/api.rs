@@ -26,7 +26,7 @@ fn start(seed: bool, limits: RunLimits) -> Server {
     let dir = tempfile::tempdir().unwrap();
     let dist = dir.path().join("dist");
     std::fs::create_dir_all(&dist).unwrap();
-    std::fs::write(dist.join("index.html"), "<!doctype html><title>Umbra Studio</title>").unwrap();
+    std::fs::write(dist.join("index.html"), "<!doctype html><html><head><title>Umbra Studio</title></head><body></body></html>").unwrap();
     let options = ServeOptions {
         addr: "127.0.0.1:0".parse().unwrap(),
         dist,
@@ -270,8 +270,10 @@ fn a_finished_run_is_recorded_viewed_and_published_with_its_provenance() {
     assert!(viewer.content_type.starts_with("text/html") && String::from_utf8_lossy(&viewer.body).contains("re_viewer"));
     let wasm = server.call("GET", "/viewer/re_viewer_bg.wasm", None, None);
     assert_eq!((wasm.status, wasm.content_type.as_str(), &wasm.body[..4]), (200, "application/wasm", &b"\0asm"[..]));
-    assert!(String::from_utf8_lossy(&server.call("GET", "/", None, None).body).contains("Umbra Studio"));
-    assert!(String::from_utf8_lossy(&server.call("GET", "/some/studio/path", None, None).body).contains("Umbra Studio"));
+    for path in ["/", "/index.html", "/some/studio/path"] {
+        let page = String::from_utf8_lossy(&server.call("GET", path, None, None).body).into_owned();
+        assert!(page.contains("Umbra Studio") && page.contains(umbra_serve::SERVED_MARKER), "{path}: {page}");
+    }
 }
 
 #[test]

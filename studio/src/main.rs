@@ -48,9 +48,12 @@ fn main() {
                 eframe::WebOptions::default(),
                 Box::new(|cc| {
                     let mut app = umbra_studio::StudioApp::from_creation_context(cc);
-                    // Served by `umbra serve`, the page's own origin is the store and the runs;
-                    // served by anything else, the studio finds no session and works offline.
-                    app.connect(umbra_studio::remote::http::platform_http(""), &cc.egui_ctx);
+                    // Served by `umbra serve` (its page carries the marker), the page's own origin
+                    // is the store and the runs; served by anything else, the studio asks nothing
+                    // and works offline.
+                    if served_by_umbra() {
+                        app.connect(umbra_studio::remote::http::platform_http(""), &cc.egui_ctx);
+                    }
                     // `?open=org/name@version` opens a tree from the store (a link to share).
                     if let Some(reference) = query_parameter("open") {
                         app.open_from_store_link(&decode_component(&reference));
@@ -78,6 +81,15 @@ fn main() {
             }
         }
     });
+}
+
+/// `true` if the page came from `umbra serve` (`<meta name="umbra-serve">`).
+#[cfg(target_arch = "wasm32")]
+fn served_by_umbra() -> bool {
+    web_sys::window()
+        .and_then(|window| window.document())
+        .and_then(|document| document.query_selector(r#"meta[name="umbra-serve"]"#).ok().flatten())
+        .is_some()
 }
 
 /// `text` with its `%XX` escapes decoded (a query parameter's value).
