@@ -62,13 +62,13 @@ pub fn run(args: &ServeArgs, limits: &Limits) -> Result<ExitCode> {
         runs: RunLimits { max_ticks: args.max_run_ticks, concurrent: args.max_runs, engine: *limits, ..RunLimits::default() },
         seed_examples: !args.no_seed,
     };
-    let open = args.open;
+    let (open, seeding) = (args.open, !args.no_seed);
     tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(umbra_serve::serve(options, |ready| {
         #[allow(clippy::print_stderr, reason = "the server's one announcement")]
         {
             eprintln!("umbra serve: Umbra Studio at {} (ready in {} ms)", ready.url, started.elapsed().as_millis());
             eprintln!("umbra serve: local owner token {}", ready.token);
-            if ready.created {
+            if ready.created && seeding {
                 eprintln!("umbra serve: a new store; seeding it with the examples and a library learned from the forging cell");
             }
         }
