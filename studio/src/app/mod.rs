@@ -8,6 +8,7 @@ pub mod menus;
 mod panels;
 mod perform;
 mod state;
+mod store_dialogs;
 mod store_ui;
 
 use std::collections::HashMap;

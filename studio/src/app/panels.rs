@@ -125,7 +125,7 @@ fn run_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
             ui.label(RichText::new(error).color(visuals::ERROR_COLOR));
         }
     });
-    super::store_ui::served_run_ui(ui, app, actions);
+    super::store_dialogs::served_run_ui(ui, app, actions);
     let count = app.run.history().len();
     ui.horizontal(|ui| {
         if count == 0 {
