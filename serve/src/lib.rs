@@ -66,8 +66,6 @@ pub struct Started {
 
 /// The shared state of the served routes.
 pub struct Served {
-    /// The store.
-    pub store: Arc<Store>,
     /// The local owner token handed to the studio.
     pub token: String,
     /// Simulation runs.
@@ -99,6 +97,30 @@ impl Served {
     }
 }
 
+impl Served {
+    /// Uploads `body` and publishes it as `target` with `request` (its digest filled in), as the
+    /// local owner, through the store's routes; the store's answer to the publish, or to the
+    /// upload when that failed.
+    pub async fn publish_to_store(
+        &self,
+        target: &umbra_store::VersionRef,
+        body: Vec<u8>,
+        mut request: umbra_store::api::PublishRequest,
+    ) -> Result<Response, umbra_store_server::ApiError> {
+        let token = &self.token;
+        let blobs = format!("/api/orgs/{}/blobs", target.artifact.org());
+        let uploaded = self.call_store("POST", &blobs, token, "application/octet-stream", body).await?;
+        if uploaded.status() != axum::http::StatusCode::CREATED {
+            return Ok(uploaded);
+        }
+        let receipt: umbra_store::api::BlobReceipt = body_json(uploaded).await?;
+        request.digest = receipt.digest;
+        let body = serde_json::to_vec(&request).map_err(|error| umbra_store_server::ApiError::internal(&error))?;
+        let path = umbra_store::api::version_path(&target.artifact, &target.version.to_string());
+        self.call_store("PUT", &path, token, "application/json", body).await
+    }
+}
+
 /// The JSON body of an answer of the store.
 pub(crate) async fn body_json<T: serde::de::DeserializeOwned>(response: Response) -> Result<T, umbra_store_server::ApiError> {
     let bytes =
@@ -120,7 +142,7 @@ pub async fn serve(options: ServeOptions, ready: impl FnOnce(&Started)) -> Resul
     let (token, created) = session::local_owner_token(&store, &options.data).await?;
     let store_app = umbra_store_server::app(Arc::clone(&store));
     let runs = runs::Runs::open(&options.data.join("runs"), options.runs)?;
-    let served = Arc::new(Served { store, token: token.clone(), runs, store_app: store_app.clone() });
+    let served = Arc::new(Served { token: token.clone(), runs, store_app: store_app.clone() });
     if created && options.seed_examples {
         let seeding = Arc::clone(&served);
         tokio::spawn(async move {

@@ -10,8 +10,8 @@ use axum::http::StatusCode;
 use umbra_cells::cells::forging::{ForgingConfig, generate_demonstrations};
 use umbra_library::demo::{AnyDemonstration, write_demonstration_csv};
 use umbra_library::pipeline::{LearnParams, learn_library};
-use umbra_store::api::{BlobReceipt, DependencyRequest, PublishRequest};
-use umbra_store::{ArtifactKind, DependencyRole, Policy, Visibility};
+use umbra_store::api::{DependencyRequest, PublishRequest};
+use umbra_store::{ArtifactKind, DependencyRole, Policy, VersionRef, Visibility};
 
 use crate::{LOCAL_ORG, Served};
 
@@ -149,15 +149,9 @@ async fn publish(
     dependencies: Vec<DependencyRequest>,
     learned_from: Vec<String>,
 ) -> Result<()> {
-    let token = &served.token;
-    let uploaded = served.call_store("POST", &format!("/api/orgs/{LOCAL_ORG}/blobs"), token, "application/octet-stream", body).await?;
-    if uploaded.status() != StatusCode::CREATED {
-        bail!("uploading {name}: {}", uploaded.status());
-    }
-    let receipt: BlobReceipt = crate::body_json(uploaded).await?;
     let request = PublishRequest {
         kind,
-        digest: receipt.digest,
+        digest: String::new(),
         description: description.to_owned(),
         tags: vec!["example".to_owned()],
         licence: Some("MIT OR Apache-2.0".to_owned()),
@@ -168,8 +162,8 @@ async fn publish(
         parameters: std::collections::BTreeMap::new(),
         policy: Some(Policy { visibility: Visibility::Public, ..Policy::default() }),
     };
-    let path = format!("/api/artifacts/{LOCAL_ORG}/{name}/versions/{VERSION}");
-    let published = served.call_store("PUT", &path, token, "application/json", serde_json::to_vec(&request)?).await?;
+    let target: VersionRef = format!("{LOCAL_ORG}/{name}@{VERSION}").parse()?;
+    let published = served.publish_to_store(&target, body, request).await?;
     let status = published.status();
     if status != StatusCode::CREATED && status != StatusCode::OK {
         let bytes = axum::body::to_bytes(published.into_body(), 1 << 20).await.unwrap_or_default();

@@ -39,13 +39,9 @@ pub struct Session {
 /// restart never locks the local user out.
 pub async fn local_owner_token(store: &Store, data: &Path) -> Result<(String, bool)> {
     let file = data.join(TOKEN_FILE);
-    match store.create_org(LOCAL_ORG, "owner").await {
-        Ok(token) => {
-            write_token(&file, &token)?;
-            return Ok((token, true));
-        }
-        Err(error) if !error.to_string().contains("exists already") => return Err(error),
-        Err(_) => {}
+    if let Some(token) = store.create_org_if_new(LOCAL_ORG, "owner").await? {
+        write_token(&file, &token)?;
+        return Ok((token, true));
     }
     if let Ok(text) = std::fs::read_to_string(&file) {
         let token = text.trim().to_owned();

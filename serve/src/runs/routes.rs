@@ -13,7 +13,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use umbra_cells::remote::{PublishRunRequest, RunInfo, RunRequest};
-use umbra_store::api::{BlobReceipt, PublishRequest};
+use umbra_store::api::PublishRequest;
 use umbra_store::{ArtifactKind, Policy, VersionRef};
 use umbra_store_server::ApiError;
 
@@ -141,17 +141,10 @@ async fn publish(
         .map_err(|error| ApiError::bad_request(format!("`policy` is not a store policy: {error}")))?;
     let run = run_of(&served, &id)?;
     let bytes = recording_bytes(&served, &id).await?;
-    let token = served.token.clone();
-    let uploaded =
-        served.call_store("POST", &format!("/api/orgs/{}/blobs", target.artifact.org()), &token, "application/octet-stream", bytes).await?;
-    if uploaded.status() != StatusCode::CREATED {
-        return Ok(uploaded);
-    }
-    let receipt: BlobReceipt = crate::body_json(uploaded).await?;
     let info = run.info("");
     let publish = PublishRequest {
         kind: ArtifactKind::Recording,
-        digest: receipt.digest,
+        digest: String::new(),
         description: if request.description.is_empty() {
             format!("Simulation of the {} cell, seed {}, {} ticks", info.cell, info.seed, info.ticks)
         } else {
@@ -166,7 +159,5 @@ async fn publish(
         parameters: run.parameters(),
         policy,
     };
-    let body = serde_json::to_vec(&publish).map_err(|error| ApiError::internal(&error))?;
-    let path = umbra_store::api::version_path(&target.artifact, &target.version.to_string());
-    served.call_store("PUT", &path, &token, "application/json", body).await
+    served.publish_to_store(&target, bytes, publish).await
 }

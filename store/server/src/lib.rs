@@ -143,14 +143,16 @@ impl Store {
     /// Creates organisation `org` with an owner member `owner`; returns the owner's token
     /// (shown once). Errors if the organisation exists.
     pub async fn create_org(&self, org: &str, owner: &str) -> Result<String> {
+        self.create_org_if_new(org, owner).await?.with_context(|| format!("organisation `{org}` exists already"))
+    }
+
+    /// [`Self::create_org`], with `None` if the organisation exists.
+    pub async fn create_org_if_new(&self, org: &str, owner: &str) -> Result<Option<String>> {
         umbra_store::OrgName::new(org)?;
         umbra_store::names::check_segment("member", owner)?;
         let (token, hash) = new_token()?;
         let expires = db::now_ms().saturating_add(i64::try_from(MAX_TOKEN_LIFETIME_SECS * 1000).unwrap_or(i64::MAX));
-        match self.db.create_org(org, owner, &hash, expires).await? {
-            Some(_) => Ok(token),
-            None => anyhow::bail!("organisation `{org}` exists already"),
-        }
+        Ok(self.db.create_org(org, owner, &hash, expires).await?.map(|_| token))
     }
 }
 
