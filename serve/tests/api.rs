@@ -150,6 +150,10 @@ fn bad_run_requests_get_clear_errors_and_the_server_keeps_serving() {
     assert_eq!(compile["type"], "urn:umbra:problem:compile-failed");
     assert!(compile["diagnostics"]["problems"][0].as_str().unwrap().contains("pick"), "{compile}");
     refused(json!({"document": CONVEYOR, "cell": "conveyor", "warp": 9}), 422, "unknown field");
+    let huge = json!({"document": "x".repeat(33 << 20), "cell": "conveyor"});
+    let too_big = server.start_run(&huge);
+    assert_eq!(too_big.status, 413);
+    assert!(too_big.content_type.starts_with("application/problem+json"), "{}", too_big.content_type);
     let anonymous = server.call("POST", "/api/runs", None, Some(&conveyor(10)));
     assert_eq!(anonymous.status, 401);
     let wrong = server.call("POST", "/api/runs", Some("umbra_not-the-token"), Some(&conveyor(10)));

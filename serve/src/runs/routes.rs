@@ -32,6 +32,7 @@ pub fn routes(served: Arc<Served>) -> Router {
         .route("/api/runs/{id}/entities", get(entities))
         .route("/api/runs/{id}/publish", post(publish))
         .layer(DefaultBodyLimit::max(MAX_REQUEST_BYTES))
+        .layer(axum::middleware::map_response(umbra_store_server::problem_for_plain_errors))
         .with_state(served)
 }
 

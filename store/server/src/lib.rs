@@ -178,8 +178,9 @@ pub fn app(store: Arc<Store>) -> Router {
 }
 
 /// Rewrites error answers made outside the handlers (unknown route, wrong method, body too
-/// large, timeout, a path that does not decode) as problem details.
-async fn problem_for_plain_errors(response: Response) -> Response {
+/// large, timeout, a path that does not decode) as problem details; a layer for any router that
+/// answers with them (`axum::middleware::map_response`).
+pub async fn problem_for_plain_errors(response: Response) -> Response {
     let status = response.status();
     let is_problem =
         response.headers().get(header::CONTENT_TYPE).is_some_and(|value| value.as_bytes().starts_with(b"application/problem+json"));
