@@ -17,7 +17,14 @@ tick of the events in order — "A1:R" (a leaf returned), "A1:halt" (a running a
 {"error": "…"} when BT.CPP refuses the tree, "endless_tick": N when tick N did not end (its
 events are left out), and "tick_error": "…" when a tick threw (a script's run-time error; the
 ticks before it are given).
+
+A case with "period_msec": P is ticked on the wall clock, one tick every P ms (for Sleep, Delay
+and Timeout, tests/btcpp_wall_clock.rs): the answer has "times_msec", when each tick began
+(milliseconds since the first), and a tick's events include what BT.CPP's timer threads did
+since the tick before (a Timeout halting its child).
 """
+
+import time
 
 import json
 import os
@@ -151,9 +158,15 @@ def run(case):
             tree = factory.create_tree_from_text(xml)
     except Exception as error:  # BT.CPP's RuntimeError for a tree it refuses
         return {"error": str(error)}
-    ticks = []
+    ticks, times = [], []
+    period = case.get("period_msec")
+    started = time.monotonic()
     for tick in range(case["ticks"]):
-        log.clear()
+        if period:
+            time.sleep(max(0.0, started + tick * period / 1000 - time.monotonic()))
+            times.append(int((time.monotonic() - started) * 1000))
+        else:
+            log.clear()
         try:
             status = tree.tick_once()
         except Exception as error:  # a leaf that answered IDLE, or a script's run-time error
@@ -161,9 +174,10 @@ def run(case):
                 return {"ticks": ticks, "tick_error": f"tick {tick + 1}: {error}"}
         if log.overflowed:
             return {"ticks": ticks, "endless_tick": tick + 1}
-        ticks.append(log + [f"root:{LETTER[status]}"] + board(tree))
+        ticks.append(log[:] + [f"root:{LETTER[status]}"] + board(tree))
+        log.clear()
     tree.halt_tree()
-    return {"ticks": ticks}
+    return {"ticks": ticks, "times_msec": times} if period else {"ticks": ticks}
 
 
 def main():

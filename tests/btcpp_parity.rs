@@ -59,7 +59,7 @@ struct Compared {
 fn compare(family: Family) -> Compared {
     let mut cases: Vec<Case> = (0..seeds()).map(|seed| generate(seed, family)).collect();
     let generated = cases.len();
-    if family == Family::Scripts {
+    if family.scripted() {
         cases.retain(|case| umbra_tick_ends_at_budget(case).is_none());
     }
     let started = std::time::Instant::now();
@@ -92,41 +92,87 @@ fn compare(family: Family) -> Compared {
     compared
 }
 
-/// Compares `family` and requires every tree to tick as in BT.CPP (`what` names the trees).
-fn assert_family_ticks_as_in_btcpp(family: Family, what: &str) {
+/// Compares `family` and requires every tree to tick as in BT.CPP (`what` names the trees),
+/// except trees with one of the `intended` elements (`<SkipUnlessUpdated`), an intended
+/// difference (`why`).
+fn assert_family_ticks_as_in_btcpp(family: Family, what: &str, intended: &[&str], why: &str) {
     if !oracle_or_skip() {
         return;
     }
     let Compared { cases, divergences, endless, not_sent, btcpp_secs, umbra_secs } = compare(family);
+    let unexplained: Vec<&String> =
+        divergences.iter().filter(|divergence| !intended.iter().any(|element| divergence.contains(element))).collect();
     eprintln!(
-        "{} of {cases} {what} diverge; {endless} have a tick that never ends in BT.CPP and ends RUNNING in Umbra; {not_sent} more end a tick at Umbra's re-tick budget and were not sent to BT.CPP; {:.0} trees/s through BT.CPP (one Python process), {:.0} trees/s through Umbra",
-        divergences.len(),
+        "{} of {cases} {what} diverge{}; {endless} have a tick that never ends in BT.CPP and ends RUNNING in Umbra; {not_sent} more end a tick at Umbra's re-tick budget and were not sent to BT.CPP; {:.0} trees/s through BT.CPP (one Python process), {:.0} trees/s through Umbra",
+        unexplained.len(),
+        if intended.is_empty() {
+            String::new()
+        } else {
+            format!(" ({} more, each with {}: {why})", divergences.len() - unexplained.len(), intended.join(" or "))
+        },
         cases as f64 / btcpp_secs,
         cases as f64 / umbra_secs,
     );
-    for divergence in divergences.iter().take(5) {
+    for divergence in unexplained.iter().take(5) {
         eprintln!("{divergence}\n");
     }
-    assert!(divergences.is_empty(), "{} of {cases} {what} tick differently from BT.CPP", divergences.len());
+    assert!(unexplained.is_empty(), "{} of {cases} {what} tick differently from BT.CPP", unexplained.len());
 }
 
 #[test]
 fn controls_and_decorators_tick_as_in_btcpp() {
-    assert_family_ticks_as_in_btcpp(Family::ControlsAndDecorators, "trees");
+    assert_family_ticks_as_in_btcpp(Family::ControlsAndDecorators, "trees", &[], "");
 }
 
 /// BT.CPP's IfThenElse, WhileDoElse and KeepRunningUntilFailure among the controls and
 /// decorators above: Umbra executes them as BT.CPP does.
 #[test]
 fn bt_cpp_built_ins_tick_as_in_btcpp() {
-    assert_family_ticks_as_in_btcpp(Family::Builtins, "trees with BT.CPP built-ins");
+    assert_family_ticks_as_in_btcpp(Family::Builtins, "trees with BT.CPP built-ins", &[], "");
 }
 
 /// BT.CPP's scripting nodes and pre- and post-condition attributes: the same ticks and the same
 /// root blackboard after every tick.
 #[test]
 fn bt_cpp_scripts_run_as_in_btcpp() {
-    assert_family_ticks_as_in_btcpp(Family::Scripts, "trees with BT.CPP scripts");
+    assert_family_ticks_as_in_btcpp(Family::Scripts, "trees with BT.CPP scripts", &[], "");
+}
+
+/// BT.CPP's AsyncSequence, AsyncFallback, ParallelAll, loops and nodes about entries among the
+/// scripting nodes: the same ticks and the same root blackboard after every tick — except where
+/// a `SkipUnlessUpdated` or `WaitValueUpdate` is halted while its child runs (ARCHITECTURE.md,
+/// "BehaviorTree.CPP: intended differences"; pinned by
+/// `a_halted_entry_updated_decorator_halts_its_child_in_umbra`): every tree that ticks
+/// differently has one.
+#[test]
+fn bt_cpp_entry_nodes_tick_as_in_btcpp() {
+    assert_family_ticks_as_in_btcpp(
+        Family::Entries,
+        "trees with BT.CPP's loops, entry nodes, async controls and ParallelAll",
+        &["<SkipUnlessUpdated", "<WaitValueUpdate"],
+        "BT.CPP halts it without halting its child",
+    );
+}
+
+/// The entry-updated decorators' difference, pinned on both sides: when a reactive fallback
+/// halts a `SkipUnlessUpdated` whose child runs, BT.CPP 4.8.2 forgets that the child runs but
+/// does not halt it (the action is never told to stop); Umbra halts it, as every other
+/// decorator does.
+#[test]
+fn a_halted_entry_updated_decorator_halts_its_child_in_umbra() {
+    if !oracle_or_skip() {
+        return;
+    }
+    let xml = r#"<root BTCPP_format="4" main_tree_to_execute="M"><BehaviorTree ID="M"><Sequence>
+        <Script code="n := 0"/>
+        <ReactiveFallback><A1/><SkipUnlessUpdated entry="n"><A2/></SkipUnlessUpdated></ReactiveFallback>
+      </Sequence></BehaviorTree></root>"#;
+    let case = Case::from_xml(xml, &[("A1", &["F", "R"]), ("A2", &["RRR"])], 2);
+    let theirs = run_in_btcpp(std::slice::from_ref(&case)).remove(0).unwrap().ticks;
+    let ours = run_in_umbra(&case).unwrap();
+    assert_eq!(theirs[0], ours[0], "the first tick starts A2 in both");
+    assert_eq!(theirs[1], ["A1:R", "root:R", "bb:n=0"], "BT.CPP leaves A2 running, unhalted");
+    assert_eq!(ours[1], ["A1:R", "A2:halt", "root:R", "bb:n=0"], "Umbra halts it");
 }
 
 /// With Parallel the runtimes differ by design (ARCHITECTURE.md, "BehaviorTree.CPP: intended
@@ -214,13 +260,13 @@ fn shared_btcpp_files_tick_as_in_btcpp() {
     }
     files.sort();
     let mut cases = Vec::new();
-    let mut not_executable = Vec::new();
+    let mut not_compared = Vec::new();
     for path in &files {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let case = match shared_file_case(path, &name) {
             Ok(case) => case,
             Err(reason) => {
-                not_executable.push(format!("{name}: {reason}"));
+                not_compared.push(format!("{name}: {reason}"));
                 continue;
             }
         };
@@ -276,7 +322,7 @@ fn shared_btcpp_files_tick_as_in_btcpp() {
         compared += 1;
     }
     eprintln!(
-        "{compared} of {} shared BT.CPP files tick identically (of them, BT.CPP throws out of a tick where Umbra's script fails: {throwing:#?}); not executable in Umbra yet: {not_executable:#?}; BT.CPP refuses: {refused:#?}",
+        "{compared} of {} shared BT.CPP files tick identically (of them, BT.CPP throws out of a tick where Umbra's script fails: {throwing:#?}); not compared tick by tick: {not_compared:#?}; BT.CPP refuses: {refused:#?}",
         files.len()
     );
     assert!(compared > 0, "no shared file could be compared");
@@ -294,13 +340,23 @@ fn shared_file_case(path: &std::path::Path, name: &str) -> Result<Case, String> 
     };
     let (mut actions, mut conditions) = (BTreeMap::new(), BTreeMap::new());
     for (_, node) in read.document.trees.values().flat_map(umbra_engine::Tree::iter) {
+        let reads_clock = match &node.kind {
+            umbra_engine::NodeKind::Timeout { .. } => true,
+            umbra_engine::NodeKind::Action(call) | umbra_engine::NodeKind::CustomDecorator(call) => {
+                ["Sleep", "Delay", "Timeout"].contains(&call.name.as_str())
+            }
+            _ => false,
+        };
+        if reads_clock {
+            return Err("measures time (Sleep, Delay and Timeout are compared on the wall clock, below)".to_owned());
+        }
         if umbra_engine::exec::executes_builtin(&node.kind) {
             continue;
         }
         match &node.kind {
             umbra_engine::NodeKind::Action(call) if ["AlwaysSuccess", "AlwaysFailure"].contains(&call.name.as_str()) => {}
-            // A BT.CPP built-in leaf Umbra does not execute as BT.CPP does (`Sleep`): BT.CPP would
-            // run its own, not a scripted leaf.
+            // A BT.CPP built-in leaf Umbra does not execute as BT.CPP does: BT.CPP would run its
+            // own, not a scripted leaf.
             umbra_engine::NodeKind::Action(call) | umbra_engine::NodeKind::NamedCondition(call)
                 if umbra_engine::format::btcpp::is_builtin_node_type(&call.name) =>
             {
@@ -427,16 +483,7 @@ fn a_copy_of_an_entry_a_switch_port_declared_is_the_value_in_umbra() {
       <Script code="n := 0"/>
       <Switch2 variable="{n}" case_1="1" case_2="2"><AlwaysFailure/><AlwaysFailure/><SetBlackboard output_key="n_copy" value="{n}"/></Switch2>
     </Sequence></BehaviorTree></root>"#;
-    let read = umbra_engine::format::read_document(
-        xml,
-        None,
-        umbra_engine::format::TreeFormat::BtCppXml,
-        &mut umbra_engine::format::btcpp::NoIncludes,
-        &umbra_engine::Limits::default(),
-    )
-    .unwrap();
-    let case =
-        Case { seed: 0, document: read.document, xml: xml.to_owned(), actions: [].into(), conditions: [].into(), ticks: 1, main: None };
+    let case = Case::from_xml(xml, &[], 1);
     let theirs = run_in_btcpp(std::slice::from_ref(&case)).pop().unwrap().unwrap();
     assert!(
         theirs.tick_error.as_deref().is_some_and(|error| error.contains("the type of a port shall not change")),
@@ -444,4 +491,83 @@ fn a_copy_of_an_entry_a_switch_port_declared_is_the_value_in_umbra() {
         theirs.tick_error
     );
     assert_eq!(run_in_umbra(&case).unwrap(), [["root:S", "bb:n=0", "bb:n_copy=0"]]);
+}
+
+/// Milliseconds between the ticks of the wall-clock comparison; its durations end half way
+/// between two ticks, so a timer thread woken up to 15 ms late changes nothing.
+const WALL_CLOCK_PERIOD_MSEC: u64 = 30;
+
+/// Trees with BT.CPP's `Sleep` and `Delay` and the `Timeout` decorator, and their scripted
+/// actions.
+const WALL_CLOCK_TREES: [(&str, &[(&str, &str)]); 10] = [
+    (r#"<Sequence><Sleep msec="75"/><A1/></Sequence>"#, &[("A1", "R")]),
+    (r#"<Sequence><Sleep msec="75"/><A1/></Sequence>"#, &[("A1", "S")]),
+    (r#"<Delay delay_msec="75"><A1/></Delay>"#, &[("A1", "R")]),
+    (r#"<Timeout msec="75"><A1/></Timeout>"#, &[("A1", "R")]),
+    (r#"<Sequence><Timeout msec="75"><A1/></Timeout><A2/></Sequence>"#, &[("A1", "RRS"), ("A2", "R")]),
+    (r#"<Sequence><Script code="wait := 45"/><Delay delay_msec="{wait}"><A1/></Delay></Sequence>"#, &[("A1", "S")]),
+    (r#"<Sequence><Sleep msec="0"/><A1/></Sequence>"#, &[("A1", "S")]),
+    // Not `Delay delay_msec="0"`: BT.CPP's timer thread races its tick there (the child runs in
+    // the first tick or in the second); Umbra ticks it at once.
+    (r#"<Sequence><Delay delay_msec="45"><A1/></Delay><A2/></Sequence>"#, &[("A1", "S"), ("A2", "R")]),
+    (r#"<Timeout msec="0"><A1/></Timeout>"#, &[("A1", "R")]),
+    (r#"<Fallback><Timeout msec="45"><A1/></Timeout><A2/></Fallback>"#, &[("A1", "R"), ("A2", "S")]),
+];
+
+/// A tick's events without repeats in a row: after a timer fired, BT.CPP's next tick ticks the
+/// root twice (its timer thread's wake-up signal), so a running action answers twice where
+/// Umbra asks once (ARCHITECTURE.md, "BehaviorTree.CPP: intended differences").
+fn without_repeats(events: &[String]) -> Vec<&String> {
+    let mut kept: Vec<&String> = Vec::new();
+    for event in events {
+        if kept.last() != Some(&event) {
+            kept.push(event);
+        }
+    }
+    kept
+}
+
+/// `Sleep`, `Delay` and `Timeout` measure time: BT.CPP ticks each tree every 30 ms on the wall
+/// clock with its timer threads, and Umbra ticks it at the same times on its own clock. Each
+/// tick gives the same root status and the same events (up to BT.CPP's repeated wake-up tick).
+/// One retry: a machine loaded enough to wake a timer thread 15 ms late is not a divergence.
+#[test]
+fn timers_tick_as_in_btcpp_on_the_wall_clock() {
+    use umbra_tests::btcpp_oracle::{run_in_btcpp_on_wall_clock, run_in_umbra_at};
+    if !oracle_or_skip() {
+        return;
+    }
+    let cases: Vec<Case> = WALL_CLOCK_TREES
+        .iter()
+        .map(|(body, actions)| {
+            let xml = format!(r#"<root BTCPP_format="4" main_tree_to_execute="M"><BehaviorTree ID="M">{body}</BehaviorTree></root>"#);
+            let actions: Vec<(&str, &[&str])> = actions.iter().map(|(name, pattern)| (*name, std::slice::from_ref(pattern))).collect();
+            Case::from_xml(&xml, &actions, 8)
+        })
+        .collect();
+    let mut last_mismatches = Vec::new();
+    for _attempt in 0..2 {
+        let runs = run_in_btcpp_on_wall_clock(&cases, WALL_CLOCK_PERIOD_MSEC);
+        last_mismatches.clear();
+        for (case, run) in cases.iter().zip(runs) {
+            let run = run.unwrap_or_else(|error| panic!("BT.CPP refuses {}: {error}", case.xml));
+            assert!(run.tick_error.is_none(), "BT.CPP threw: {:?}", run.tick_error);
+            let ours = run_in_umbra_at(case, &run.times_msec).unwrap();
+            for (tick, (theirs, ours)) in run.ticks.iter().zip(&ours).enumerate() {
+                if without_repeats(theirs) != without_repeats(ours) {
+                    last_mismatches.push(format!(
+                        "{}\n  tick {} at {} ms: umbra {ours:?}, btcpp {theirs:?}",
+                        case.xml,
+                        tick + 1,
+                        run.times_msec[tick]
+                    ));
+                }
+            }
+        }
+        if last_mismatches.is_empty() {
+            return;
+        }
+        eprintln!("the wall-clock comparison differs; once more in case a timer thread was late:\n{}", last_mismatches.join("\n"));
+    }
+    panic!("timers tick differently from BT.CPP:\n{}", last_mismatches.join("\n"));
 }

@@ -375,7 +375,7 @@ fn timeout_halts_and_fails_a_child_still_running_after_n_ticks() {
     let probe = Probe::new(&[("slow", "R")]);
     let mut kb = KnowledgeBase::new();
     let mut executor = probe.executor(decorate(NodeKind::Timeout { ticks: 3 }, action("slow", &[])), &mut kb);
-    assert_eq!(run(&mut executor, &mut kb, 4), "RRFR", "fails on the 3rd tick, then starts afresh");
+    assert_eq!(run(&mut executor, &mut kb, 5), "RRRFR", "runs 3 ticks, fails on the 4th without ticking it, then starts afresh");
     assert_eq!(probe.take_halts(), "slow");
 
     let probe = Probe::new(&[("quick", "RS")]);

@@ -33,6 +33,18 @@ pub enum Family {
     /// `_onFailure`, `_post` and `_onHalted` on any node (so the SKIPPED status), over an integer `n`, a real `r` and a string `s` that the
     /// root's first child sets. The scripts are well typed: none fails at run time.
     Scripts,
+    /// The Scripts family and BT.CPP's nodes about entries and its other controls:
+    /// AsyncSequence, AsyncFallback, ParallelAll, LoopInt, LoopDouble, LoopString, LoopBool
+    /// (each writing its own entry), SkipUnlessUpdated and WaitValueUpdate, and the
+    /// WasEntryUpdated and UnsetBlackboard leaves.
+    Entries,
+}
+
+impl Family {
+    /// Whether the family's trees start with [`SCRIPT_SETUP`] and use BT.CPP's scripting.
+    pub fn scripted(self) -> bool {
+        matches!(self, Self::Scripts | Self::Entries)
+    }
 }
 
 /// What the Scripts family's root runs first.
@@ -55,6 +67,12 @@ const SCRIPT_ASSIGNMENTS: [&str; 14] = [
     "m := n > 1 && r < 2",
     "t := s == 'small' ? 1 : 2",
 ];
+
+/// Entries the Entries family's `WasEntryUpdated`, `SkipUnlessUpdated` and `WaitValueUpdate`
+/// watch: the setup's, a `SetBlackboard`'s and the loops' (the loops' also through a `{key}` port,
+/// an entry BT.CPP creates when it builds the tree — without a type, so BT.CPP's scripts could no
+/// longer assign a script's entry watched that way).
+const WATCHED_ENTRIES: [&str; 7] = ["n", "s", "r", "text", "{vi}", "vs", "{vb}"];
 
 /// Conditions that cannot fail.
 const SCRIPT_CONDITIONS: [&str; 11] = [
@@ -89,6 +107,21 @@ pub struct Case {
     pub main: Option<String>,
 }
 
+impl Case {
+    /// The case of a hand-written BT.CPP 4 document: its actions play `actions` (one pattern
+    /// per activation), for `ticks` ticks.
+    pub fn from_xml(xml: &str, actions: &[(&str, &[&str])], ticks: usize) -> Self {
+        use umbra_engine::format::btcpp::NoIncludes;
+        use umbra_engine::format::read_document;
+        let read = read_document(xml, None, TreeFormat::BtCppXml, &mut NoIncludes, &Limits::default()).unwrap();
+        let actions = actions
+            .iter()
+            .map(|(name, patterns)| ((*name).to_owned(), patterns.iter().map(|pattern| (*pattern).to_owned()).collect()))
+            .collect();
+        Self { seed: 0, document: read.document, xml: xml.to_owned(), actions, conditions: BTreeMap::new(), ticks, main: None }
+    }
+}
+
 /// Per tick, the events in order (`A1:R`, `A1:halt`, …, then `root:S`).
 pub type Trace = Vec<Vec<String>>;
 
@@ -108,9 +141,15 @@ impl Generator {
         texts[self.rng.random_range(0..texts.len())].to_owned()
     }
 
-    /// A scripting leaf of the Scripts family.
+    /// A scripting leaf of the Scripts family (and the entry leaves of the Entries family).
     fn script_leaf(&mut self) -> Node {
-        let call = match self.rng.random_range(0..5) {
+        let kinds = if self.family == Family::Entries { 7 } else { 5 };
+        let call = match self.rng.random_range(0..kinds) {
+            5 => {
+                let call = LeafCall::new("WasEntryUpdated", &[]).with_port("entry", self.pick(&WATCHED_ENTRIES));
+                return self.with_attributes(Node::new(NodeKind::NamedCondition(call)));
+            }
+            6 => LeafCall::new("UnsetBlackboard", &[]).with_port("key", self.pick(&["text", "n_copy", "vs", "vi", "nothing"])),
             0 | 1 => LeafCall::new("Script", &[]).with_port("code", self.pick(&SCRIPT_ASSIGNMENTS)),
             2 | 3 => {
                 let call = LeafCall::new("ScriptCondition", &[]).with_port("code", self.pick(&SCRIPT_CONDITIONS));
@@ -124,7 +163,7 @@ impl Generator {
 
     /// In the Scripts family, a pre- or post-condition attribute on a quarter of the nodes.
     fn with_attributes(&mut self, mut node: Node) -> Node {
-        if self.family != Family::Scripts || !self.rng.random_bool(0.25) {
+        if !self.family.scripted() || !self.rng.random_bool(0.25) {
             return node;
         }
         let (attribute, text) = match self.rng.random_range(0..8) {
@@ -149,7 +188,7 @@ impl Generator {
     }
 
     fn leaf(&mut self) -> Node {
-        if self.family == Family::Scripts && self.rng.random_bool(0.4) {
+        if self.family.scripted() && self.rng.random_bool(0.4) {
             return self.script_leaf();
         }
         let node = self.plain_leaf();
@@ -184,8 +223,10 @@ impl Generator {
             Family::ControlsAndDecorators => 10,
             Family::WithParallel => 11,
             Family::Builtins | Family::Scripts => 13,
+            Family::Entries => 19,
         };
         let builtin = |name: &str| LeafCall::new(name, &[]);
+        let scripted = self.family.scripted();
         match self.rng.random_range(0..kinds) {
             0 => (NodeKind::Sequence { mode: SequenceMode::Memory }, children),
             1 => (NodeKind::Sequence { mode: SequenceMode::Reactive }, children),
@@ -197,12 +238,12 @@ impl Generator {
             7 => (NodeKind::ForceFailure, 1),
             8 => (NodeKind::Repeat { times: Some(self.rng.random_range(1..=3)) }, 1),
             9 => (NodeKind::RetryUntilSuccess { attempts: Some(self.rng.random_range(1..=3)) }, 1),
-            10 if self.family == Family::Scripts => {
+            10 if scripted => {
                 let otherwise = self.pick(&["SUCCESS", "FAILURE", "RUNNING", "SKIPPED"]);
                 let call = builtin("Precondition").with_port("if", self.pick(&SCRIPT_CONDITIONS)).with_port("else", otherwise);
                 (NodeKind::CustomDecorator(call), 1)
             }
-            11 if self.family == Family::Scripts => {
+            11 if scripted => {
                 // Not `{n}`: BT.CPP would declare `n` a string for the port, and `SetBlackboard`
                 // copying it then throws (the intended difference pinned in tests/btcpp_parity.rs).
                 let (variable, values) = if self.rng.random_bool(0.5) {
@@ -217,9 +258,21 @@ impl Generator {
                 }
                 (NodeKind::CustomControl(call), cases + 1)
             }
-            12 if self.family == Family::Scripts => {
+            12 if scripted => {
                 let then_skip = self.pick(&["true", "false"]);
                 (NodeKind::CustomDecorator(builtin("RunOnce").with_port("then_skip", then_skip)), 1)
+            }
+            13 => (NodeKind::CustomControl(builtin("AsyncSequence")), children),
+            14 => (NodeKind::CustomControl(builtin("AsyncFallback")), children),
+            15 => {
+                let max_failures = self.pick(&["1", "2", "-1", "0"]).parse::<i64>().unwrap();
+                let max_failures = if max_failures > i64::try_from(children).unwrap() { 1 } else { max_failures };
+                (NodeKind::CustomControl(builtin("ParallelAll").with_port("max_failures", max_failures.to_string())), children)
+            }
+            16 => (NodeKind::CustomDecorator(self.loop_call()), 1),
+            17 | 18 => {
+                let name = if self.rng.random_bool(0.5) { "SkipUnlessUpdated" } else { "WaitValueUpdate" };
+                (NodeKind::CustomDecorator(builtin(name).with_port("entry", self.pick(&WATCHED_ENTRIES))), 1)
             }
             10 if self.family == Family::Builtins => (NodeKind::CustomControl(builtin("IfThenElse")), self.rng.random_range(2..=3)),
             11 => (NodeKind::CustomControl(builtin("WhileDoElse")), self.rng.random_range(2..=3)),
@@ -229,6 +282,20 @@ impl Generator {
                 (NodeKind::Parallel { success_threshold: threshold }, children)
             }
         }
+    }
+
+    /// A loop over a fixed queue of its type, writing its own entry (BT.CPP types an entry by
+    /// the first port naming it: two loop types sharing one would be refused).
+    fn loop_call(&mut self) -> LeafCall {
+        let (name, value, queues): (&str, &str, [&str; 4]) = match self.rng.random_range(0..4) {
+            0 => ("LoopInt", "{vi}", ["1;2;3", "", "4", "-1;0"]),
+            1 => ("LoopDouble", "{vd}", ["0.5;1.5", "2", "", "0.25;1e2;3"]),
+            2 => ("LoopString", "{vs}", ["a;;b", "x", "", "small;big"]),
+            _ => ("LoopBool", "{vb}", ["true;0", "false", "", "1;True;FALSE"]),
+        };
+        let queue = self.pick(&queues);
+        let if_empty = self.pick(&["SUCCESS", "FAILURE", "SKIPPED", "SUCCESS", "RUNNING"]);
+        LeafCall::new(name, &[]).with_port("queue", queue).with_port("value", value).with_port("if_empty", if_empty)
     }
 
     fn grow(&mut self, tree: &mut Tree, parent: umbra_engine::NodeId, depth: usize) {
@@ -250,7 +317,7 @@ impl Generator {
 pub fn generate(seed: u64, family: Family) -> Case {
     let mut generator = Generator { rng: ChaCha8Rng::seed_from_u64(seed), family, actions: BTreeMap::new(), conditions: BTreeMap::new() };
     let (mut tree, root) = Tree::with_root(NodeKind::Sequence { mode: SequenceMode::Memory });
-    if family == Family::Scripts {
+    if family.scripted() {
         let setup = Node::new(NodeKind::Action(LeafCall::new("Script", &[]).with_port("code", SCRIPT_SETUP)));
         let _ = tree.insert(Position::append(root), setup);
     }
@@ -305,7 +372,13 @@ impl ActionBehavior<()> for ScriptedAction {
 
 /// Runs `case` in Umbra's executor.
 pub fn run_in_umbra(case: &Case) -> Result<Trace, String> {
-    run_counting_budget(case).map(|(trace, _)| trace)
+    run_counting_budget(case, None).map(|(trace, _)| trace)
+}
+
+/// Runs `case` in Umbra's executor with tick `k` at `times_msec[k]` on its clock (the times
+/// BT.CPP's ticks began on the wall clock, [`run_in_btcpp_on_wall_clock`]).
+pub fn run_in_umbra_at(case: &Case, times_msec: &[u64]) -> Result<Trace, String> {
+    run_counting_budget(case, Some(times_msec)).map(|(trace, _)| trace)
 }
 
 /// The first tick (1-based) that Umbra ended at its re-tick budget
@@ -313,10 +386,10 @@ pub fn run_in_umbra(case: &Case) -> Result<Trace, String> {
 /// tick passes no scripted leaf (only scripts, which the oracle cannot stop) would hang the
 /// oracle: such cases are not sent to BT.CPP.
 pub fn umbra_tick_ends_at_budget(case: &Case) -> Option<usize> {
-    run_counting_budget(case).ok().and_then(|(_, tick)| tick)
+    run_counting_budget(case, None).ok().and_then(|(_, tick)| tick)
 }
 
-fn run_counting_budget(case: &Case) -> Result<(Trace, Option<usize>), String> {
+fn run_counting_budget(case: &Case, times_msec: Option<&[u64]>) -> Result<(Trace, Option<usize>), String> {
     let log = Rc::new(RefCell::new(Vec::new()));
     let mut registry: BehaviorRegistry<()> = BehaviorRegistry::new();
     for (name, patterns) in &case.actions {
@@ -354,7 +427,10 @@ fn run_counting_budget(case: &Case) -> Result<(Trace, Option<usize>), String> {
     let mut budget_tick = None;
     for tick in 1..=case.ticks {
         log.borrow_mut().clear();
-        let status = executor.tick(&mut kb, &mut ());
+        let status = match times_msec.and_then(|times| times.get(tick - 1)) {
+            Some(&now_msec) => executor.tick_at_msec(&mut kb, &mut (), now_msec),
+            None => executor.tick(&mut kb, &mut ()),
+        };
         if executor.visited_last_tick() >= limits.max_repeats_per_tick {
             budget_tick.get_or_insert(tick);
         }
@@ -388,18 +464,30 @@ pub struct BtcppRun {
     pub endless_tick: Option<usize>,
     /// What a tick threw (a script's run-time error); the ticks before it are in `ticks`.
     pub tick_error: Option<String>,
+    /// On the wall clock: when each tick began, in milliseconds since the first.
+    pub times_msec: Vec<u64>,
 }
 
 /// More leaf events than this in one tick: the oracle's sign of an endless tick.
 pub const MAX_EVENTS_PER_TICK: usize = 10_000;
 
-/// Runs every case in BT.CPP, in one Python process.
+/// Runs every case in BT.CPP, in one Python process, ticking as fast as it can.
 pub fn run_in_btcpp(cases: &[Case]) -> Vec<Result<BtcppRun, String>> {
+    run_batch(cases, None)
+}
+
+/// Runs every case in BT.CPP, in one Python process, one tick every `period_msec` on the
+/// wall clock ([`BtcppRun::times_msec`]).
+pub fn run_in_btcpp_on_wall_clock(cases: &[Case], period_msec: u64) -> Vec<Result<BtcppRun, String>> {
+    run_batch(cases, Some(period_msec))
+}
+
+fn run_batch(cases: &[Case], period_msec: Option<u64>) -> Vec<Result<BtcppRun, String>> {
     let input: Vec<serde_json::Value> = cases
         .iter()
-        .map(
-            |case| json!({"xml": case.xml, "main": case.main, "ticks": case.ticks, "actions": case.actions, "conditions": case.conditions}),
-        )
+        .map(|case| {
+            json!({"xml": case.xml, "main": case.main, "ticks": case.ticks, "actions": case.actions, "conditions": case.conditions, "period_msec": period_msec})
+        })
         .collect();
     if let Some(path) = std::env::var_os("UMBRA_BTCPP_DUMP") {
         std::fs::write(path, serde_json::to_vec(&input).unwrap()).unwrap();
@@ -422,6 +510,7 @@ pub fn run_in_btcpp(cases: &[Case]) -> Vec<Result<BtcppRun, String>> {
                 ticks: serde_json::from_value(answer["ticks"].clone()).unwrap(),
                 endless_tick: answer.get("endless_tick").and_then(serde_json::Value::as_u64).map(|tick| tick as usize),
                 tick_error: answer.get("tick_error").and_then(serde_json::Value::as_str).map(str::to_owned),
+                times_msec: answer.get("times_msec").map(|times| serde_json::from_value(times.clone()).unwrap()).unwrap_or_default(),
             }),
         })
         .collect()

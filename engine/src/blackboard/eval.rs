@@ -241,7 +241,7 @@ fn assign(op: AssignOp, target: &Expr, value: &Expr, board: &mut Blackboard, sco
 /// integral reals, reals take integers, strings only strings. A string assigned with `=` or
 /// `:=` to a number entry is read as a real, which replaces the entry's value (BT.CPP's string
 /// converter of a script-made entry); a compound assignment has no such conversion.
-fn converted(key: &str, current: &Value, value: Value, read_strings: bool) -> Result<Value> {
+pub(super) fn converted(key: &str, current: &Value, value: Value, read_strings: bool) -> Result<Value> {
     let refuse = |value: &Value| {
         Err(ScriptRuntimeError::new(format!(
             "the entry `{key}` holds a {}; a {} ({value}) cannot be stored in it",

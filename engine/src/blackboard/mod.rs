@@ -73,11 +73,19 @@ pub struct Blackboard {
 
 #[derive(Clone, Debug, PartialEq)]
 struct Scope {
-    entries: BTreeMap<String, Option<Value>>,
+    entries: BTreeMap<String, Entry>,
     parent: Option<ScopeId>,
     /// Internal key → the parent's key (a SubTree port remapped to `{key}`).
     remapped: BTreeMap<String, String>,
     autoremap: bool,
+}
+
+/// An entry: its value, if it has one, and how many times a value was stored in it (BT.CPP's
+/// `sequence_id`, which `WasEntryUpdated` and `SkipUnlessUpdated` compare).
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Entry {
+    value: Option<Value>,
+    updates: u64,
 }
 
 impl Scope {
@@ -125,7 +133,20 @@ impl Blackboard {
     /// The value of `key` as seen from `scope` (`None`: no such entry, or it has no value).
     pub fn get(&self, scope: ScopeId, key: &str) -> Option<&Value> {
         let (scope, key) = self.resolve(scope, key)?;
-        self.scopes[scope as usize].entries.get(&key)?.as_ref()
+        self.scopes[scope as usize].entries.get(&key)?.value.as_ref()
+    }
+
+    /// How many times a value was stored in the entry `key` seen from `scope` (`None`: no such
+    /// entry). An entry created without a value has 0; removing an entry forgets its count.
+    pub fn updates(&self, scope: ScopeId, key: &str) -> Option<u64> {
+        let (scope, key) = self.resolve(scope, key)?;
+        Some(self.scopes[scope as usize].entries.get(&key)?.updates)
+    }
+
+    /// Removes the entry `key` of `scope` itself, as BT.CPP's `UnsetBlackboard` does: a key the
+    /// scope sees only through remapping, or `@key`, is left alone. Whether there was one.
+    pub fn unset(&mut self, scope: ScopeId, key: &str) -> bool {
+        self.scopes.get_mut(scope as usize).is_some_and(|scope| scope.entries.remove(key).is_some())
     }
 
     /// Sets `key` as seen from `scope` to `value`, creating the entry where BT.CPP creates it
@@ -141,7 +162,7 @@ impl Blackboard {
         self.scopes
             .get(scope as usize)
             .into_iter()
-            .flat_map(|scope| scope.entries.iter().map(|(key, value)| (key.as_str(), value.as_ref())))
+            .flat_map(|scope| scope.entries.iter().map(|(key, entry)| (key.as_str(), entry.value.as_ref())))
     }
 
     /// Number of scopes (1 + the SubTree instances).
@@ -186,18 +207,41 @@ impl Blackboard {
                 return self.create(parent, key);
             }
         }
-        self.scopes[index].entries.entry(key.to_owned()).or_insert(None);
+        self.scopes[index].entries.entry(key.to_owned()).or_default();
         (index as ScopeId, key.to_owned())
     }
 
     pub(crate) fn value_at(&self, location: &Location) -> Option<&Value> {
-        self.scopes.get(location.0 as usize)?.entries.get(&location.1)?.as_ref()
+        self.scopes.get(location.0 as usize)?.entries.get(&location.1)?.value.as_ref()
     }
 
+    /// Stores `value` in the entry at `location` (creating it if it was removed) and counts the
+    /// update, whether or not the value changed (as BT.CPP does).
     pub(crate) fn store(&mut self, location: &Location, value: Value) {
         if let Some(scope) = self.scopes.get_mut(location.0 as usize) {
-            scope.entries.insert(location.1.clone(), Some(value));
+            let entry = scope.entries.entry(location.1.clone()).or_default();
+            entry.value = Some(value);
+            entry.updates += 1;
         }
+    }
+
+    /// Replaces the value at `location` without counting an update (a loop taking an element
+    /// out of the queue in its entry, which BT.CPP changes in place).
+    pub(crate) fn rewrite(&mut self, location: &Location, value: Value) {
+        if let Some(entry) = self.scopes.get_mut(location.0 as usize).and_then(|scope| scope.entries.get_mut(&location.1)) {
+            entry.value = Some(value);
+        }
+    }
+
+    /// Stores `value` as a node's output port does: converted to the type of the entry's
+    /// current value, as a script's `=` converts, or an error naming the entry.
+    pub(crate) fn store_output(&mut self, location: &Location, value: Value) -> Result<(), ScriptRuntimeError> {
+        let value = match self.value_at(location) {
+            Some(current) => eval::converted(&location.1, current, value, false)?,
+            None => value,
+        };
+        self.store(location, value);
+        Ok(())
     }
 
     pub(crate) fn enum_value(&self, name: &str) -> Option<i64> {

@@ -11,6 +11,9 @@
 //! | `KeepRunningUntilFailure` | 1 | RUNNING while the child succeeds, runs or is skipped; FAILURE when it fails |
 //! | `Switch2` … `Switch6` | N + 1 | ticks the child of the first `case_i` equal to `variable` (as strings, else as integers read from the start of the text or enum names, else as reals within the single-precision epsilon), else the last child; a child it leaves while running is halted |
 //! | `RunOnce` | 1 | ticks its child until it finished once; from then on SKIPPED (or, with `then_skip="false"`, the child's last status) without ticking it |
+//! | `AsyncSequence` | 1 or more | `Sequence`, but after a child that started this tick succeeded it returns RUNNING and asks for a wake-up (the root is ticked again at once), so reactive ancestors check their conditions in between |
+//! | `AsyncFallback` | 1 or more | the same for `Fallback`, after a child that started this tick failed |
+//! | `ParallelAll` | 1 or more | ticks every child that has not finished since it started, until all finished (or were skipped in this tick): FAILURE if at least `max_failures` failed (default 1; negative: counted from the number of children), else SUCCESS |
 
 use super::plan::{LeafRuntime, Plan, PlanIndex, PlanNode, PlanOp};
 use super::tick::{NodeState, Ticker, children};
@@ -19,7 +22,10 @@ use crate::status::Status;
 use crate::tree::{LeafCall, NodeKind};
 
 /// The BT.CPP controls Umbra executes, with the numbers of children BT.CPP accepts.
-pub(crate) const CONTROLS: [(&str, [usize; 2]); 7] = [
+pub(crate) const CONTROLS: [(&str, [usize; 2]); 10] = [
+    ("AsyncSequence", [1, usize::MAX]),
+    ("AsyncFallback", [1, usize::MAX]),
+    ("ParallelAll", [1, usize::MAX]),
     ("IfThenElse", [2, 3]),
     ("WhileDoElse", [2, 3]),
     ("Switch2", [3, 3]),
@@ -51,14 +57,19 @@ pub(crate) fn builtin_op(kind: &NodeKind, children: usize, plan: &mut Plan) -> R
         };
     }
     let counts = CONTROLS.iter().find(|(name, _)| *name == call.name).map_or([0, 0], |(_, counts)| *counts);
-    if !counts.contains(&children) {
+    if !(counts[0]..=counts[1]).contains(&children) {
         return Err(if counts[0] == counts[1] {
             format!("`{}` needs {} children ({} cases and the default), not {children}", call.name, counts[0], counts[0] - 1)
+        } else if counts[1] == usize::MAX {
+            format!("`{}` needs at least {} child", call.name, counts[0])
         } else {
             format!("`{}` needs {} or {} children, not {children}", call.name, counts[0], counts[1])
         });
     }
     Ok(match call.name.as_str() {
+        "AsyncSequence" => PlanOp::AsyncSequence,
+        "AsyncFallback" => PlanOp::AsyncFallback,
+        "ParallelAll" => PlanOp::ParallelAll(parallel_all_threshold(call, children)?),
         "IfThenElse" => PlanOp::IfThenElse,
         "WhileDoElse" => PlanOp::WhileDoElse,
         _ => {
@@ -67,6 +78,23 @@ pub(crate) fn builtin_op(kind: &NodeKind, children: usize, plan: &mut Plan) -> R
             PlanOp::Switch((plan.switches.len() - 1) as u32)
         }
     })
+}
+
+/// `ParallelAll`'s failure threshold from `max_failures` (default 1; a negative count is
+/// counted from the number of children, `-1` being all of them).
+fn parallel_all_threshold(call: &LeafCall, children: usize) -> Result<u32, String> {
+    let children = i64::try_from(children).unwrap_or(i64::MAX);
+    let threshold = match call.ports.get("max_failures") {
+        None => 1,
+        Some(text) => {
+            let count = leading_integer(text).ok_or_else(|| format!("`max_failures` is {text:?}; expected an integer"))?;
+            if count < 0 { (children + count + 1).max(0) } else { count }
+        }
+    };
+    match u32::try_from(threshold) {
+        Ok(threshold) if i64::from(threshold) <= children => Ok(threshold),
+        _ => Err(format!("`max_failures` is {threshold}, more than the {children} children: `ParallelAll` could never fail")),
+    }
 }
 
 fn run_once(call: &LeafCall) -> Result<PlanOp, String> {
@@ -93,7 +121,7 @@ fn switch_matches(variable: &str, case: &str, board: &Blackboard) -> bool {
 
 /// The integer at the start of `text` (C++'s `std::from_chars` into an `int`: an optional `-`,
 /// then digits).
-fn leading_integer(text: &str) -> Option<i64> {
+pub(super) fn leading_integer(text: &str) -> Option<i64> {
     let digits = text.strip_prefix('-').unwrap_or(text);
     let length = digits.bytes().take_while(u8::is_ascii_digit).count();
     if length == 0 {
@@ -103,17 +131,34 @@ fn leading_integer(text: &str) -> Option<i64> {
 }
 
 /// The real at the start of `text` (the longest prefix of number characters that reads as one,
-/// as C's `strtod` reads it).
-fn leading_real(text: &str) -> Option<f64> {
+/// or `inf`, `infinity` or `nan` in any case, with a sign: as C's `strtod` reads it).
+pub(super) fn leading_real(text: &str) -> Option<f64> {
     let trimmed = text.trim_start();
+    let unsigned = trimmed.strip_prefix(['+', '-']).unwrap_or(trimmed);
+    for word in ["infinity", "inf", "nan"] {
+        if unsigned.get(..word.len()).is_some_and(|start| start.eq_ignore_ascii_case(word)) {
+            return trimmed[..trimmed.len() - unsigned.len() + word.len()].parse().ok();
+        }
+    }
     let run = trimmed.bytes().take_while(|b| b.is_ascii_digit() || matches!(b, b'+' | b'-' | b'.' | b'e' | b'E')).count();
     (1..=run).rev().find_map(|end| trimmed[..end].parse::<f64>().ok())
+}
+
+/// A BT.CPP status port (`SUCCESS`, `FAILURE`, `RUNNING` or `SKIPPED`, as BT.CPP spells them).
+pub(crate) fn parse_status_name(text: &str) -> Option<Status> {
+    Some(match text {
+        "SUCCESS" => Status::Success,
+        "FAILURE" => Status::Failure,
+        "RUNNING" => Status::Running,
+        "SKIPPED" => Status::Skipped,
+        _ => return None,
+    })
 }
 
 /// Whether Umbra's executor runs `kind` as the BehaviorTree.CPP built-in of that name: a custom
 /// control or decorator of this module, or a scripting node ([`super::scripting`]).
 pub fn executes_builtin(kind: &NodeKind) -> bool {
-    if super::scripting::is_scripting_node(kind) {
+    if super::scripting::is_scripting_node(kind) || super::entries::is_entry_node(kind) || super::timers::is_timer_node(kind) {
         return true;
     }
     match kind {
@@ -253,6 +298,47 @@ impl<W> Ticker<'_, W> {
             self.state[index as usize].counter = if status == Status::Success { 1 } else { 2 };
         }
         status
+    }
+
+    /// `ParallelAll`: ticks every child that did not finish since the parallel started (those
+    /// that did are flagged [`NodeState::parallel_done`]; `counter` counts the failures) until
+    /// all finished or are skipped: then FAILURE if at least `threshold` failed, else SUCCESS;
+    /// SKIPPED when every child was skipped in one tick.
+    pub(super) fn parallel_all(&mut self, index: PlanIndex, node: PlanNode, threshold: u32) -> Status {
+        let kids = children(self.plan, node.children);
+        let mut skipped = 0;
+        for &child in kids {
+            if self.state[child as usize].parallel_done {
+                continue;
+            }
+            match self.tick_node(child) {
+                Status::Success => self.state[child as usize].parallel_done = true,
+                Status::Failure => {
+                    self.state[child as usize].parallel_done = true;
+                    self.state[index as usize].counter += 1;
+                }
+                Status::Skipped => skipped += 1,
+                Status::Running | Status::Paused => {}
+            }
+        }
+        if skipped == kids.len() {
+            return Status::Skipped;
+        }
+        let done = kids.iter().filter(|&&child| self.state[child as usize].parallel_done).count();
+        if skipped + done < kids.len() {
+            return Status::Running;
+        }
+        self.halt_all(kids);
+        self.forget_parallel_done(node.children);
+        let failures = std::mem::take(&mut self.state[index as usize].counter);
+        if failures >= threshold { Status::Failure } else { Status::Success }
+    }
+
+    /// Clears the [`NodeState::parallel_done`] flags of a `ParallelAll`'s children.
+    pub(super) fn forget_parallel_done(&mut self, range: super::plan::ChildRange) {
+        for &child in children(self.plan, range) {
+            self.state[child as usize].parallel_done = false;
+        }
     }
 
     /// `KeepRunningUntilFailure`: a success starts the child again at the next tick.

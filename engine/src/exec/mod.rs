@@ -19,21 +19,26 @@
 //!   [`Executor::resume`] is called — which is what the HRC dispatcher does when the human's
 //!   expected effects appear (thesis §6.3.2, eq 6.8).
 //! - **Decorators**: Inverter, Repeat(n), RetryUntilSuccess(n), ForceSuccess, ForceFailure,
-//!   Timeout(ticks), δ_p(λ) (§6.4.4); see [`crate::tree::NodeKind`].
+//!   Timeout (milliseconds on the executor's clock, one per tick unless the caller gives the
+//!   time, `timers`), δ_p(λ) (§6.4.4); see [`crate::tree::NodeKind`].
 //! - **Halting**: a composite that finishes while a child is RUNNING/PAUSED halts it
 //!   (recursively); halted nodes become idle and their behaviours get [`ActionBehavior::halt`].
-//! - **BehaviorTree.CPP built-ins** run with BT.CPP 4's semantics: `IfThenElse`, `WhileDoElse`,
-//!   `KeepRunningUntilFailure` (`builtins`), and the scripting nodes and pre- and
-//!   post-condition attributes (`scripting`) on the [`Blackboard`], one scope per tree
-//!   instance ([`Executor::blackboard`]).
+//! - **BehaviorTree.CPP built-ins** run with BT.CPP 4's semantics: its other controls and
+//!   decorators (`builtins`), the scripting nodes and pre- and post-condition attributes
+//!   (`scripting`) and the nodes about entries (`entries`) on the [`Blackboard`], one scope per
+//!   tree instance ([`Executor::blackboard`]), and `Sleep` and `Delay` on the executor's clock
+//!   (`timers`).
 
 mod builtins;
 mod catalogue;
+mod entries;
+mod op;
 mod plan;
 mod registry;
 pub mod script;
 mod scripting;
 mod tick;
+mod timers;
 mod trace;
 
 pub use builtins::executes_builtin;
@@ -67,6 +72,10 @@ pub struct Executor<W = ()> {
     formulas: Vec<CompiledFormula>,
     barrier_values: Vec<f64>,
     tick_count: u64,
+    /// The clock at the last tick, in milliseconds ([`Executor::tick_at_msec`]).
+    clock_msec: u64,
+    /// How far [`Executor::tick`] moves the clock (1 ms unless set).
+    tick_period_msec: u64,
     phase: PhaseRef,
     visited_last_tick: u64,
     /// [`Limits::max_repeats_per_tick`].
@@ -141,6 +150,8 @@ impl<W: 'static> Executor<W> {
             formulas: compiled.formulas,
             barrier_values: vec![f64::NAN; leaves],
             tick_count: 0,
+            clock_msec: 0,
+            tick_period_msec: 1,
             phase: PhaseRef::Initial,
             visited_last_tick: 0,
             max_repeats_per_tick: limits.max_repeats_per_tick,
@@ -151,8 +162,19 @@ impl<W: 'static> Executor<W> {
         })
     }
 
-    /// Ticks the root once and returns its status.
+    /// Ticks the root once and returns its status. The clock that `Sleep`, `Delay` and `Timeout`
+    /// read moves on by the tick period ([`Executor::set_tick_period_msec`], 1 ms unless set);
+    /// the first tick is at 0 ms.
     pub fn tick(&mut self, kb: &mut KnowledgeBase, world: &mut W) -> Status {
+        let now_msec = if self.tick_count == 0 { self.clock_msec } else { self.clock_msec.saturating_add(self.tick_period_msec) };
+        self.tick_at_msec(kb, world, now_msec)
+    }
+
+    /// Ticks the root once at `now_msec` on the caller's clock (a robot's, the wall clock's or
+    /// a simulation's, in milliseconds), which `Sleep`, `Delay` and `Timeout` measure. A time
+    /// before the last tick's counts as the last tick's: the clock never goes back.
+    pub fn tick_at_msec(&mut self, kb: &mut KnowledgeBase, world: &mut W, now_msec: u64) -> Status {
+        self.clock_msec = self.clock_msec.max(now_msec);
         self.tick_count = self.tick_count.saturating_add(1);
         let mut ticker = self.ticker(kb, world);
         let mut status = ticker.tick_node(0);
@@ -184,6 +206,7 @@ impl<W: 'static> Executor<W> {
             blackboard: &mut self.blackboard,
             script_errors: &mut self.script_errors,
             tick: self.tick_count,
+            now_msec: self.clock_msec,
             phase: self.phase,
             visited: 0,
             repeats_left: self.max_repeats_per_tick,
@@ -198,6 +221,7 @@ impl<W: 'static> Executor<W> {
         self.state.fill(NodeState::default());
         self.barrier_values.fill(f64::NAN);
         self.tick_count = 0;
+        self.clock_msec = 0;
         self.phase = PhaseRef::Initial;
         self.visited_last_tick = 0;
         self.blackboard = self.initial_blackboard.clone();
@@ -225,6 +249,17 @@ impl<W> Executor<W> {
     /// Number of ticks so far.
     pub fn tick_count(&self) -> u64 {
         self.tick_count
+    }
+
+    /// The clock at the last tick, in milliseconds.
+    pub fn clock_msec(&self) -> u64 {
+        self.clock_msec
+    }
+
+    /// How far each [`Executor::tick`] moves the clock (a simulation's time step; 1 ms unless
+    /// set, so a BT.CPP file's milliseconds count ticks).
+    pub fn set_tick_period_msec(&mut self, period_msec: u64) {
+        self.tick_period_msec = period_msec;
     }
 
     /// Number of node ticks during the last root tick (each visit counted).

@@ -6,6 +6,7 @@ use std::fmt;
 use thiserror::Error;
 
 use super::INITIAL_PHASE;
+pub(crate) use super::op::PlanOp;
 use super::registry::{ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, SharedControlFunction};
 use super::scripting::{self, NodeScripts, ScriptCompiler, SetBlackboard};
 use crate::blackboard::{Blackboard, Program, ScopeId};
@@ -13,8 +14,7 @@ use crate::kb::KnowledgeBase;
 use crate::limits::{Expansion, Limit, Limits};
 use crate::logic::{CompiledFormula, parse_formula};
 use crate::model::ActionModel;
-use crate::status::Status;
-use crate::tree::{FallbackMode, LeafCall, NodeClass, NodeId, NodeKind, SequenceMode, Tree, TreeDocument};
+use crate::tree::{LeafCall, NodeClass, NodeId, NodeKind, SequenceMode, Tree, TreeDocument};
 
 /// Index of a node in the compiled plan (an "instance": a tree referenced twice by SubTree
 /// nodes has two instances of each of its nodes).
@@ -65,57 +65,6 @@ pub enum PhaseRef {
 }
 
 #[derive(Clone, Copy, Debug)]
-pub(crate) enum PlanOp {
-    Sequence(SequenceMode),
-    Fallback(FallbackMode),
-    Parallel(u32),
-    Inverter,
-    Repeat(Option<u32>),
-    Retry(Option<u32>),
-    ForceSuccess,
-    ForceFailure,
-    Timeout(u32),
-    /// BehaviorTree.CPP built-ins ([`super::builtins`]).
-    IfThenElse,
-    WhileDoElse,
-    KeepRunningUntilFailure,
-    /// A `SwitchN` (index into [`Plan::switches`]) and `RunOnce` (`then_skip`).
-    Switch(u32),
-    RunOnce(bool),
-    /// BehaviorTree.CPP's scripting nodes ([`super::scripting`]): a program, a `SetBlackboard`,
-    /// a `Precondition`'s `if` program and `else` status.
-    Script(u32),
-    ScriptCondition(u32),
-    SetBlackboard(u32),
-    Precondition(u32, Status),
-    Delta(PhaseRef),
-    SubTree,
-    Formula(u32),
-    Leaf(u32),
-    /// Placeholder for a node that had a compile problem (never executed).
-    Invalid,
-}
-
-impl PlanOp {
-    /// Whether BT.CPP's node sets itself RUNNING as its tick begins (every control and
-    /// decorator but `Precondition` and `SwitchN`): one that then returns SKIPPED stays RUNNING
-    /// there (`RunOnce` only when its child was skipped, not once it is done).
-    pub(crate) fn starts_running(self) -> bool {
-        !matches!(
-            self,
-            Self::Formula(_)
-                | Self::Leaf(_)
-                | Self::Script(_)
-                | Self::ScriptCondition(_)
-                | Self::SetBlackboard(_)
-                | Self::Precondition(..)
-                | Self::Switch(_)
-                | Self::Invalid
-        )
-    }
-}
-
-#[derive(Clone, Copy, Debug)]
 pub(crate) struct PlanNode {
     pub op: PlanOp,
     pub children: ChildRange,
@@ -157,6 +106,13 @@ pub(crate) struct Plan {
     pub node_scripts: Vec<NodeScripts>,
     pub set_blackboards: Vec<SetBlackboard>,
     pub switches: Vec<super::builtins::SwitchSpec>,
+    pub loops: Vec<super::entries::LoopSpec>,
+    /// The entries `WasEntryUpdated`, `SkipUnlessUpdated` and `WaitValueUpdate` nodes watch.
+    pub entry_keys: Vec<String>,
+    /// The `key` ports of `UnsetBlackboard` nodes.
+    pub unset_keys: Vec<crate::blackboard::PortText>,
+    /// The durations of `Sleep` and `Delay` nodes.
+    pub durations: Vec<super::timers::Duration>,
 }
 
 /// Everything compilation produces.
@@ -166,6 +122,19 @@ pub(crate) struct Compiled<W> {
     pub formulas: Vec<CompiledFormula>,
     /// The blackboard before the first tick: a scope per tree instance, literal SubTree ports set.
     pub blackboard: Blackboard,
+}
+
+/// The call of a BT.CPP built-in Umbra executes (whose `{key}` ports name entries BT.CPP creates
+/// when it builds the tree).
+fn builtin_call(kind: &NodeKind) -> Option<&LeafCall> {
+    match kind {
+        NodeKind::Action(call) | NodeKind::NamedCondition(call) | NodeKind::CustomControl(call) | NodeKind::CustomDecorator(call)
+            if super::builtins::executes_builtin(kind) =>
+        {
+            Some(call)
+        }
+        _ => None,
+    }
 }
 
 pub(crate) fn compile<W: 'static>(
@@ -197,6 +166,10 @@ pub(crate) fn compile<W: 'static>(
             node_scripts: Vec::new(),
             set_blackboards: Vec::new(),
             switches: Vec::new(),
+            loops: Vec::new(),
+            entry_keys: Vec::new(),
+            unset_keys: Vec::new(),
+            durations: Vec::new(),
         },
         blackboard: Blackboard::new(),
         scope: Blackboard::ROOT,
@@ -299,6 +272,9 @@ impl<'a, W: 'static> Compiler<'a, W> {
         }
         let scripts = self.node_scripts(&tree_name, id, node);
         let op = self.op(&tree_name, id, node, index);
+        if let Some(call) = builtin_call(&node.kind) {
+            super::entries::declare_port_entries(&mut self.blackboard, self.scope, call);
+        }
         let mut child_indices: Vec<PlanIndex> =
             node.children().iter().map(|&child| self.node(tree, tree_index, child, Some(index), depth + 1)).collect();
         if let (NodeKind::SubTree { tree: referenced, .. }, PlanOp::SubTree) = (&node.kind, op)
@@ -415,6 +391,20 @@ impl<'a, W: 'static> Compiler<'a, W> {
             }
             NodeKind::SubTree { .. } => PlanOp::SubTree,
             kind if scripting::is_scripting_node(kind) => match self.scripting_op(kind) {
+                Ok(op) => op,
+                Err(message) => {
+                    self.problem(tree_name, Some(id), message);
+                    PlanOp::Invalid
+                }
+            },
+            kind if super::timers::is_timer_node(kind) => match super::timers::timer_op(kind, &mut self.plan) {
+                Ok(op) => op,
+                Err(message) => {
+                    self.problem(tree_name, Some(id), message);
+                    PlanOp::Invalid
+                }
+            },
+            kind if super::entries::is_entry_node(kind) => match super::entries::entry_op(kind, &mut self.plan) {
                 Ok(op) => op,
                 Err(message) => {
                     self.problem(tree_name, Some(id), message);

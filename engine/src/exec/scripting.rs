@@ -201,12 +201,10 @@ impl ScriptCompiler<'_> {
     /// A `Precondition`: its `if` script and the status `else` returns (default FAILURE).
     pub fn precondition(&mut self, call: &LeafCall) -> Result<(u32, Status), String> {
         let condition = call.ports.get("if").ok_or_else(|| "`Precondition` needs its condition in an `if` port".to_owned())?;
-        let otherwise = match call.ports.get("else").map(String::as_str) {
-            None | Some("FAILURE") => Status::Failure,
-            Some("SUCCESS") => Status::Success,
-            Some("RUNNING") => Status::Running,
-            Some("SKIPPED") => Status::Skipped,
-            Some(other) => return Err(format!("`else` is {other:?}; expected SUCCESS, FAILURE, RUNNING or SKIPPED")),
+        let otherwise = match call.ports.get("else") {
+            None => Status::Failure,
+            Some(text) => super::builtins::parse_status_name(text)
+                .ok_or_else(|| format!("`else` is {text:?}; expected SUCCESS, FAILURE, RUNNING or SKIPPED"))?,
         };
         Ok((self.program("`if`", condition)?, otherwise))
     }

@@ -11,13 +11,15 @@ use crate::status::Status;
 use crate::tree::{FallbackMode, SequenceMode};
 
 /// Run-time state of one plan node.
+// Independent flags, each read where its doc says (a bit set would only hide them).
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct NodeState {
     /// Status returned by the last tick; `None` = idle (never ticked, halted or reset).
     pub status: Option<Status>,
     /// Memory composites: the child to resume at.
     pub child_index: u32,
-    /// Repeat / Retry / Timeout counters.
+    /// Repeat / Retry counters, and what other nodes count (their docs say).
     pub counter: u32,
     /// Set when the node returned PAUSED; cleared when it returns anything else, is halted,
     /// or the executor is resumed (Alg 10: a parallel does not re-tick paused children).
@@ -33,6 +35,14 @@ pub(crate) struct NodeState {
     /// parent halts it later (running its `_onHalted`), and before its next tick only its
     /// `_while` is checked.
     pub held_running: bool,
+    /// `WasEntryUpdated`, `SkipUnlessUpdated`, `WaitValueUpdate`: the watched entry's update
+    /// count when the node last looked (kept through halts, as BT.CPP keeps it).
+    pub updates_seen: u64,
+    /// A child of a `ParallelAll` that finished since the parallel started: not ticked again
+    /// until the parallel finishes or is halted.
+    pub parallel_done: bool,
+    /// `Sleep`, `Delay`, `Timeout`: when the node's time is up, on the executor's clock.
+    pub deadline_msec: u64,
 }
 
 impl NodeState {
@@ -56,6 +66,8 @@ pub(crate) struct Ticker<'a, W> {
     /// Run-time errors of scripts, in order.
     pub script_errors: &'a mut Vec<ScriptFailure>,
     pub tick: u64,
+    /// The executor's clock at this tick ([`super::Executor::tick_at_msec`]).
+    pub now_msec: u64,
     pub phase: PhaseRef,
     pub visited: u64,
     /// Re-ticks of finished children the Repeat / RetryUntilSuccessful loops (and wake-ups)
@@ -68,6 +80,15 @@ pub(crate) struct Ticker<'a, W> {
     /// children in between.
     pub wake_up: bool,
     pub trace: Option<&'a mut Vec<TraceEvent>>,
+}
+
+/// Whether BT.CPP still holds a node RUNNING that returned SKIPPED after its tick ran
+/// (`state` is its state after the tick): BT.CPP does not store SKIPPED, so the node keeps the
+/// status it had — RUNNING if it set itself RUNNING as its tick began ([`PlanOp::starts_running`];
+/// not a `RunOnce` that is done, which skips without starting), or if it was RUNNING before.
+fn holds_running_after_skip(op: PlanOp, previous: NodeState, state: NodeState) -> bool {
+    let done_once = matches!(op, PlanOp::RunOnce(_)) && state.counter != 0;
+    (op.starts_running() && !done_once) || (previous.is_active() && !op.is_leaf())
 }
 
 pub(super) fn children(plan: &Plan, range: ChildRange) -> &[PlanIndex] {
@@ -93,9 +114,7 @@ impl<W> Ticker<'_, W> {
         let state = &mut self.state[index as usize];
         state.status = Some(status);
         state.paused = status == Status::Paused;
-        // A `RunOnce` that is done skips without starting; one whose child was skipped started.
-        let done_once = matches!(node.op, PlanOp::RunOnce(_)) && state.counter != 0;
-        state.held_running = status == Status::Skipped && ticked && node.op.starts_running() && !done_once;
+        state.held_running = status == Status::Skipped && ticked && holds_running_after_skip(node.op, previous, *state);
         state.ticked_at = self.tick;
         if let Some(trace) = self.trace.as_deref_mut() {
             trace.push(TraceEvent { tick: self.tick, instance: index, status: Some(status) });
@@ -106,8 +125,11 @@ impl<W> Ticker<'_, W> {
     /// The node's own tick (without its pre- and post-conditions).
     fn tick_op(&mut self, index: PlanIndex, node: PlanNode, previous: NodeState) -> Status {
         match node.op {
-            PlanOp::Sequence(mode) => self.sequence(index, node, mode, previous),
-            PlanOp::Fallback(mode) => self.fallback(index, node, mode, previous),
+            PlanOp::Sequence(mode) => self.sequence(index, node, mode, mode == SequenceMode::MemoryAcrossFailure, previous),
+            PlanOp::Fallback(mode) => self.fallback(index, node, mode, false, previous),
+            PlanOp::AsyncSequence => self.sequence(index, node, SequenceMode::Memory, true, previous),
+            PlanOp::AsyncFallback => self.fallback(index, node, FallbackMode::Memory, true, previous),
+            PlanOp::ParallelAll(threshold) => self.parallel_all(index, node, threshold),
             PlanOp::Parallel(threshold) => self.parallel(node, threshold),
             PlanOp::Inverter => match self.tick_only_child(node) {
                 Status::Success => Status::Failure,
@@ -148,6 +170,12 @@ impl<W> Ticker<'_, W> {
             PlanOp::KeepRunningUntilFailure => self.keep_running_until_failure(node),
             PlanOp::Switch(spec) => self.switch(index, node, spec, previous),
             PlanOp::RunOnce(then_skip) => self.run_once(index, node, then_skip, previous),
+            PlanOp::Loop(spec) => self.loop_node(index, node, spec, previous),
+            PlanOp::EntryUpdated(key, otherwise) => self.entry_updated(index, node, key, otherwise, previous),
+            PlanOp::WasEntryUpdated(key) => self.was_entry_updated(index, key),
+            PlanOp::UnsetBlackboard(key) => self.unset_blackboard(index, key),
+            PlanOp::Sleep(spec) => self.sleep(index, spec, previous),
+            PlanOp::Delay(spec) => self.delay(index, node, spec, previous),
             PlanOp::Script(program) => self.script(index, program),
             PlanOp::ScriptCondition(program) => self.script_condition(index, program),
             PlanOp::SetBlackboard(spec) => self.set_blackboard(index, spec),
@@ -177,7 +205,9 @@ impl<W> Ticker<'_, W> {
     /// Sequence. Memory modes follow Alg 8: resume at `child_index` if the sequence is RUNNING
     /// or PAUSED, else start at the first child; return the first non-SUCCESS status. Reactive
     /// mode restarts at the first child every tick and halts a later child that was running.
-    fn sequence(&mut self, index: PlanIndex, node: PlanNode, mode: SequenceMode, previous: NodeState) -> Status {
+    /// One that `yields` (BT.CPP's `SequenceWithMemory` and `AsyncSequence`) returns RUNNING
+    /// with a wake-up after a child that started this tick succeeded.
+    fn sequence(&mut self, index: PlanIndex, node: PlanNode, mode: SequenceMode, yields: bool, previous: NodeState) -> Status {
         let plan = self.plan;
         let kids = children(plan, node.children);
         if mode == SequenceMode::Reactive {
@@ -207,8 +237,7 @@ impl<W> Ticker<'_, W> {
                 self.state[index as usize].child_index = position as u32;
                 return status;
             }
-            // BT.CPP's SequenceWithMemory yields after a child that started this tick succeeded.
-            if mode == SequenceMode::MemoryAcrossFailure && !child_was_active && position + 1 < kids.len() && self.yield_for_wake_up() {
+            if yields && !child_was_active && position + 1 < kids.len() && self.yield_for_wake_up() {
                 self.state[index as usize].child_index = (position + 1) as u32;
                 return Status::Running;
             }
@@ -260,8 +289,10 @@ impl<W> Ticker<'_, W> {
     }
 
     /// Fallback: Alg 9 (corrected: ticks `f.children[i]`) for memory mode; reactive mode
-    /// restarts at the first child every tick and halts a later child that was running.
-    fn fallback(&mut self, index: PlanIndex, node: PlanNode, mode: FallbackMode, previous: NodeState) -> Status {
+    /// restarts at the first child every tick and halts a later child that was running. One that
+    /// `yields` (BT.CPP's `AsyncFallback`) returns RUNNING with a wake-up after a child that
+    /// started this tick failed.
+    fn fallback(&mut self, index: PlanIndex, node: PlanNode, mode: FallbackMode, yields: bool, previous: NodeState) -> Status {
         let plan = self.plan;
         let kids = children(plan, node.children);
         if mode == FallbackMode::Reactive {
@@ -272,8 +303,14 @@ impl<W> Ticker<'_, W> {
             self.state[index as usize].counter = 0;
         }
         for (position, &child) in kids.iter().enumerate().skip(start) {
+            let child_was_active = self.state[child as usize].is_active();
             match self.tick_node(child) {
-                Status::Failure => {}
+                Status::Failure => {
+                    if yields && !child_was_active && position + 1 < kids.len() && self.yield_for_wake_up() {
+                        self.state[index as usize].child_index = (position + 1) as u32;
+                        return Status::Running;
+                    }
+                }
                 Status::Skipped => self.state[index as usize].counter += 1,
                 status => {
                     if status == Status::Success {
@@ -372,23 +409,6 @@ impl<W> Ticker<'_, W> {
         }
     }
 
-    /// Timeout: the k-th tick since the child started; if the child is still RUNNING or PAUSED
-    /// at k ≥ `ticks`, it is halted and the decorator fails.
-    fn timeout(&mut self, index: PlanIndex, node: PlanNode, ticks: u32, previous: NodeState) -> Status {
-        if !previous.is_active() {
-            self.state[index as usize].counter = 0;
-        }
-        let counter = &mut self.state[index as usize].counter;
-        *counter = counter.saturating_add(1);
-        let elapsed = *counter;
-        let status = self.tick_only_child(node);
-        if status.is_active() && elapsed >= ticks {
-            self.halt_children(node.children);
-            return Status::Failure;
-        }
-        status
-    }
-
     fn leaf(&mut self, node: PlanNode, leaf: u32) -> Status {
         let plan = self.plan;
         let info = &plan.leaf_info[leaf as usize];
@@ -437,7 +457,7 @@ impl<W> Ticker<'_, W> {
         }
     }
 
-    fn halt_children(&mut self, range: ChildRange) {
+    pub(super) fn halt_children(&mut self, range: ChildRange) {
         let plan = self.plan;
         self.halt_all(children(plan, range));
     }
@@ -475,7 +495,16 @@ impl<W> Ticker<'_, W> {
         }
         // A SequenceWithMemory keeps the child it resumes at (BT.CPP 4 does not reset it on halt).
         let child_index = if matches!(node.op, PlanOp::Sequence(SequenceMode::MemoryAcrossFailure)) { state.child_index } else { 0 };
-        self.state[index as usize] = NodeState { ticked_at: state.ticked_at, child_index, ..NodeState::default() };
+        if let PlanOp::ParallelAll(_) = node.op {
+            self.forget_parallel_done(node.children);
+        }
+        self.state[index as usize] = NodeState {
+            ticked_at: state.ticked_at,
+            child_index,
+            updates_seen: state.updates_seen,
+            parallel_done: state.parallel_done,
+            ..NodeState::default()
+        };
         if let Some(scripts) = node.scripts {
             self.on_halted(index, self.plan.node_scripts[scripts as usize]);
         }

@@ -148,9 +148,12 @@ pub enum NodeKind {
     ForceSuccess,
     /// Turns the child's SUCCESS into FAILURE.
     ForceFailure,
-    /// Fails and halts the child when it is still RUNNING after `ticks` ticks.
+    /// Fails and halts the child when it is still RUNNING `ticks` milliseconds after it started
+    /// (BehaviorTree.CPP's `Timeout msec`): at the first tick that late, without ticking it.
+    /// The executor's clock moves one millisecond per tick unless the caller gives the time, so
+    /// by default the child may run for `ticks` ticks; 0 never times out.
     Timeout {
-        /// Number of ticks the child may run (BehaviorTree.CPP `msec`, one tick per millisecond).
+        /// Milliseconds on the executor's clock: ticks, unless the caller gives the time.
         ticks: u32,
     },
     /// The δ decorator of PHAST trees, δ_p(λ) (thesis §6.4.4): SUCCESS iff the current phase is

@@ -25,7 +25,7 @@
 //! | `Parallel success_count failure_count` | `Parallel { success_threshold }` (negative counts are relative to the number of children, `-1` = all) |
 //! | `Inverter`, `ForceSuccess`, `ForceFailure` | the unit decorators |
 //! | `Repeat num_cycles`, `RetryUntilSuccessful num_attempts` (v3 `RetryUntilSuccesful`) | `Repeat` / `RetryUntilSuccess`; `-1` = forever (`None`) |
-//! | `Timeout msec` | `Timeout { ticks }`: **one tick per millisecond** |
+//! | `Timeout msec` | `Timeout { ticks }`: milliseconds on the executor's clock, **one tick per millisecond** unless the caller gives the time |
 //! | `SubTree ID="T" …` | `SubTree { tree: "T", ports }` (port remaps and `_autoremap` kept as ports) |
 //! | v3 `<Action ID="X">`, `<Condition ID>`, `<Decorator ID>`, `<Control ID>` | `Action`, `NamedCondition`, `CustomDecorator`, `CustomControl` |
 //! | Umbra's `DynamicSequence`, `HumanAction ID`, `SharedControl ID`, `ControlBarrier ID`, `Delta phase`, `FolCondition formula` | `DynamicSequence`, `HumanAction`, `SharedControl`, `Cbf`, `Delta`, `Condition` |
