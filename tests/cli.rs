@@ -71,6 +71,24 @@ fn tree_run_json_lists_every_tick_event_so_a_repeated_leaf_shows_each_time() {
 }
 
 #[test]
+fn tree_run_measures_a_sleep_in_milliseconds_of_its_tick_period() {
+    let dir = tempfile::tempdir().unwrap();
+    let tree = dir.path().join("sleep.xml");
+    std::fs::write(
+        &tree,
+        r#"<root BTCPP_format="4" main_tree_to_execute="M"><BehaviorTree ID="M"><Sequence><Sleep msec="50"/><AlwaysSuccess/></Sequence></BehaviorTree></root>"#,
+    )
+    .unwrap();
+    let output = umbra(&["tree", "run", tree.to_str().unwrap(), "--ticks", "4", "--tick-msec", "20", "--format", "json"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let ticks: Vec<serde_json::Value> = stdout(&output).lines().map(|line| serde_json::from_str(line).unwrap()).collect();
+    let statuses: Vec<&str> = ticks.iter().map(|tick| tick["status"].as_str().unwrap()).collect();
+    assert_eq!(statuses, ["running", "running", "running", "success"]);
+    let clock: Vec<u64> = ticks.iter().map(|tick| tick["clock_msec"].as_u64().unwrap()).collect();
+    assert_eq!(clock, [0, 20, 40, 60]);
+}
+
+#[test]
 fn tree_convert_round_trips_and_show_renders() {
     let dir = tempfile::tempdir().unwrap();
     let xml = dir.path().join("reactive.xml");

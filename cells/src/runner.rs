@@ -253,7 +253,9 @@ impl<C: Cell> Simulation<C> {
         self.world.drain_events(&mut self.events);
         self.warnings.extend(self.events.iter().filter(|event| event.level == EventLevel::Warning).cloned());
         self.dispatch_human_actions();
-        let status = self.executor.tick(&mut self.kb, &mut self.world);
+        // Sleep, Delay and Timeout measure the cell's simulated time.
+        let now_msec = milliseconds(self.world.sim_time_secs());
+        let status = self.executor.tick_at_msec(&mut self.kb, &mut self.world, now_msec);
         for event in self.executor.take_trace() {
             self.hasher.push(&event);
             self.trace_events += 1;
@@ -431,6 +433,13 @@ pub(crate) fn expectation_formula(model: &ActionModel) -> Option<String> {
     let mut parts: Vec<String> = model.add.iter().map(ToString::to_string).collect();
     parts.extend(model.del.iter().map(|atom| format!("(not {atom})")));
     Some(format!("(and {})", parts.join(" ")))
+}
+
+/// Simulated seconds as whole milliseconds (0 before the start; saturating).
+// The value is finite and not negative here, and `as` saturates at `u64::MAX`.
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+fn milliseconds(secs: f64) -> u64 {
+    if secs.is_finite() && secs > 0.0 { (secs * 1000.0).round() as u64 } else { 0 }
 }
 
 #[cfg(test)]

@@ -53,6 +53,9 @@ pub enum TreeCommand {
         /// Number of ticks.
         #[arg(long, default_value_t = 10)]
         ticks: u64,
+        /// Milliseconds each tick lasts on the clock that `Sleep`, `Delay` and `Timeout` measure.
+        #[arg(long, default_value_t = 1)]
+        tick_msec: u64,
         /// The tree to run (default: the document's main tree).
         #[arg(long)]
         tree: Option<String>,
@@ -116,7 +119,7 @@ pub fn run(command: TreeCommand, limits: &Limits) -> Result<ExitCode> {
             report_warnings(&loaded.warnings);
             out.write_all(render_document(&loaded.document).as_bytes())?;
         }
-        TreeCommand::Run { file, kb, script, ticks, tree, format, show_kb } => {
+        TreeCommand::Run { file, kb, script, ticks, tick_msec, tree, format, show_kb } => {
             let loaded = read_tree(&file, limits)?;
             report_warnings(&loaded.warnings);
             let mut kb = match kb {
@@ -134,6 +137,7 @@ pub fn run(command: TreeCommand, limits: &Limits) -> Result<ExitCode> {
             let mut registry = BehaviorRegistry::new();
             script.install(&mut registry);
             let mut executor = Executor::for_tree(document, &name, &[], &registry, &mut kb, limits)?;
+            executor.set_tick_period_msec(tick_msec);
             if matches!(format, RunFormat::Json) {
                 executor.record_trace();
             }
@@ -268,6 +272,7 @@ fn tick_line_json(executor: &mut Executor<()>, tick: u64, status: umbra_engine::
         .filter_map(|error| executor.instance(error.instance).map(|instance| (instance, error)))
         .map(|(instance, error)| serde_json::json!({ "tree": instance.tree, "id": instance.node, "script": error.script, "message": error.message }))
         .collect();
-    serde_json::json!({ "tick": tick, "status": status, "nodes": nodes, "events": events, "blackboard": blackboard, "script_errors": script_errors })
+    let clock_msec = executor.clock_msec();
+    serde_json::json!({ "tick": tick, "clock_msec": clock_msec, "status": status, "nodes": nodes, "events": events, "blackboard": blackboard, "script_errors": script_errors })
         .to_string()
 }

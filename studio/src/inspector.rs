@@ -547,7 +547,7 @@ fn kind_parameters(ui: &mut Ui, kind: &mut NodeKind, editor: &Editor, node: &Nod
             ui.end_row();
         }
         NodeKind::Timeout { ticks } => {
-            ui.label("Timeout (ticks)");
+            ui.label("Timeout (ms)").on_hover_text("Of the cell's simulated time; one tick is one millisecond in a run without a cell");
             changed |= ui.add(egui::DragValue::new(ticks).range(1..=10_000_000)).changed();
             ui.end_row();
         }

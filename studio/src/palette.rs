@@ -144,7 +144,7 @@ pub fn builtin_entries() -> Vec<PaletteEntry> {
         ),
         entry(Decorator, "Force success", "Turns FAILURE into SUCCESS", NodeKind::ForceSuccess),
         entry(Decorator, "Force failure", "Turns SUCCESS into FAILURE", NodeKind::ForceFailure),
-        entry(Decorator, "Timeout", "Fails and halts the child if it still runs after n ticks", NodeKind::Timeout { ticks: 100 }),
+        entry(Decorator, "Timeout", "Fails and halts the child if it still runs after n milliseconds", NodeKind::Timeout { ticks: 5000 }),
         entry(
             Leaf,
             "Condition (logic)",

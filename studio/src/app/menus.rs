@@ -222,7 +222,7 @@ fn wrap_items(ui: &mut Ui, enabled: bool, actions: &mut Vec<Action>) {
                 ("¬ Inverter", NodeKind::Inverter),
                 ("🔁 Repeat ×3", NodeKind::Repeat { times: Some(3) }),
                 ("↻ Retry ×3", NodeKind::RetryUntilSuccess { attempts: Some(3) }),
-                ("⏱ Timeout", NodeKind::Timeout { ticks: 100 }),
+                ("⏱ Timeout", NodeKind::Timeout { ticks: 5000 }),
                 ("δ Phase", NodeKind::Delta { phase: umbra_engine::INITIAL_PHASE.to_owned() }),
             ];
             for (title, kind) in kinds {
