@@ -9,7 +9,7 @@ use egui::text::{LayoutJob, TextFormat};
 use egui::{Color32, FontId, Galley, RichText, Ui};
 use umbra_engine::logic::parse_formula;
 use umbra_engine::model::{Literal, ModelAtom};
-use umbra_engine::tree::{FallbackMode, NodeClass, SequenceMode};
+use umbra_engine::tree::{FallbackMode, NodeClass, NodeModelDeclaration, SequenceMode};
 use umbra_engine::{ActionModel, Node, NodeId, NodeKind, SourceError};
 
 use crate::actions::Action;
@@ -18,7 +18,10 @@ use crate::editor::{Editor, NodePath};
 use crate::models::{FALLBACK_STRATEGY_KEY, node_model};
 use crate::run::RunSession;
 use crate::visuals;
+use ports::{declared_port, declared_ports_editor, ports_editor};
 use umbra_engine::analysis::models::{FallbackStrategy, ModelOrigin, NodeModel};
+
+mod ports;
 
 /// Text buffers for fields whose text is parsed (arguments, model), so half-typed text is kept.
 /// The inspector changes nothing itself: its edits are [`Action::EditNode`]s.
@@ -160,7 +163,7 @@ impl Inspector {
                 field = "parameters";
             }
         });
-        if let Some(new_field) = self.kind_text_fields(ui, &mut data) {
+        if let Some(new_field) = self.kind_text_fields(ui, &mut data, &editor.document().node_models) {
             field = new_field;
         }
         if matches!(node.kind, NodeKind::HumanAction(_))
@@ -230,7 +233,12 @@ impl Inspector {
     }
 
     /// Name, arguments, ports and formula; returns the edited field.
-    fn kind_text_fields(&mut self, ui: &mut Ui, data: &mut Node) -> Option<&'static str> {
+    fn kind_text_fields(
+        &mut self,
+        ui: &mut Ui,
+        data: &mut Node,
+        models: &std::collections::BTreeMap<String, NodeModelDeclaration>,
+    ) -> Option<&'static str> {
         let mut field = None;
         if let NodeKind::Condition { formula } = &mut data.kind {
             ui.label("Formula (first-order logic over the KB)");
@@ -280,12 +288,24 @@ impl Inspector {
                 }
                 ui.end_row();
             });
-            if ports_editor(ui, &mut call.ports) {
+            let declaration = models.get(&call.name);
+            if let Some(declaration) = declaration
+                && declared_ports_editor(ui, &mut call.ports, declaration)
+            {
+                field = Some("ports");
+            }
+            // The ports the type's declaration does not name (all of them without one).
+            let is_declared = |port: &str| declaration.is_some_and(|declaration| declared_port(declaration, port).is_some());
+            let mut others: std::collections::BTreeMap<String, String> =
+                call.ports.iter().filter(|(port, _)| !is_declared(port)).map(|(port, value)| (port.clone(), value.clone())).collect();
+            if ports_editor(ui, &mut others, if declaration.is_some() { "Other ports" } else { "Ports" }) {
+                call.ports.retain(|port, _| is_declared(port));
+                call.ports.extend(others);
                 field = Some("ports");
             }
         }
         if let NodeKind::SubTree { ports, .. } = &mut data.kind
-            && ports_editor(ui, ports)
+            && ports_editor(ui, ports, "Ports")
         {
             field = Some("ports");
         }
@@ -454,45 +474,6 @@ fn highlight_error(text: &str, error: Option<&SourceError>, color: Color32) -> L
     job.append(if bad.is_empty() { " " } else { bad }, 0.0, marked);
     job.append(after, 0.0, normal);
     job
-}
-
-/// Editable key = value rows; returns `true` if something changed.
-fn ports_editor(ui: &mut Ui, ports: &mut std::collections::BTreeMap<String, String>) -> bool {
-    let mut changed = false;
-    egui::CollapsingHeader::new(format!("Ports ({})", ports.len())).default_open(!ports.is_empty()).show(ui, |ui| {
-        let mut remove = None;
-        let mut rename = None;
-        for (key, value) in ports.iter_mut() {
-            ui.horizontal(|ui| {
-                let mut name = key.clone();
-                if ui.add(egui::TextEdit::singleline(&mut name).desired_width(90.0)).changed() && !name.is_empty() {
-                    rename = Some((key.clone(), name));
-                }
-                ui.label("=");
-                changed |= ui.add(egui::TextEdit::singleline(value).desired_width(ui.available_width() - 30.0)).changed();
-                if ui.small_button("✖").on_hover_text("Remove this port").clicked() {
-                    remove = Some(key.clone());
-                }
-            });
-        }
-        if let Some((old, new)) = rename
-            && !ports.contains_key(&new)
-            && let Some(value) = ports.remove(&old)
-        {
-            ports.insert(new, value);
-            changed = true;
-        }
-        if let Some(key) = remove {
-            ports.remove(&key);
-            changed = true;
-        }
-        if ui.small_button("➕ Add port").clicked() {
-            let name = (1..=ports.len() + 1).map(|n| format!("port{n}")).find(|name| !ports.contains_key(name)).unwrap_or_default();
-            ports.insert(name, String::new());
-            changed = true;
-        }
-    });
-    changed
 }
 
 /// Kind parameters as grid rows; returns `true` if the kind changed.

@@ -12,6 +12,7 @@ mod shared;
 use std::fmt::Write as _;
 
 use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
 use umbra_engine::analysis::{Code, Severity};
 use umbra_studio::StudioApp;
 use umbra_studio::canvas::LEGIBLE_ZOOM;
@@ -129,4 +130,45 @@ fn the_groot_how_to_opens_legible() {
 #[test]
 fn the_cross_door_example_opens_legible() {
     shared_example_opens_legible("t05_crossdoor.cpp.xml", "import_t05_crossdoor");
+}
+
+/// A node of a type the file's `<TreeNodesModel>` declares: the inspector lists the declared
+/// ports (direction, name, value or default), and the analysis checks the node against them.
+#[test]
+fn declared_ports_are_shown_in_the_inspector_and_checked() {
+    let text = r#"<root BTCPP_format="4" main_tree_to_execute="Navigate">
+  <BehaviorTree ID="Navigate">
+    <Sequence>
+      <ComputePathToPose name="plan" goall="{goal}" path="out"/>
+      <FollowPath path="{path}" controller_id="FollowPath"/>
+    </Sequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <Action ID="ComputePathToPose">
+      <input_port name="goal" type="geometry_msgs::msg::PoseStamped">Destination to plan to</input_port>
+      <input_port name="planner_id" default="GridBased">Mapped name to the planner plugin type to use</input_port>
+      <output_port name="path" type="nav_msgs::msg::Path">Path created by ComputePathToPose node</output_port>
+    </Action>
+    <Action ID="FollowPath">
+      <input_port name="path">Path to follow</input_port>
+      <input_port name="controller_id" default="FollowPath"/>
+    </Action>
+  </TreeNodesModel>
+</root>
+"#;
+    let mut harness = open("navigate_ports.xml", text);
+    let app = harness.state();
+    let declared: Vec<&str> = app.diagnostics.all().iter().filter(|d| d.code == Code::DeclaredPorts).map(|d| d.message.as_str()).collect();
+    assert_eq!(declared.len(), 3, "{declared:#?}");
+    assert!(declared.iter().all(|message| message.contains("`ComputePathToPose`")), "FollowPath is as declared: {declared:#?}");
+    assert!(app.diagnostics.all().iter().filter(|d| d.code == Code::DeclaredPorts).all(|d| d.severity == Severity::Warning));
+    let tree = app.editor.current_tree();
+    let plan = tree.iter().find(|(_, node)| node.label.as_deref() == Some("plan")).map(|(id, _)| id).unwrap();
+    let ctx = harness.ctx.clone();
+    harness.state_mut().perform(umbra_studio::actions::Action::Select(plan), &ctx);
+    common::settle(&mut harness);
+    assert!(harness.query_by_label("→ goal").is_some(), "the declared input port is listed");
+    assert!(harness.query_by_label("← path").is_some(), "the declared output port is listed");
+    assert!(harness.query_by_label_contains("Other ports (1)").is_some(), "the undeclared `goall` is among the others");
+    common::snapshot(&mut harness, "import_declared_ports");
 }

@@ -33,6 +33,7 @@ mod facts;
 pub mod invariants;
 pub mod models;
 pub mod numeric;
+mod ports;
 pub mod prop;
 mod report;
 pub mod sat;

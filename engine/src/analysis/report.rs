@@ -63,6 +63,8 @@ pub enum Code {
     ScriptSyntax,
     /// Scripts read or write blackboard entries, which the analysis does not follow.
     BlackboardScript,
+    /// A node's ports disagree with its type's `<TreeNodesModel>` declaration.
+    DeclaredPorts,
     /// A condition can never succeed where it is ticked.
     UnsatisfiableGuard,
     /// A condition always succeeds where it is ticked.
@@ -121,6 +123,7 @@ impl Code {
             Self::OpaqueNode => "opaque-node",
             Self::ScriptSyntax => "script-syntax",
             Self::BlackboardScript => "blackboard-script",
+            Self::DeclaredPorts => "declared-ports",
             Self::UnsatisfiableGuard => "unsatisfiable-guard",
             Self::TautologicalGuard => "tautological-guard",
             Self::DeadBranch => "dead-branch",
@@ -159,6 +162,7 @@ impl Code {
             Self::OpaqueNode => "A node type of another tool that Umbra cannot analyse.",
             Self::ScriptSyntax => "A BehaviorTree.CPP script does not parse, or needs what Umbra's executor does not have.",
             Self::BlackboardScript => "Scripts read or write blackboard entries, which the analysis does not follow.",
+            Self::DeclaredPorts => "A node's ports disagree with its type's TreeNodesModel declaration.",
             Self::UnsatisfiableGuard => "A condition can never succeed where it is ticked.",
             Self::TautologicalGuard => "A condition always succeeds where it is ticked.",
             Self::DeadBranch => "Nodes that can never be ticked.",

@@ -90,6 +90,7 @@ impl Checker<'_, '_> {
             }
             let Some(node) = tree.get(id) else { continue };
             self.scripts(name, tree, id, node);
+            self.declared_ports(name, tree, id, &node.kind);
             let builtin = crate::exec::executes_builtin(&node.kind);
             match &node.kind {
                 NodeKind::SubTree { tree: referenced, .. } if !self.resolves(referenced) => {
@@ -169,6 +170,19 @@ impl Checker<'_, '_> {
         };
         let message = format!("{message}; they run as in BehaviorTree.CPP, but the analysis does not follow the blackboard");
         self.push(Severity::Info, Code::BlackboardScript, name, tree, id, message);
+    }
+
+    /// A node of a type the document's `<TreeNodesModel>` declares, against that declaration.
+    fn declared_ports(&mut self, name: &str, tree: &Tree, id: NodeId, kind: &NodeKind) {
+        let (NodeKind::Action(call) | NodeKind::NamedCondition(call) | NodeKind::CustomDecorator(call) | NodeKind::CustomControl(call)) =
+            kind
+        else {
+            return;
+        };
+        let Some(declaration) = self.input.document.node_models.get(&call.name) else { return };
+        for problem in super::ports::declared_port_problems(call, declaration) {
+            self.push(Severity::Warning, Code::DeclaredPorts, name, tree, id, problem);
+        }
     }
 
     fn lookup(&self, name: &str) -> Option<&Tree> {
