@@ -172,6 +172,54 @@ fn the_analysis_reports_script_syntax_and_the_blackboard_it_does_not_follow() {
 }
 
 #[test]
+fn the_analysis_finds_fixed_conditions_and_entries_nothing_writes() {
+    let tree = main_tree(
+        r#"<Sequence>
+          <Script code="battery := 50"/>
+          <AlwaysSuccess name="skipped" _skipIf="true"/>
+          <AlwaysSuccess name="never skipped" _skipIf="1 > 2"/>
+          <ScriptCondition name="impossible" code="1 > 2"/>
+          <Precondition name="closed" if="false" else="SKIPPED"><AlwaysSuccess/></Precondition>
+          <AlwaysSuccess name="typo" _skipIf="batery &lt; 20 || battery &lt; 10"/>
+          <AlwaysSuccess name="broken" _failureIf="'low'"/>
+        </Sequence>"#,
+    );
+    let report = umbra_engine::analysis::analyze(&umbra_engine::analysis::AnalysisInput::new(&tree));
+    let tree = tree.tree("Main").unwrap();
+    let about = |label: &str| -> Vec<(Severity, Code, String)> {
+        let id = tree.iter().find(|(_, node)| node.label.as_deref() == Some(label)).unwrap().0;
+        report
+            .diagnostics
+            .iter()
+            .filter(|d| d.node.as_ref().is_some_and(|node| node.node == id) && d.code != Code::BlackboardScript)
+            .map(|d| (d.severity, d.code, d.message.clone()))
+            .collect()
+    };
+    assert_eq!(
+        about("skipped"),
+        [(
+            Severity::Warning,
+            Code::DeadBranch,
+            "`_skipIf` reads no blackboard entry and always holds: the node is always skipped and never ticked".to_owned()
+        )]
+    );
+    assert!(about("never skipped").is_empty(), "a pre-condition that never holds changes nothing: {:?}", about("never skipped"));
+    assert_eq!(about("impossible")[0].1, Code::UnsatisfiableGuard);
+    assert!(
+        about("closed")[0].2.ends_with("its child is never ticked: the node always returns its `else` status"),
+        "{:?}",
+        about("closed")
+    );
+    let typo = about("typo");
+    assert_eq!(typo.len(), 1, "{typo:?}");
+    assert_eq!(typo[0].1, Code::UnwrittenEntry);
+    assert!(typo[0].2.starts_with("its scripts read `batery`, which no script or port"), "`battery` is written: {}", typo[0].2);
+    let broken = about("broken");
+    assert_eq!((broken[0].0, broken[0].1), (Severity::Error, Code::ScriptSyntax));
+    assert!(broken[0].2.starts_with("`_failureIf` always fails when it runs: "), "{}", broken[0].2);
+}
+
+#[test]
 fn skipped_nodes_are_passed_over_and_a_composite_of_skipped_children_is_skipped() {
     let mut kb = KnowledgeBase::new();
     let probe = Probe::new(&[("a", "S"), ("b", "S")]);

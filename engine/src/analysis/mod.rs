@@ -28,6 +28,7 @@
 //! guard is checked and the moment the nodes after it run (what a designer assumes when writing
 //! `Cond(holding ?x) → Cond(free)`); anything else an action may change is forgotten.
 
+mod blackboard;
 pub mod domain;
 mod facts;
 pub mod invariants;

@@ -65,6 +65,8 @@ pub enum Code {
     BlackboardScript,
     /// A node's ports disagree with its type's `<TreeNodesModel>` declaration.
     DeclaredPorts,
+    /// A script reads an entry that nothing in the document writes.
+    UnwrittenEntry,
     /// A condition can never succeed where it is ticked.
     UnsatisfiableGuard,
     /// A condition always succeeds where it is ticked.
@@ -124,6 +126,7 @@ impl Code {
             Self::ScriptSyntax => "script-syntax",
             Self::BlackboardScript => "blackboard-script",
             Self::DeclaredPorts => "declared-ports",
+            Self::UnwrittenEntry => "unwritten-entry",
             Self::UnsatisfiableGuard => "unsatisfiable-guard",
             Self::TautologicalGuard => "tautological-guard",
             Self::DeadBranch => "dead-branch",
@@ -163,6 +166,7 @@ impl Code {
             Self::ScriptSyntax => "A BehaviorTree.CPP script does not parse, or needs what Umbra's executor does not have.",
             Self::BlackboardScript => "Scripts read or write blackboard entries, which the analysis does not follow.",
             Self::DeclaredPorts => "A node's ports disagree with its type's TreeNodesModel declaration.",
+            Self::UnwrittenEntry => "A script reads a blackboard entry that nothing in the document writes.",
             Self::UnsatisfiableGuard => "A condition can never succeed where it is ticked.",
             Self::TautologicalGuard => "A condition always succeeds where it is ticked.",
             Self::DeadBranch => "Nodes that can never be ticked.",

@@ -24,6 +24,8 @@ pub const PHAST_METADATA_KEY: &str = "umbra:phast";
 struct Checker<'i, 'a> {
     input: &'i AnalysisInput<'a>,
     diagnostics: Vec<Diagnostic>,
+    /// The entries something in the document or its libraries may write.
+    written: BTreeSet<String>,
     /// The labels of the executed root's children (the phases δ nodes may wait for), per tree.
     phases: BTreeMap<String, BTreeSet<String>>,
 }
@@ -32,7 +34,8 @@ struct Checker<'i, 'a> {
 /// work per node.
 pub(super) async fn check(input: &AnalysisInput<'_>, pacer: &mut Pacer) -> Vec<Diagnostic> {
     let phases = executed_phases(input);
-    let mut checker = Checker { input, diagnostics: Vec::new(), phases };
+    let written = super::blackboard::written_entries(std::iter::once(input.document).chain(input.libraries.iter().copied()));
+    let mut checker = Checker { input, diagnostics: Vec::new(), written, phases };
     for (name, tree) in &input.document.trees {
         checker.tree(name, tree, pacer).await;
     }
@@ -158,8 +161,11 @@ impl Checker<'_, '_> {
     /// the node's scripts do to the blackboard, which the analysis does not follow.
     fn scripts(&mut self, name: &str, tree: &Tree, id: NodeId, node: &crate::tree::Node) {
         let check = crate::exec::check_scripts(node);
-        for problem in check.problems {
-            self.push(Severity::Error, Code::ScriptSyntax, name, tree, id, problem);
+        for problem in &check.problems {
+            self.push(Severity::Error, Code::ScriptSyntax, name, tree, id, problem.clone());
+        }
+        for (severity, code, message) in super::blackboard::script_findings(&check, &self.written) {
+            self.push(severity, code, name, tree, id, message);
         }
         let list = |keys: &[String]| keys.iter().map(|key| format!("`{key}`")).collect::<Vec<_>>().join(", ");
         let message = match (check.writes.is_empty(), check.reads.is_empty()) {

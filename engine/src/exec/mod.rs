@@ -48,7 +48,7 @@ pub use registry::{
     ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction,
 };
 pub(crate) use scripting::is_scripting_node;
-pub use scripting::{ScriptCheck, ScriptFailure, check_scripts};
+pub use scripting::{ConstantCondition, ScriptCheck, ScriptFailure, check_scripts};
 pub use trace::{TraceEvent, TraceHasher, trace_digest};
 
 use plan::{LeafRuntime, Plan, PlanOp};

@@ -109,6 +109,18 @@ pub struct ScriptCheck {
     pub writes: Vec<String>,
     /// The keys its scripts read.
     pub reads: Vec<String>,
+    /// Its condition scripts that read and write no entry, so always give the same answer.
+    pub constant_conditions: Vec<ConstantCondition>,
+}
+
+/// A condition script whose answer does not depend on the blackboard ([`ScriptCheck`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConstantCondition {
+    /// Which script: `_skipIf`, `_failureIf`, `_successIf`, `_while`, `if` (a `Precondition`'s)
+    /// or `code` (a `ScriptCondition`'s).
+    pub script: &'static str,
+    /// Whether it always holds (else it never does).
+    pub holds: bool,
 }
 
 /// Checks a node's BehaviorTree.CPP scripts (the scripting node's own and its pre- and
@@ -118,8 +130,20 @@ pub fn check_scripts(node: &Node) -> ScriptCheck {
     let mut programs = Vec::new();
     let mut compiler = ScriptCompiler { programs: &mut programs };
     let mut check = ScriptCheck::default();
-    if let Err(problems) = compiler.node_scripts(node) {
-        check.problems.extend(problems);
+    // The condition scripts, by name, as indices into `programs`.
+    let mut conditions: Vec<(&'static str, u32)> = Vec::new();
+    match compiler.node_scripts(node) {
+        Ok(Some(scripts)) => {
+            let named = [
+                ("_failureIf", scripts.failure_if),
+                ("_successIf", scripts.success_if),
+                ("_skipIf", scripts.skip_if),
+                ("_while", scripts.while_true),
+            ];
+            conditions.extend(named.into_iter().filter_map(|(name, program)| program.map(|program| (name, program))));
+        }
+        Ok(None) => {}
+        Err(problems) => check.problems.extend(problems),
     }
     let own = match &node.kind {
         NodeKind::Action(call) if call.name == "SetBlackboard" => set_blackboard(call).map(|spec| {
@@ -128,12 +152,27 @@ pub fn check_scripts(node: &Node) -> ScriptCheck {
                 check.reads.push(key);
             }
         }),
-        NodeKind::Action(call) | NodeKind::NamedCondition(call) if is_scripting_node(&node.kind) => compiler.code(call).map(|_| ()),
-        NodeKind::CustomDecorator(call) if is_scripting_node(&node.kind) => compiler.precondition(call).map(|_| ()),
+        NodeKind::NamedCondition(call) if is_scripting_node(&node.kind) => {
+            compiler.code(call).map(|program| conditions.push(("code", program)))
+        }
+        NodeKind::Action(call) if is_scripting_node(&node.kind) => compiler.code(call).map(|_| ()),
+        NodeKind::CustomDecorator(call) if is_scripting_node(&node.kind) => {
+            compiler.precondition(call).map(|(program, _)| conditions.push(("if", program)))
+        }
         _ => Ok(()),
     };
     if let Err(problem) = own {
         check.problems.push(problem);
+    }
+    for (script, program) in conditions {
+        let program = &programs[program as usize];
+        if program.read_keys().is_empty() && program.assigned_keys().is_empty() {
+            // Nothing to read: the answer on an empty blackboard is the answer everywhere.
+            match program.holds(&mut Blackboard::new(), Blackboard::ROOT) {
+                Ok(holds) => check.constant_conditions.push(ConstantCondition { script, holds }),
+                Err(error) => check.problems.push(format!("`{script}` always fails when it runs: {error}")),
+            }
+        }
     }
     for program in &programs {
         for key in program.assigned_keys() {
