@@ -238,3 +238,33 @@ fn parallel_all_waits_for_every_child_and_counts_failures() {
     let error = Executor::<()>::new(&document, &probe.registry, &mut kb).err().unwrap().to_string();
     assert!(error.contains("`max_failures` is 3, more than the 2 children: `ParallelAll` could never fail"), "{error}");
 }
+
+#[test]
+fn registered_leaves_read_and_write_the_blackboard_through_their_ports() {
+    let mut kb = KnowledgeBase::new();
+    let mut probe = Probe::new(&[]);
+    probe.registry.register_action_fn("MoveTo", |ctx| {
+        let Some(Value::Real(goal)) = ctx.input("goal") else { return Status::Failure };
+        let speed = ctx.input("speed").map(|speed| speed.to_string());
+        match ctx.set_output("reached", Value::Real(goal * 2.0)) {
+            Ok(()) if speed.as_deref() == Some("fast") => Status::Success,
+            _ => Status::Failure,
+        }
+    });
+    probe
+        .registry
+        .register_condition_fn("Near", |ctx| ctx.input("distance").and_then(|distance| distance.to_real().ok()).is_some_and(|d| d < 1.0));
+    let xml = r#"<root BTCPP_format="4" main_tree_to_execute="M">
+      <BehaviorTree ID="M"><Sequence>
+        <Script code="target := 1.5; d := 0.5"/>
+        <SubTree ID="Go" goal="{target}" result="{arrived}"/>
+        <Near distance="{d}"/>
+        <MoveTo goal="{target}" speed="slow" reached="out"/>
+      </Sequence></BehaviorTree>
+      <BehaviorTree ID="Go"><MoveTo goal="{goal}" speed="fast" reached="{result}"/></BehaviorTree>
+    </root>"#;
+    let read = read_document(xml, None, TreeFormat::BtCppXml, &mut NoIncludes, &Limits::default()).unwrap();
+    let mut executor = Executor::new(&read.document, &probe.registry, &mut kb).unwrap();
+    assert_eq!(executor.tick_kb(&mut kb), Status::Failure, "the last MoveTo's `reached` names no entry");
+    assert_eq!(root_value(&executor, "arrived"), Some(Value::Real(3.0)), "written through the SubTree's remapped port");
+}

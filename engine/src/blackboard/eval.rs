@@ -108,13 +108,10 @@ fn read(board: &Blackboard, scope: ScopeId, name: &str) -> Result<Value> {
     if let Some(value) = board.enum_value(name) {
         return Ok(Value::Real(value as f64));
     }
-    match board.resolve(scope, name) {
-        None => Err(ScriptRuntimeError::new(format!("no blackboard entry `{name}` (nor an enum of that name)"))),
-        Some(location) => board
-            .value_at(&location)
-            .cloned()
-            .ok_or_else(|| ScriptRuntimeError::new(format!("the blackboard entry `{name}` has no value yet"))),
+    if board.resolve(scope, name).is_none() {
+        return Err(ScriptRuntimeError::new(format!("no blackboard entry `{name}` (nor an enum of that name)")));
     }
+    board.get(scope, name).cloned().ok_or_else(|| ScriptRuntimeError::new(format!("the blackboard entry `{name}` has no value yet")))
 }
 
 fn binary(op: BinaryOp, left: &Value, right: &Value) -> Result<Value> {
@@ -197,18 +194,19 @@ fn assign(op: AssignOp, target: &Expr, value: &Expr, board: &mut Blackboard, sco
     let ExprKind::Name(key) = &target.kind else {
         return Err(ScriptRuntimeError::new("the left side of an assignment must be a blackboard key".to_owned()));
     };
-    // The entry is looked up (or created by `:=`) before the right side runs, as in BT.CPP.
-    let location = match board.resolve(scope, key) {
-        Some(location) => location,
-        None if op == AssignOp::Create => board.create(scope, key),
-        None => {
+    // The entry is looked up (or created by `:=`) before the right side runs, as in BT.CPP, and
+    // found again, in the same place, to store the value: the lookups borrow the key (reads
+    // allocate nothing); only the store copies the entry's name.
+    if board.resolve(scope, key).is_none() {
+        if op != AssignOp::Create {
             return Err(ScriptRuntimeError::new(format!(
                 "the blackboard entry `{key}` does not exist yet; `:=` creates an entry, `=` changes one"
             )));
         }
-    };
+        board.create(scope, key);
+    }
     let value = evaluate(value, board, scope)?;
-    let current = board.value_at(&location).cloned();
+    let current = board.get(scope, key).cloned();
     let stored = match (op, current) {
         (AssignOp::Create | AssignOp::Existing, None) => value,
         (AssignOp::Create | AssignOp::Existing, Some(current)) => converted(key, &current, value, true)?,
@@ -233,7 +231,10 @@ fn assign(op: AssignOp, target: &Expr, value: &Expr, board: &mut Blackboard, sco
             converted(key, &current, combined, false)?
         }
     };
-    board.store(&location, stored.clone());
+    if let Some((place, name)) = board.resolve(scope, key) {
+        let name = name.to_owned();
+        board.store_at(place, &name, stored.clone());
+    }
     Ok(stored)
 }
 

@@ -133,14 +133,14 @@ impl Blackboard {
     /// The value of `key` as seen from `scope` (`None`: no such entry, or it has no value).
     pub fn get(&self, scope: ScopeId, key: &str) -> Option<&Value> {
         let (scope, key) = self.resolve(scope, key)?;
-        self.scopes[scope as usize].entries.get(&key)?.value.as_ref()
+        self.scopes[scope as usize].entries.get(key)?.value.as_ref()
     }
 
     /// How many times a value was stored in the entry `key` seen from `scope` (`None`: no such
     /// entry). An entry created without a value has 0; removing an entry forgets its count.
     pub fn updates(&self, scope: ScopeId, key: &str) -> Option<u64> {
         let (scope, key) = self.resolve(scope, key)?;
-        Some(self.scopes[scope as usize].entries.get(&key)?.updates)
+        Some(self.scopes[scope as usize].entries.get(key)?.updates)
     }
 
     /// Removes the entry `key` of `scope` itself, as BT.CPP's `UnsetBlackboard` does: a key the
@@ -170,14 +170,15 @@ impl Blackboard {
         self.scopes.len()
     }
 
-    /// Where `key`, seen from `scope`, lives, if the entry exists (BT.CPP's `getEntry`).
-    pub(crate) fn resolve(&self, scope: ScopeId, key: &str) -> Option<Location> {
+    /// Where `key`, seen from `scope`, lives, if the entry exists (BT.CPP's `getEntry`): its
+    /// scope and its name there, borrowed (no allocation on the tick's hot path).
+    pub(crate) fn resolve<'a>(&'a self, scope: ScopeId, key: &'a str) -> Option<(ScopeId, &'a str)> {
         if let Some(root_key) = key.strip_prefix('@') {
             return self.resolve(Self::ROOT, root_key);
         }
         let here = self.scopes.get(scope as usize)?;
         if here.entries.contains_key(key) {
-            return Some((scope, key.to_owned()));
+            return Some((scope, key));
         }
         let parent = here.parent?;
         if let Some(external) = here.remapped.get(key) {
@@ -218,11 +219,19 @@ impl Blackboard {
     /// Stores `value` in the entry at `location` (creating it if it was removed) and counts the
     /// update, whether or not the value changed (as BT.CPP does).
     pub(crate) fn store(&mut self, location: &Location, value: Value) {
-        if let Some(scope) = self.scopes.get_mut(location.0 as usize) {
-            let entry = scope.entries.entry(location.1.clone()).or_default();
-            entry.value = Some(value);
-            entry.updates += 1;
-        }
+        self.store_at(location.0, &location.1, value);
+    }
+
+    /// [`Blackboard::store`] into the entry `key` of `scope` itself (a key [`Blackboard::resolve`]
+    /// gave); allocates only to create the entry.
+    pub(crate) fn store_at(&mut self, scope: ScopeId, key: &str, value: Value) {
+        let Some(scope) = self.scopes.get_mut(scope as usize) else { return };
+        let entry = match scope.entries.get_mut(key) {
+            Some(entry) => entry,
+            None => scope.entries.entry(key.to_owned()).or_default(),
+        };
+        entry.value = Some(value);
+        entry.updates += 1;
     }
 
     /// Replaces the value at `location` without counting an update (a loop taking an element

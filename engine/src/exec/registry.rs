@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use std::rc::Rc;
 
 use super::catalogue::BehaviourKind;
+use crate::blackboard::{Blackboard, PortText, ScopeId, Value, entry_reference};
 use crate::kb::KnowledgeBase;
 use crate::model::ActionModel;
 use crate::status::Status;
@@ -27,6 +28,47 @@ pub struct LeafContext<'a, W> {
     pub node: (&'a str, NodeId),
     /// The executor's tick counter (1 for the first tick).
     pub tick: u64,
+    /// BehaviorTree.CPP's blackboard, which [`LeafContext::input`] and
+    /// [`LeafContext::set_output`] read and write through the node's ports.
+    pub blackboard: &'a mut Blackboard,
+    /// The blackboard scope of the node's tree instance.
+    pub scope: ScopeId,
+}
+
+impl<W> LeafContext<'_, W> {
+    /// The value of input port `port`, as BT.CPP's `getInput` gives it: the text written in
+    /// the port, or the value of the entry it names (`goal="{target}"`; `{=}` names the entry
+    /// of the port's own name). `None`: no such port, or its entry has no value.
+    pub fn input(&self, port: &str) -> Option<Value> {
+        port_input(self.call, self.blackboard, self.scope, port)
+    }
+
+    /// Writes `value` to the entry output port `port` names (`path="{path}"`), converted to the
+    /// type of the entry's value as a script's `=` converts (BT.CPP's `setOutput`). An error
+    /// says why not: no such port, a port that names no entry, or a value the entry does not
+    /// take.
+    pub fn set_output(&mut self, port: &str, value: Value) -> Result<(), String> {
+        let text = self.call.ports.get(port).ok_or_else(|| format!("`{}` has no port `{port}`", self.call.name))?;
+        let key = match entry_reference(text) {
+            Some("=") => port,
+            Some(key) => key,
+            None => return Err(format!("the output port `{port}` is {text:?}; it must name a blackboard entry (`{{{port}}}`)")),
+        };
+        let location = self.blackboard.create(self.scope, key);
+        self.blackboard.store_output(&location, value).map_err(|error| format!("the output port `{port}`: {error}"))
+    }
+}
+
+/// Input port `port` of `call` in `scope` ([`LeafContext::input`]).
+fn port_input(call: &LeafCall, board: &Blackboard, scope: ScopeId, port: &str) -> Option<Value> {
+    let text = call.ports.get(port)?;
+    match entry_reference(text) {
+        Some("=") => board.get(scope, port).cloned(),
+        _ => match PortText::of(text) {
+            PortText::Text(text) => Some(Value::Str(text)),
+            PortText::Entry(key) => board.get(scope, &key).cloned(),
+        },
+    }
 }
 
 /// What a condition or barrier function sees: read-only access.
@@ -41,6 +83,17 @@ pub struct ConditionContext<'a, W> {
     pub node: (&'a str, NodeId),
     /// The executor's tick counter.
     pub tick: u64,
+    /// BehaviorTree.CPP's blackboard, which [`ConditionContext::input`] reads.
+    pub blackboard: &'a Blackboard,
+    /// The blackboard scope of the node's tree instance.
+    pub scope: ScopeId,
+}
+
+impl<W> ConditionContext<'_, W> {
+    /// The value of input port `port` (see [`LeafContext::input`]).
+    pub fn input(&self, port: &str) -> Option<Value> {
+        port_input(self.call, self.blackboard, self.scope, port)
+    }
 }
 
 /// Behaviour of an action leaf (also used for Human Action Nodes).

@@ -422,6 +422,8 @@ impl<W> Ticker<'_, W> {
                     model: info.model.as_ref(),
                     node: (tree, node.node),
                     tick: self.tick,
+                    blackboard: self.blackboard,
+                    scope: node.scope,
                 };
                 behavior.tick(&mut ctx)
             }
@@ -433,11 +435,27 @@ impl<W> Ticker<'_, W> {
                 }
             }
             LeafRuntime::Condition(behavior) => {
-                let ctx = ConditionContext { kb: self.kb, world: self.world, call: &info.call, node: (tree, node.node), tick: self.tick };
+                let ctx = ConditionContext {
+                    kb: self.kb,
+                    world: self.world,
+                    call: &info.call,
+                    node: (tree, node.node),
+                    tick: self.tick,
+                    blackboard: self.blackboard,
+                    scope: node.scope,
+                };
                 if behavior.check(&ctx) { Status::Success } else { Status::Failure }
             }
             LeafRuntime::Barrier(function) => {
-                let ctx = ConditionContext { kb: self.kb, world: self.world, call: &info.call, node: (tree, node.node), tick: self.tick };
+                let ctx = ConditionContext {
+                    kb: self.kb,
+                    world: self.world,
+                    call: &info.call,
+                    node: (tree, node.node),
+                    tick: self.tick,
+                    blackboard: self.blackboard,
+                    scope: node.scope,
+                };
                 let value = function.value(&ctx);
                 self.barrier_values[leaf as usize] = value;
                 if value >= 0.0 { Status::Success } else { Status::Failure }
@@ -450,6 +468,8 @@ impl<W> Ticker<'_, W> {
                     model: info.model.as_ref(),
                     node: (tree, node.node),
                     tick: self.tick,
+                    blackboard: self.blackboard,
+                    scope: node.scope,
                 };
                 function.apply(&mut ctx);
                 Status::Success
@@ -489,6 +509,8 @@ impl<W> Ticker<'_, W> {
                     model: info.model.as_ref(),
                     node: (tree, node.node),
                     tick: self.tick,
+                    blackboard: self.blackboard,
+                    scope: node.scope,
                 };
                 behavior.halt(&mut ctx);
             }
