@@ -413,6 +413,16 @@ impl<W> Ticker<'_, W> {
         let plan = self.plan;
         let info = &plan.leaf_info[leaf as usize];
         let tree = plan.tree_names[node.tree as usize].as_str();
+        let (tick, scope) = (self.tick, node.scope);
+        let condition_context = || ConditionContext {
+            kb: &*self.kb,
+            world: &*self.world,
+            call: &info.call,
+            node: (tree, node.node),
+            tick,
+            blackboard: &*self.blackboard,
+            scope,
+        };
         match &mut self.leaves[leaf as usize] {
             LeafRuntime::Action(behavior) | LeafRuntime::Human(behavior) => {
                 let mut ctx = LeafContext {
@@ -435,28 +445,14 @@ impl<W> Ticker<'_, W> {
                 }
             }
             LeafRuntime::Condition(behavior) => {
-                let ctx = ConditionContext {
-                    kb: self.kb,
-                    world: self.world,
-                    call: &info.call,
-                    node: (tree, node.node),
-                    tick: self.tick,
-                    blackboard: self.blackboard,
-                    scope: node.scope,
-                };
-                if behavior.check(&ctx) { Status::Success } else { Status::Failure }
+                if behavior.check(&condition_context()) {
+                    Status::Success
+                } else {
+                    Status::Failure
+                }
             }
             LeafRuntime::Barrier(function) => {
-                let ctx = ConditionContext {
-                    kb: self.kb,
-                    world: self.world,
-                    call: &info.call,
-                    node: (tree, node.node),
-                    tick: self.tick,
-                    blackboard: self.blackboard,
-                    scope: node.scope,
-                };
-                let value = function.value(&ctx);
+                let value = function.value(&condition_context());
                 self.barrier_values[leaf as usize] = value;
                 if value >= 0.0 { Status::Success } else { Status::Failure }
             }
