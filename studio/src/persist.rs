@@ -47,6 +47,10 @@ pub struct Autosave {
     /// unreadable, so a damaged setting never costs the document).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "unless_unreadable")]
     pub run: Option<RunSettings>,
+    /// The BehaviorTree.CPP XML the document was read from, so that the restored document is
+    /// written back as that file was (absent for other documents and in earlier autosaves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub xml_source: Option<String>,
 }
 
 /// The Run tab's settings: the scripted scenario, the simulated cell picked instead of it (with
@@ -102,6 +106,7 @@ impl Autosave {
             domain: None,
             problem: None,
             run: None,
+            xml_source: None,
         }
     }
 

@@ -307,3 +307,39 @@ fn autosave_keeps_the_run_world_cell_seed_and_tick_rate() {
     assert!(restored.restore_autosave(&old.to_string()));
     assert!(restored.run.cell().is_none());
 }
+
+/// A BT.CPP file keeps how it was written through an autosave: restored (after a reload of the
+/// web studio) and saved again, it is the file it was, up to the node the user edited.
+#[test]
+fn an_autosaved_btcpp_file_is_written_back_as_it_was() {
+    use umbra_engine::format::write_document;
+    use umbra_studio::StudioApp;
+    let file = r#"<?xml version="1.0"?>
+<!-- Written by hand: comments, the generic form and attribute order are the team's. -->
+<root main_tree_to_execute="Main" BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <Sequence name="main">
+      <Action ID="Approach" speed="0.5" target="{goal}"/>
+      <!-- keep this one -->
+      <Condition ID="Arrived"/>
+    </Sequence>
+  </BehaviorTree>
+</root>
+"#;
+    let mut app = StudioApp::new();
+    app.open_text("mission.xml", file);
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&app.autosave_text()));
+    let written = write_document(restored.editor.document(), TreeFormat::BtCppXml, &umbra_engine::Limits::default()).unwrap();
+    let lines = |text: &str| text.lines().map(str::trim).filter(|line| !line.is_empty()).map(str::to_owned).collect::<Vec<_>>();
+    assert_eq!(lines(&written), lines(file), "{written}");
+
+    // An autosave of the document without its source (an earlier studio) still restores.
+    let mut old: serde_json::Value = serde_json::from_str(&app.autosave_text()).unwrap();
+    old.as_object_mut().unwrap().remove("xml_source");
+    let mut restored = StudioApp::new();
+    assert!(restored.restore_autosave(&old.to_string()));
+    assert_eq!(restored.editor.document(), app.editor.document());
+    let written = write_document(restored.editor.document(), TreeFormat::BtCppXml, &umbra_engine::Limits::default()).unwrap();
+    assert_ne!(lines(&written), lines(file), "without its source the file is written in Umbra's layout");
+}

@@ -155,18 +155,16 @@ impl StudioApp {
             }
         }
         let format = TreeFormat::sniff(text);
-        #[cfg(not(target_arch = "wasm32"))]
-        let mut files = umbra_files::FileIncludes::new(self.limits);
-        #[cfg(not(target_arch = "wasm32"))]
-        let loader: &mut dyn IncludeLoader = &mut files;
-        #[cfg(target_arch = "wasm32")]
-        let loader: &mut dyn IncludeLoader = &mut NoIncludes;
-        match read_document(text, Some(name), format, loader, &self.limits) {
+        match self.read_tree_file(text, name, format) {
             Ok(read) => {
                 let (document, warnings) = (read.document, read.warnings);
                 let summary = format!("Opened {name} ({} trees, {} nodes).", document.trees.len(), document.node_count());
                 let references = [(document.domain.clone(), PddlFile::Domain), (document.problem.clone(), PddlFile::Problem)];
+                let from_xml = document.xml_form.is_some();
                 self.editor.replace_document(document, Some(name.to_owned()), format, false);
+                if from_xml {
+                    self.editor.xml_source = Some(text.into());
+                }
                 for (reference, kind) in references {
                     if let Some(reference) = reference {
                         self.load_referenced(name, &reference, kind);
@@ -185,6 +183,23 @@ impl StudioApp {
                 self.view.bottom_tab = BottomTab::Log;
             }
         }
+    }
+
+    /// Reads the tree document `text` (the file `name`), its includes relative to it (native;
+    /// on the web a file has no includes to read).
+    pub(super) fn read_tree_file(
+        &self,
+        text: &str,
+        name: &str,
+        format: TreeFormat,
+    ) -> Result<umbra_engine::format::ReadDocument, umbra_engine::format::ReadError> {
+        #[cfg(not(target_arch = "wasm32"))]
+        let mut files = umbra_files::FileIncludes::new(self.limits);
+        #[cfg(not(target_arch = "wasm32"))]
+        let loader: &mut dyn IncludeLoader = &mut files;
+        #[cfg(target_arch = "wasm32")]
+        let loader: &mut dyn IncludeLoader = &mut NoIncludes;
+        read_document(text, Some(name), format, loader, &self.limits)
     }
 
     /// Loads the PDDL domain or problem a document names, relative to the document (native; on

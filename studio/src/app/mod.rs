@@ -137,6 +137,7 @@ impl StudioApp {
         );
         autosave.domain = self.sources.domain.as_ref().map(|loaded| (loaded.file_name.clone(), loaded.text.clone()));
         autosave.problem = self.sources.problem.as_ref().map(|loaded| (loaded.file_name.clone(), loaded.text.clone()));
+        autosave.xml_source = self.editor.xml_source.as_deref().map(str::to_owned);
         autosave.run = Some(RunSettings {
             scenario: self.run.scenario().clone(),
             cell: self.run.cell().map(|cell| (cell.name().to_owned(), cell.seed())),
@@ -148,8 +149,22 @@ impl StudioApp {
     /// Restores an autosave; returns `false` (and logs why) if it is unreadable.
     pub fn restore_autosave(&mut self, text: &str) -> bool {
         match Autosave::from_text(text) {
-            Ok((autosave, document)) => {
+            Ok((autosave, mut document)) => {
+                // How the file was written comes back from the file itself, read again.
+                let source = autosave.xml_source.as_deref();
+                let name = autosave.file_name.as_deref().unwrap_or("the autosave");
+                let form = source.map(|source| self.read_tree_file(source, name, TreeFormat::BtCppXml).map(|read| read.document.xml_form));
+                if let Some(Ok(form)) = form.as_ref() {
+                    document.xml_form.clone_from(form);
+                }
                 self.editor.replace_document(document, autosave.file_name.clone(), autosave.file_format, autosave.dirty);
+                match form {
+                    Some(Ok(_)) => self.editor.xml_source = source.map(Into::into),
+                    Some(Err(error)) => {
+                        self.info(format!("How {name} was written could not be recovered ({error}); saving writes Umbra's layout."));
+                    }
+                    None => {}
+                }
                 self.editor.set_current_tree(&autosave.current_tree);
                 self.view.dark_mode = autosave.dark_mode;
                 if let Some((name, text)) = &autosave.domain {

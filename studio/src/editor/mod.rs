@@ -40,6 +40,10 @@ pub struct Editor {
     pub file_name: Option<String>,
     /// The format of that file.
     pub file_format: TreeFormat,
+    /// The BehaviorTree.CPP XML the document was read from, kept so that an autosave restores
+    /// how the file was written (its comments, spelling and order) and saving it again changes
+    /// only what was edited; `None` for a document not opened from XML.
+    pub xml_source: Option<Rc<str>>,
 }
 
 impl Default for Editor {
@@ -64,6 +68,7 @@ impl Editor {
             saved_state: Some(0),
             file_name: None,
             file_format: TreeFormat::Json,
+            xml_source: None,
         };
         editor.ensure_current_tree();
         editor
@@ -95,6 +100,7 @@ impl Editor {
         self.current_tree.clear();
         self.file_name = file_name;
         self.file_format = file_format;
+        self.xml_source = None;
         self.saved_state = if dirty { None } else { Some(0) };
         self.ensure_current_tree();
         self.revision += 1;
