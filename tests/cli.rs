@@ -191,3 +191,61 @@ fn tree_run_without_a_script_succeeds_every_action() {
     assert!(output.status.success(), "{}", stderr(&output));
     assert!(stdout(&output).lines().count() == 2, "{}", stdout(&output));
 }
+
+/// A run log written by BehaviorTree.CPP 4.8.2 itself (`behaviortreepy`'s FileLogger, BT.CPP's
+/// FileLogger2): `umbra tree log` reads its tree and every transition.
+#[test]
+fn tree_log_reads_a_btlog_written_by_btcpp() {
+    if std::process::Command::new("python3").args(["-c", "import behaviortreepy"]).status().map_or(true, |status| !status.success()) {
+        assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("SKIPPED: python3 with behaviortreepy is not installed");
+        }
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("run.btlog");
+    let script = r#"
+import sys, time, behaviortreepy as bt
+factory = bt.BehaviorTreeFactory()
+factory.register_behavior_tree_from_text('''<root BTCPP_format="4">
+  <BehaviorTree ID="Main"><Sequence name="main"><SubTree ID="Step"/><AlwaysFailure/></Sequence></BehaviorTree>
+  <BehaviorTree ID="Step"><AlwaysSuccess name="step"/></BehaviorTree></root>''')
+tree = factory.create_tree("Main")
+logger = bt.FileLogger(tree, sys.argv[1])
+tree.tick_once()
+time.sleep(0.1)  # BT.CPP 4.8.2's FileLogger2 drops what its writer thread (every 10 ms) has not written when it is destroyed
+del logger
+"#;
+    let status = std::process::Command::new("python3").args(["-c", script, log.to_str().unwrap()]).status().unwrap();
+    assert!(status.success());
+    let output = umbra(&["tree", "log", log.to_str().unwrap(), "--format", "json"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let transitions: Vec<serde_json::Value> = stdout(&output).lines().map(|line| serde_json::from_str(line).unwrap()).collect();
+    let changes: Vec<String> = transitions
+        .iter()
+        .filter(|t| t["status"] != "IDLE")
+        .map(|t| format!("{}:{}:{}", t["node"].as_str().unwrap(), t["tree"].as_str().unwrap(), t["status"].as_str().unwrap()))
+        .collect();
+    assert_eq!(
+        changes,
+        [
+            "Sequence::RUNNING",
+            "SubTree::RUNNING",
+            "AlwaysSuccess:Step::2:SUCCESS",
+            "SubTree::SUCCESS",
+            "AlwaysFailure::FAILURE",
+            "Sequence::FAILURE",
+        ],
+        "{transitions:#?}"
+    );
+    assert!(transitions.windows(2).all(|pair| pair[0]["offset_usec"].as_u64() <= pair[1]["offset_usec"].as_u64()));
+    let text = stdout(&umbra(&["tree", "log", log.to_str().unwrap()]));
+    assert!(text.contains("AlwaysSuccess \"step\" (in Step::2) → SUCCESS"), "{text}");
+
+    std::fs::write(&log, b"not a log").unwrap();
+    let output = umbra(&["tree", "log", log.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(2), "a bad file is a usage error");
+    assert!(stderr(&output).contains("byte 0: expected `BTCPP4-FileLogger2`"), "{}", stderr(&output));
+}

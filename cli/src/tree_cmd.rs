@@ -34,6 +34,15 @@ pub enum TreeCommand {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Print a BehaviorTree.CPP run log (`.btlog`, written by its FileLogger2): the logged
+    /// tree's nodes and every status transition with its time.
+    Log {
+        /// The `.btlog` file.
+        file: PathBuf,
+        /// Output format: one line per transition, or one JSON object per transition.
+        #[arg(long, value_enum, default_value_t = RunFormat::Text)]
+        format: RunFormat,
+    },
     /// Print the trees of a document as indented text.
     Show {
         /// The document (`.json` or `.xml`).
@@ -113,6 +122,11 @@ pub fn run(command: TreeCommand, limits: &Limits) -> Result<ExitCode> {
                 }
                 None => out.write_all(umbra_engine::format::btcpp::export_xml(&upgraded, limits)?.as_bytes())?,
             }
+        }
+        TreeCommand::Log { file, format } => {
+            let bytes = umbra_files::read_bytes(&file, limits)?;
+            let log = umbra_engine::format::btlog::read_btlog(&bytes, limits).with_context(|| format!("{}", file.display()))?;
+            write_btlog(&mut out, &log, format)?;
         }
         TreeCommand::Show { file } => {
             let loaded = read_tree(&file, limits)?;
@@ -275,4 +289,51 @@ fn tick_line_json(executor: &mut Executor<()>, tick: u64, status: umbra_engine::
     let clock_msec = executor.clock_msec();
     serde_json::json!({ "tick": tick, "clock_msec": clock_msec, "status": status, "nodes": nodes, "events": events, "blackboard": blackboard, "script_errors": script_errors })
         .to_string()
+}
+
+/// A `.btlog`'s transitions, one per line (text: time, uid, node, its tree instance and new
+/// status; JSON: the same fields).
+fn write_btlog(out: &mut impl std::io::Write, log: &umbra_engine::format::btlog::BtLog, format: RunFormat) -> Result<()> {
+    if matches!(format, RunFormat::Text) {
+        writeln!(
+            out,
+            "{} nodes, {} transitions, started at {} µs since the epoch",
+            log.nodes.len(),
+            log.transitions.len(),
+            log.start_usec
+        )?;
+    }
+    for transition in &log.transitions {
+        let node = log.nodes.get(&transition.uid);
+        let status = transition.status.map_or_else(|| "IDLE".to_owned(), |status| status.to_string());
+        match format {
+            RunFormat::Text => {
+                let (kind, name, tree) =
+                    node.map_or(("?", "", ""), |node| (node.kind.as_str(), node.name.as_deref().unwrap_or(""), node.tree_path.as_str()));
+                let tree = if tree.is_empty() { "main tree".to_owned() } else { format!("in {tree}") };
+                let named = if name.is_empty() || name == kind { String::new() } else { format!(" \"{name}\"") };
+                #[allow(clippy::cast_precision_loss)]
+                let millis = transition.offset_usec as f64 / 1000.0;
+                writeln!(out, "{millis:>10.3} ms  #{:<4} {kind}{named} ({tree}) → {status}", transition.uid)?;
+            }
+            RunFormat::Json => {
+                let line = serde_json::json!({
+                    "offset_usec": transition.offset_usec,
+                    "uid": transition.uid,
+                    "node": node.map(|node| &node.kind),
+                    "name": node.and_then(|node| node.name.as_ref()),
+                    "tree": node.map(|node| &node.tree_path),
+                    "status": status,
+                });
+                writeln!(out, "{line}")?;
+            }
+        }
+    }
+    if log.trailing_bytes > 0 {
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("the log ends {} bytes into a transition (cut short while it was written)", log.trailing_bytes);
+        }
+    }
+    Ok(())
 }

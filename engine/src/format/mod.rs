@@ -6,6 +6,7 @@
 //! Umbra reads.
 
 pub mod btcpp;
+pub mod btlog;
 pub mod json;
 
 use std::collections::BTreeMap;

@@ -1,0 +1,214 @@
+//! BehaviorTree.CPP's run logs: the `.btlog` files its `FileLogger2` writes (and Groot2
+//! replays). The one reader of the format; all integers are little-endian:
+//!
+//! | Bytes | What |
+//! |---|---|
+//! | 18 | `BTCPP4-FileLogger2` |
+//! | 1 | the protocol version (1) |
+//! | 4 | the length of the XML that follows (signed) |
+//! | n | the tree as BT.CPP's `WriteTreeToXML` writes it: every node with a `_uid`, one `<BehaviorTree>` per tree instance with its `_fullpath` |
+//! | 8 | when the log started, in microseconds since the Unix epoch |
+//! | 9 each | a status transition: microseconds since the start (6 bytes), the node's uid (2), its new status (1: 0 IDLE, 1 RUNNING, 2 SUCCESS, 3 FAILURE, 4 SKIPPED) |
+//!
+//! A log cut short (the process was killed while it wrote) keeps the transitions before the cut
+//! and says how many bytes were left over.
+
+use std::collections::BTreeMap;
+
+use quick_xml::Reader;
+use quick_xml::events::Event;
+use thiserror::Error;
+
+use crate::limits::{LimitExceeded, Limits};
+use crate::status::Status;
+
+/// The magic bytes a `.btlog` starts with.
+pub const MAGIC: &[u8; 18] = b"BTCPP4-FileLogger2";
+
+/// A `.btlog`, read.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BtLog {
+    /// The protocol version byte (1 for BT.CPP 4).
+    pub protocol: u8,
+    /// The tree XML the log embeds.
+    pub xml: String,
+    /// When the log started, microseconds since the Unix epoch.
+    pub start_usec: i64,
+    /// The nodes the XML names by uid.
+    pub nodes: BTreeMap<u16, LoggedNode>,
+    /// The status transitions, in the order they were logged.
+    pub transitions: Vec<Transition>,
+    /// Bytes after the last whole transition (a log cut short); 0 normally.
+    pub trailing_bytes: usize,
+}
+
+/// A node of the logged tree, by its `_uid`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LoggedNode {
+    /// The element's tag (`Sequence`, `SubTree`, an action's ID, …; `Action`-style generic
+    /// elements give their `ID`).
+    pub kind: String,
+    /// Its `name` attribute, if any.
+    pub name: Option<String>,
+    /// The `_fullpath` of the tree instance it belongs to (`""` for the main tree, `Sub::2`
+    /// for the SubTree node of uid 2).
+    pub tree_path: String,
+}
+
+/// One status change of one node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Transition {
+    /// Microseconds since [`BtLog::start_usec`].
+    pub offset_usec: u64,
+    /// The node's uid ([`BtLog::nodes`]).
+    pub uid: u16,
+    /// Its new status; `None` for IDLE (the node was reset or halted).
+    pub status: Option<Status>,
+}
+
+/// Why a `.btlog` could not be read: where in the file, and what was expected there.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum BtLogError {
+    /// The file breaks the format at `offset`.
+    #[error("byte {offset}: {message}")]
+    Format {
+        /// Byte offset in the file.
+        offset: usize,
+        /// What was expected.
+        message: String,
+    },
+    /// The file is larger than the limits allow.
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
+}
+
+fn format_error(offset: usize, message: impl Into<String>) -> BtLogError {
+    BtLogError::Format { offset, message: message.into() }
+}
+
+/// Reads a `.btlog` within `limits` (its size is checked against [`Limits::max_file_bytes`]).
+pub fn read_btlog(bytes: &[u8], limits: &Limits) -> Result<BtLog, BtLogError> {
+    limits.check_bytes(|| "the .btlog".to_owned(), bytes.len())?;
+    if !bytes.starts_with(MAGIC) {
+        return Err(format_error(0, "expected `BTCPP4-FileLogger2` (a log written by BehaviorTree.CPP 4's FileLogger2)"));
+    }
+    let mut at = MAGIC.len();
+    let protocol = *bytes.get(at).ok_or_else(|| format_error(at, "expected the protocol byte"))?;
+    if protocol != 1 {
+        return Err(format_error(at, format!("protocol {protocol}; this reader knows protocol 1 (BehaviorTree.CPP 4)")));
+    }
+    at += 1;
+    let xml_length = take::<4>(bytes, at, "the length of the tree XML")?;
+    let xml_length =
+        usize::try_from(i32::from_le_bytes(xml_length)).map_err(|_| format_error(at, "the length of the tree XML is negative"))?;
+    at += 4;
+    let xml_bytes = bytes
+        .get(at..at + xml_length)
+        .ok_or_else(|| format_error(at, format!("expected {xml_length} bytes of tree XML, found {}", bytes.len() - at)))?;
+    let xml = String::from_utf8(xml_bytes.to_vec())
+        .map_err(|error| format_error(at + error.utf8_error().valid_up_to(), "the tree XML is not UTF-8"))?;
+    let nodes = logged_nodes(&xml).map_err(|message| format_error(at, format!("the tree XML: {message}")))?;
+    at += xml_length;
+    let start_usec = i64::from_le_bytes(take::<8>(bytes, at, "the start time")?);
+    at += 8;
+    let records = &bytes[at..];
+    let mut transitions = Vec::with_capacity(records.len() / 9);
+    for (index, record) in records.chunks_exact(9).enumerate() {
+        let mut offset = [0_u8; 8];
+        offset[..6].copy_from_slice(&record[..6]);
+        let status = match record[8] {
+            0 => None,
+            1 => Some(Status::Running),
+            2 => Some(Status::Success),
+            3 => Some(Status::Failure),
+            4 => Some(Status::Skipped),
+            other => return Err(format_error(at + index * 9 + 8, format!("status {other}; expected 0 (IDLE) to 4 (SKIPPED)"))),
+        };
+        transitions.push(Transition { offset_usec: u64::from_le_bytes(offset), uid: u16::from_le_bytes([record[6], record[7]]), status });
+    }
+    Ok(BtLog { protocol, xml, start_usec, nodes, transitions, trailing_bytes: records.len() % 9 })
+}
+
+fn take<const N: usize>(bytes: &[u8], at: usize, what: &str) -> Result<[u8; N], BtLogError> {
+    bytes
+        .get(at..at + N)
+        .and_then(|slice| <[u8; N]>::try_from(slice).ok())
+        .ok_or_else(|| format_error(at, format!("expected {what} ({N} bytes); the file ends")))
+}
+
+/// Every element of the logged XML with a `_uid`, with the `_fullpath` of its `<BehaviorTree>`.
+fn logged_nodes(xml: &str) -> Result<BTreeMap<u16, LoggedNode>, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut nodes = BTreeMap::new();
+    let mut tree_path = String::new();
+    loop {
+        let element = match reader.read_event().map_err(|error| format!("at byte {}: {error}", reader.error_position()))? {
+            Event::Start(element) | Event::Empty(element) => element,
+            Event::Eof => return Ok(nodes),
+            _ => continue,
+        };
+        let tag = String::from_utf8_lossy(element.name().as_ref()).into_owned();
+        let mut attributes: BTreeMap<String, String> = BTreeMap::new();
+        for attribute in element.attributes() {
+            let attribute = attribute.map_err(|error| format!("at byte {}: {error}", reader.buffer_position()))?;
+            let value = attribute.unescape_value().map_err(|error| format!("at byte {}: {error}", reader.buffer_position()))?;
+            attributes.insert(String::from_utf8_lossy(attribute.key.as_ref()).into_owned(), value.into_owned());
+        }
+        if tag == "BehaviorTree" {
+            tree_path = attributes.remove("_fullpath").unwrap_or_default();
+            continue;
+        }
+        let Some(uid) = attributes.get("_uid") else { continue };
+        let uid: u16 = uid.parse().map_err(|_| format!("`<{tag}>` has the uid {uid:?}; expected a number up to 65535"))?;
+        let generic = matches!(tag.as_str(), "Action" | "Condition" | "Decorator" | "Control");
+        let kind = if generic { attributes.get("ID").cloned().unwrap_or(tag) } else { tag };
+        nodes.insert(uid, LoggedNode { kind, name: attributes.remove("name"), tree_path: tree_path.clone() });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    fn log(records: &[(u64, u16, u8)], trailing: &[u8]) -> Vec<u8> {
+        let xml = br#"<root BTCPP_format="4"><BehaviorTree ID="M" _fullpath=""><Sequence name="main" _uid="1"><SubTree ID="S" _fullpath="S::2" _uid="2"/></Sequence></BehaviorTree><BehaviorTree ID="S" _fullpath="S::2"><Action ID="Go" _uid="3"/></BehaviorTree></root>"#;
+        let mut bytes = MAGIC.to_vec();
+        bytes.push(1);
+        bytes.extend_from_slice(&i32::try_from(xml.len()).unwrap().to_le_bytes());
+        bytes.extend_from_slice(xml);
+        bytes.extend_from_slice(&1_000_i64.to_le_bytes());
+        for &(offset, uid, status) in records {
+            bytes.extend_from_slice(&offset.to_le_bytes()[..6]);
+            bytes.extend_from_slice(&uid.to_le_bytes());
+            bytes.push(status);
+        }
+        bytes.extend_from_slice(trailing);
+        bytes
+    }
+
+    #[test]
+    fn a_log_gives_its_tree_nodes_and_transitions() {
+        let read = read_btlog(&log(&[(5, 1, 1), (9, 3, 2), (1 << 40, 3, 0)], &[7, 7]), &Limits::default()).unwrap();
+        assert_eq!(read.start_usec, 1_000);
+        assert_eq!(read.nodes[&1], LoggedNode { kind: "Sequence".to_owned(), name: Some("main".to_owned()), tree_path: String::new() });
+        assert_eq!(read.nodes[&3], LoggedNode { kind: "Go".to_owned(), name: None, tree_path: "S::2".to_owned() });
+        assert_eq!(read.transitions[1], Transition { offset_usec: 9, uid: 3, status: Some(Status::Success) });
+        assert_eq!(read.transitions[2], Transition { offset_usec: 1 << 40, uid: 3, status: None });
+        assert_eq!(read.trailing_bytes, 2, "a log cut short keeps what came before");
+    }
+
+    #[test]
+    fn broken_logs_say_where_and_what_was_expected() {
+        let error = |bytes: &[u8]| read_btlog(bytes, &Limits::default()).unwrap_err().to_string();
+        assert!(error(b"BTCPP3-FileLogger").starts_with("byte 0: expected `BTCPP4-FileLogger2`"));
+        let mut bytes = log(&[], &[]);
+        bytes[18] = 2;
+        assert_eq!(error(&bytes), "byte 18: protocol 2; this reader knows protocol 1 (BehaviorTree.CPP 4)");
+        assert!(error(&log(&[], &[])[..30]).starts_with("byte 23: expected "), "{}", error(&log(&[], &[])[..30]));
+        assert!(error(&log(&[(1, 1, 9)], &[])).ends_with("status 9; expected 0 (IDLE) to 4 (SKIPPED)"));
+        let limits = Limits { max_file_bytes: 10, ..Limits::default() };
+        assert!(read_btlog(&log(&[], &[]), &limits).is_err());
+    }
+}
