@@ -7,7 +7,7 @@
 use std::collections::BTreeSet;
 
 use super::report::{Code, Severity};
-use crate::blackboard::entry_reference;
+use crate::blackboard::port_entry;
 use crate::exec::{ConstantCondition, ScriptCheck, check_scripts};
 use crate::tree::{NodeKind, TreeDocument};
 
@@ -26,25 +26,12 @@ pub(super) fn written_entries<'d>(documents: impl IntoIterator<Item = &'d TreeDo
                     written.extend(ports.keys().filter(|port| !port.starts_with('_')).cloned());
                     ports
                 }
-                kind => match crate::exec::BehaviourKind::of(kind).map(|(_, call)| call).or(match kind {
-                    NodeKind::CustomControl(call) | NodeKind::CustomDecorator(call) => Some(call),
-                    _ => None,
-                }) {
+                kind => match kind.call() {
                     Some(call) => &call.ports,
                     None => continue,
                 },
             };
-            for (port, value) in ports {
-                match entry_reference(value) {
-                    Some("=") => {
-                        written.insert(port.clone());
-                    }
-                    Some(key) => {
-                        written.insert(root_key(key));
-                    }
-                    None => {}
-                }
-            }
+            written.extend(ports.iter().filter_map(|(port, value)| port_entry(port, value)).map(root_key));
         }
     }
     written

@@ -108,10 +108,10 @@ fn read(board: &Blackboard, scope: ScopeId, name: &str) -> Result<Value> {
     if let Some(value) = board.enum_value(name) {
         return Ok(Value::Real(value as f64));
     }
-    if board.resolve(scope, name).is_none() {
+    let Some((place, key)) = board.resolve(scope, name) else {
         return Err(ScriptRuntimeError::new(format!("no blackboard entry `{name}` (nor an enum of that name)")));
-    }
-    board.get(scope, name).cloned().ok_or_else(|| ScriptRuntimeError::new(format!("the blackboard entry `{name}` has no value yet")))
+    };
+    board.value_in(place, key).cloned().ok_or_else(|| ScriptRuntimeError::new(format!("the blackboard entry `{name}` has no value yet")))
 }
 
 fn binary(op: BinaryOp, left: &Value, right: &Value) -> Result<Value> {
@@ -195,8 +195,8 @@ fn assign(op: AssignOp, target: &Expr, value: &Expr, board: &mut Blackboard, sco
         return Err(ScriptRuntimeError::new("the left side of an assignment must be a blackboard key".to_owned()));
     };
     // The entry is looked up (or created by `:=`) before the right side runs, as in BT.CPP, and
-    // found again, in the same place, to store the value: the lookups borrow the key (reads
-    // allocate nothing); only the store copies the entry's name.
+    // found again, in the same place, to store the value (the right side may create entries,
+    // so the place is not kept across it; the lookups borrow the key).
     if board.resolve(scope, key).is_none() {
         if op != AssignOp::Create {
             return Err(ScriptRuntimeError::new(format!(
@@ -206,7 +206,11 @@ fn assign(op: AssignOp, target: &Expr, value: &Expr, board: &mut Blackboard, sco
         board.create(scope, key);
     }
     let value = evaluate(value, board, scope)?;
-    let current = board.get(scope, key).cloned();
+    let Some((place, name)) = board.resolve(scope, key) else {
+        return Err(ScriptRuntimeError::new(format!("the blackboard entry `{key}` was removed while it was assigned")));
+    };
+    let name = name.to_owned();
+    let current = board.value_in(place, &name).cloned();
     let stored = match (op, current) {
         (AssignOp::Create | AssignOp::Existing, None) => value,
         (AssignOp::Create | AssignOp::Existing, Some(current)) => converted(key, &current, value, true)?,
@@ -231,10 +235,7 @@ fn assign(op: AssignOp, target: &Expr, value: &Expr, board: &mut Blackboard, sco
             converted(key, &current, combined, false)?
         }
     };
-    if let Some((place, name)) = board.resolve(scope, key) {
-        let name = name.to_owned();
-        board.store_at(place, &name, stored.clone());
-    }
+    board.store_at(place, &name, stored.clone());
     Ok(stored)
 }
 

@@ -27,6 +27,12 @@ pub(crate) fn entry_reference(value: &str) -> Option<&str> {
     value.strip_prefix('{').and_then(|rest| rest.strip_suffix('}'))
 }
 
+/// The entry port `port` names when its text is `value`: `{key}` names `key`, `{=}` the entry
+/// of the port's own name; `None` for a text.
+pub(crate) fn port_entry<'a>(port: &'a str, value: &'a str) -> Option<&'a str> {
+    entry_reference(value).map(|key| if key == "=" { port } else { key })
+}
+
 /// A BT.CPP boolean attribute (`true`, `True`, `TRUE`, `1` and the `false` spellings); `None`
 /// for anything else.
 pub(crate) fn parse_flag(value: &str) -> Option<bool> {
@@ -133,7 +139,12 @@ impl Blackboard {
     /// The value of `key` as seen from `scope` (`None`: no such entry, or it has no value).
     pub fn get(&self, scope: ScopeId, key: &str) -> Option<&Value> {
         let (scope, key) = self.resolve(scope, key)?;
-        self.scopes[scope as usize].entries.get(key)?.value.as_ref()
+        self.value_in(scope, key)
+    }
+
+    /// The value of the entry `key` of `scope` itself (a place [`Blackboard::resolve`] gave).
+    pub(crate) fn value_in(&self, scope: ScopeId, key: &str) -> Option<&Value> {
+        self.scopes.get(scope as usize)?.entries.get(key)?.value.as_ref()
     }
 
     /// How many times a value was stored in the entry `key` seen from `scope` (`None`: no such

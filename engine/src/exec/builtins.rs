@@ -306,25 +306,24 @@ impl<W> Ticker<'_, W> {
     /// SKIPPED when every child was skipped in one tick.
     pub(super) fn parallel_all(&mut self, index: PlanIndex, node: PlanNode, threshold: u32) -> Status {
         let kids = children(self.plan, node.children);
-        let mut skipped = 0;
+        let (mut done, mut skipped) = (0, 0);
         for &child in kids {
-            if self.state[child as usize].parallel_done {
-                continue;
-            }
-            match self.tick_node(child) {
-                Status::Success => self.state[child as usize].parallel_done = true,
-                Status::Failure => {
-                    self.state[child as usize].parallel_done = true;
-                    self.state[index as usize].counter += 1;
+            if !self.state[child as usize].parallel_done {
+                match self.tick_node(child) {
+                    Status::Success => self.state[child as usize].parallel_done = true,
+                    Status::Failure => {
+                        self.state[child as usize].parallel_done = true;
+                        self.state[index as usize].counter += 1;
+                    }
+                    Status::Skipped => skipped += 1,
+                    Status::Running | Status::Paused => {}
                 }
-                Status::Skipped => skipped += 1,
-                Status::Running | Status::Paused => {}
             }
+            done += usize::from(self.state[child as usize].parallel_done);
         }
         if skipped == kids.len() {
             return Status::Skipped;
         }
-        let done = kids.iter().filter(|&&child| self.state[child as usize].parallel_done).count();
         if skipped + done < kids.len() {
             return Status::Running;
         }

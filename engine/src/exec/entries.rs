@@ -23,9 +23,8 @@
 
 use super::builtins::{leading_integer, leading_real, parse_status_name};
 use super::plan::{Plan, PlanIndex, PlanNode, PlanOp};
-use super::scripting::ScriptFailure;
 use super::tick::{NodeState, Ticker};
-use crate::blackboard::{Blackboard, PortText, ScopeId, Value, entry_reference, parse_flag};
+use crate::blackboard::{Blackboard, PortText, ScopeId, Value, entry_reference, parse_flag, port_entry};
 use crate::status::Status;
 use crate::tree::{LeafCall, NodeKind};
 
@@ -164,7 +163,7 @@ fn loop_spec(call: &LeafCall) -> Result<LoopSpec, String> {
             parse_status_name(text).ok_or_else(|| format!("`if_empty` is {text:?}; expected SUCCESS, FAILURE, RUNNING or SKIPPED"))?
         }
     };
-    let value = call.ports.get("value").and_then(|text| entry_reference(text)).map(|key| if key == "=" { "value" } else { key }.to_owned());
+    let value = call.ports.get("value").and_then(|text| port_entry("value", text)).map(str::to_owned);
     Ok(LoopSpec { element, queue, if_empty, value })
 }
 
@@ -188,14 +187,8 @@ fn unset_key(call: &LeafCall) -> Result<PortText, String> {
 /// does so when it builds the tree); attributes starting with `_` are scripts, not ports.
 pub(crate) fn declare_port_entries(board: &mut Blackboard, scope: ScopeId, call: &LeafCall) {
     for (port, value) in call.ports.iter().filter(|(port, _)| !port.starts_with('_')) {
-        match entry_reference(value) {
-            Some("=") => {
-                board.create(scope, port);
-            }
-            Some(key) => {
-                board.create(scope, key);
-            }
-            None => {}
+        if let Some(key) = port_entry(port, value) {
+            board.create(scope, key);
         }
     }
 }
@@ -233,7 +226,7 @@ impl<W> Ticker<'_, W> {
     pub(super) fn unset_blackboard(&mut self, index: PlanIndex, key: u32) -> Status {
         let scope = self.plan.nodes[index as usize].scope;
         let Some(key) = self.plan.unset_keys[key as usize].read(self.blackboard, scope) else {
-            self.entry_failure(index, "key", "the entry naming the key to remove has no value".to_owned());
+            self.keep_error(index, "key", "the entry naming the key to remove has no value".to_owned());
             return Status::Failure;
         };
         self.blackboard.unset(scope, &key);
@@ -252,13 +245,13 @@ impl<W> Ticker<'_, W> {
             match self.next_element(index, spec) {
                 Ok(Some(value)) => {
                     if let Err(message) = self.write_loop_value(index, spec, value) {
-                        self.entry_failure(index, "value", message);
+                        self.keep_error(index, "value", message);
                         return Status::Failure;
                     }
                 }
                 Ok(None) => return self.plan.loops[spec as usize].if_empty,
                 Err(message) => {
-                    self.entry_failure(index, "queue", message);
+                    self.keep_error(index, "queue", message);
                     return Status::Failure;
                 }
             }
@@ -308,11 +301,6 @@ impl<W> Ticker<'_, W> {
         let scope = self.plan.nodes[index as usize].scope;
         let location = self.blackboard.create(scope, key);
         self.blackboard.store_output(&location, value).map_err(|error| error.message)
-    }
-
-    /// Keeps the run-time error of a port of node `index` (where BT.CPP throws from the tick).
-    fn entry_failure(&mut self, index: PlanIndex, port: &'static str, message: String) {
-        self.script_errors.push(ScriptFailure { tick: self.tick, instance: index, script: port, message });
     }
 }
 

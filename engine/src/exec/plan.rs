@@ -124,19 +124,6 @@ pub(crate) struct Compiled<W> {
     pub blackboard: Blackboard,
 }
 
-/// The call of a BT.CPP built-in Umbra executes (whose `{key}` ports name entries BT.CPP creates
-/// when it builds the tree).
-fn builtin_call(kind: &NodeKind) -> Option<&LeafCall> {
-    match kind {
-        NodeKind::Action(call) | NodeKind::NamedCondition(call) | NodeKind::CustomControl(call) | NodeKind::CustomDecorator(call)
-            if super::builtins::executes_builtin(kind) =>
-        {
-            Some(call)
-        }
-        _ => None,
-    }
-}
-
 pub(crate) fn compile<W: 'static>(
     document: &TreeDocument,
     tree_name: &str,
@@ -272,7 +259,8 @@ impl<'a, W: 'static> Compiler<'a, W> {
         }
         let scripts = self.node_scripts(&tree_name, id, node);
         let op = self.op(&tree_name, id, node, index);
-        if let Some(call) = builtin_call(&node.kind) {
+        // BT.CPP creates the entries its built-ins' `{key}` ports name when it builds the tree.
+        if let Some(call) = node.kind.call().filter(|_| super::builtins::executes_builtin(&node.kind)) {
             super::entries::declare_port_entries(&mut self.blackboard, self.scope, call);
         }
         let mut child_indices: Vec<PlanIndex> =
@@ -390,35 +378,21 @@ impl<'a, W: 'static> Compiler<'a, W> {
                 PlanOp::Delta(PhaseRef::Initial)
             }
             NodeKind::SubTree { .. } => PlanOp::SubTree,
-            kind if scripting::is_scripting_node(kind) => match self.scripting_op(kind) {
-                Ok(op) => op,
-                Err(message) => {
-                    self.problem(tree_name, Some(id), message);
-                    PlanOp::Invalid
-                }
-            },
-            kind if super::timers::is_timer_node(kind) => match super::timers::timer_op(kind, &mut self.plan) {
-                Ok(op) => op,
-                Err(message) => {
-                    self.problem(tree_name, Some(id), message);
-                    PlanOp::Invalid
-                }
-            },
-            kind if super::entries::is_entry_node(kind) => match super::entries::entry_op(kind, &mut self.plan) {
-                Ok(op) => op,
-                Err(message) => {
-                    self.problem(tree_name, Some(id), message);
-                    PlanOp::Invalid
-                }
-            },
+            kind if scripting::is_scripting_node(kind) => {
+                let op = self.scripting_op(kind);
+                self.or_invalid(tree_name, id, op)
+            }
+            kind if super::timers::is_timer_node(kind) => {
+                let op = super::timers::timer_op(kind, &mut self.plan);
+                self.or_invalid(tree_name, id, op)
+            }
+            kind if super::entries::is_entry_node(kind) => {
+                let op = super::entries::entry_op(kind, &mut self.plan);
+                self.or_invalid(tree_name, id, op)
+            }
             kind @ (NodeKind::CustomControl(_) | NodeKind::CustomDecorator(_)) if super::builtins::executes_builtin(kind) => {
-                match super::builtins::builtin_op(kind, node.children().len(), &mut self.plan) {
-                    Ok(op) => op,
-                    Err(message) => {
-                        self.problem(tree_name, Some(id), message);
-                        PlanOp::Invalid
-                    }
-                }
+                let op = super::builtins::builtin_op(kind, node.children().len(), &mut self.plan);
+                self.or_invalid(tree_name, id, op)
             }
             NodeKind::CustomControl(call) | NodeKind::CustomDecorator(call) => {
                 self.problem(
@@ -457,6 +431,14 @@ impl<'a, W: 'static> Compiler<'a, W> {
                 self.leaf(tree_name, id, call, node.model.as_ref(), made.map(LeafRuntime::SharedControl))
             }
         }
+    }
+
+    /// The operation, or [`PlanOp::Invalid`] with the problem kept.
+    fn or_invalid(&mut self, tree_name: &str, id: NodeId, op: Result<PlanOp, String>) -> PlanOp {
+        op.unwrap_or_else(|message| {
+            self.problem(tree_name, Some(id), message);
+            PlanOp::Invalid
+        })
     }
 
     fn formula(&mut self, tree_name: &str, id: NodeId, text: &str) -> PlanOp {

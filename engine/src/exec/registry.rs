@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::rc::Rc;
 
 use super::catalogue::BehaviourKind;
-use crate::blackboard::{Blackboard, PortText, ScopeId, Value, entry_reference};
+use crate::blackboard::{Blackboard, ScopeId, Value, port_entry};
 use crate::kb::KnowledgeBase;
 use crate::model::ActionModel;
 use crate::status::Status;
@@ -49,10 +49,8 @@ impl<W> LeafContext<'_, W> {
     /// take.
     pub fn set_output(&mut self, port: &str, value: Value) -> Result<(), String> {
         let text = self.call.ports.get(port).ok_or_else(|| format!("`{}` has no port `{port}`", self.call.name))?;
-        let key = match entry_reference(text) {
-            Some("=") => port,
-            Some(key) => key,
-            None => return Err(format!("the output port `{port}` is {text:?}; it must name a blackboard entry (`{{{port}}}`)")),
+        let Some(key) = port_entry(port, text) else {
+            return Err(format!("the output port `{port}` is {text:?}; it must name a blackboard entry (`{{{port}}}`)"));
         };
         let location = self.blackboard.create(self.scope, key);
         self.blackboard.store_output(&location, value).map_err(|error| format!("the output port `{port}`: {error}"))
@@ -62,12 +60,9 @@ impl<W> LeafContext<'_, W> {
 /// Input port `port` of `call` in `scope` ([`LeafContext::input`]).
 fn port_input(call: &LeafCall, board: &Blackboard, scope: ScopeId, port: &str) -> Option<Value> {
     let text = call.ports.get(port)?;
-    match entry_reference(text) {
-        Some("=") => board.get(scope, port).cloned(),
-        _ => match PortText::of(text) {
-            PortText::Text(text) => Some(Value::Str(text)),
-            PortText::Entry(key) => board.get(scope, &key).cloned(),
-        },
+    match port_entry(port, text) {
+        Some(key) => board.get(scope, key).cloned(),
+        None => Some(Value::Str(text.clone())),
     }
 }
 

@@ -21,7 +21,7 @@
 
 use super::plan::{PlanIndex, PlanNode};
 use super::tick::{NodeState, Ticker};
-use crate::blackboard::{Blackboard, PortText, Program, ScopeId, Value, entry_reference, parse_flag};
+use crate::blackboard::{Blackboard, PortText, Program, ScopeId, Value, parse_flag, port_entry};
 use crate::status::Status;
 use crate::tree::{LeafCall, Node, NodeKind};
 
@@ -269,8 +269,7 @@ pub(crate) fn subtree_scope(board: &mut Blackboard, parent: ScopeId, node: &Node
     };
     let scope = board.add_scope(parent, autoremap);
     for (port, value) in ports.iter().filter(|(port, _)| !port.starts_with('_')) {
-        match entry_reference(value) {
-            Some("=") => board.remap(scope, port, port),
+        match port_entry(port, value) {
             Some(key) => board.remap(scope, port, key),
             None => board.set(scope, port, Value::Str(value.clone())),
         }
@@ -279,6 +278,12 @@ pub(crate) fn subtree_scope(board: &mut Blackboard, parent: ScopeId, node: &Node
 }
 
 impl<W> Ticker<'_, W> {
+    /// Keeps the run-time error of node `index` in its script or port `script` (where BT.CPP
+    /// throws from the tick, the node fails and the executor keeps the error).
+    pub(super) fn keep_error(&mut self, index: PlanIndex, script: &'static str, message: String) {
+        self.script_errors.push(ScriptFailure { tick: self.tick, instance: index, script, message });
+    }
+
     /// Runs program `program` of the plan for node `index`; an error is kept and gives `None`.
     fn run_program(&mut self, index: PlanIndex, program: u32, script: &'static str, condition: bool) -> Option<Value> {
         let scope = self.plan.nodes[index as usize].scope;
@@ -291,7 +296,7 @@ impl<W> Ticker<'_, W> {
         match result {
             Ok(value) => Some(value),
             Err(error) => {
-                self.script_errors.push(ScriptFailure { tick: self.tick, instance: index, script, message: error.to_string() });
+                self.keep_error(index, script, error.to_string());
                 None
             }
         }
@@ -334,7 +339,7 @@ impl<W> Ticker<'_, W> {
                 Ok(real) => Value::Real(real),
                 Err(error) => {
                     let message = format!("`{}` holds a number: {}", spec.output_key, error.message);
-                    self.script_errors.push(ScriptFailure { tick: self.tick, instance: index, script: "value", message });
+                    self.keep_error(index, "value", message);
                     return Status::Failure;
                 }
             },

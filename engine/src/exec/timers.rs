@@ -17,9 +17,8 @@
 
 use super::builtins::leading_integer;
 use super::plan::{Plan, PlanIndex, PlanNode, PlanOp};
-use super::scripting::ScriptFailure;
 use super::tick::{NodeState, Ticker};
-use crate::blackboard::{PortText, entry_reference};
+use crate::blackboard::entry_reference;
 use crate::status::Status;
 use crate::tree::{LeafCall, NodeKind};
 
@@ -77,14 +76,14 @@ impl<W> Ticker<'_, W> {
             Duration::Entry(key) => key,
         };
         let scope = self.plan.nodes[index as usize].scope;
-        let text = PortText::Entry(key.clone()).read(self.blackboard, scope);
+        let text = self.blackboard.get(scope, key).map(ToString::to_string);
         let msec = text.as_deref().and_then(milliseconds);
         if msec.is_none() {
             let message = match text {
                 Some(text) => format!("the entry `{key}` holds {text:?}, not a number of milliseconds"),
                 None => format!("the entry `{key}` has no value"),
             };
-            self.script_errors.push(ScriptFailure { tick: self.tick, instance: index, script: "duration", message });
+            self.keep_error(index, "duration", message);
         }
         msec
     }

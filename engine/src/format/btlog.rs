@@ -211,4 +211,19 @@ mod tests {
         let limits = Limits { max_file_bytes: 10, ..Limits::default() };
         assert!(read_btlog(&log(&[], &[]), &limits).is_err());
     }
+
+    #[test]
+    fn every_cut_and_every_changed_byte_is_read_or_refused_without_a_panic() {
+        let whole = log(&[(5, 1, 1), (9, 3, 2)], &[]);
+        for length in 0..=whole.len() {
+            let _ = read_btlog(&whole[..length], &Limits::default());
+        }
+        for at in 0..whole.len() {
+            for byte in [0x00, 0x01, 0x7f, 0x80, 0xff, b'<', b'"'] {
+                let mut changed = whole.clone();
+                changed[at] = byte;
+                let _ = read_btlog(&changed, &Limits::default());
+            }
+        }
+    }
 }

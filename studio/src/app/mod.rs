@@ -151,20 +151,21 @@ impl StudioApp {
         match Autosave::from_text(text) {
             Ok((autosave, mut document)) => {
                 // How the file was written comes back from the file itself, read again.
-                let source = autosave.xml_source.as_deref();
-                let name = autosave.file_name.as_deref().unwrap_or("the autosave");
-                let form = source.map(|source| self.read_tree_file(source, name, TreeFormat::BtCppXml).map(|read| read.document.xml_form));
-                if let Some(Ok(form)) = form.as_ref() {
-                    document.xml_form.clone_from(form);
+                let mut recovered = None;
+                if let Some(source) = autosave.xml_source.as_deref() {
+                    let name = autosave.file_name.as_deref().unwrap_or("the autosave");
+                    match self.read_tree_file(source, name, TreeFormat::BtCppXml) {
+                        Ok(read) => {
+                            document.xml_form = read.document.xml_form;
+                            recovered = Some(source.into());
+                        }
+                        Err(error) => {
+                            self.info(format!("How {name} was written could not be recovered ({error}); saving writes Umbra's layout."));
+                        }
+                    }
                 }
                 self.editor.replace_document(document, autosave.file_name.clone(), autosave.file_format, autosave.dirty);
-                match form {
-                    Some(Ok(_)) => self.editor.xml_source = source.map(Into::into),
-                    Some(Err(error)) => {
-                        self.info(format!("How {name} was written could not be recovered ({error}); saving writes Umbra's layout."));
-                    }
-                    None => {}
-                }
+                self.editor.xml_source = recovered;
                 self.editor.set_current_tree(&autosave.current_tree);
                 self.view.dark_mode = autosave.dark_mode;
                 if let Some((name, text)) = &autosave.domain {
