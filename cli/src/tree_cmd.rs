@@ -298,13 +298,13 @@ fn write_btlog(out: &mut impl std::io::Write, log: &umbra_engine::format::btlog:
         writeln!(
             out,
             "{} nodes, {} transitions, started at {} µs since the epoch",
-            log.nodes.len(),
+            log.tree.nodes.len(),
             log.transitions.len(),
             log.start_usec
         )?;
     }
     for transition in &log.transitions {
-        let node = log.nodes.get(&transition.uid);
+        let node = log.tree.nodes.get(&transition.uid);
         let status = transition.status.map_or_else(|| "IDLE".to_owned(), |status| status.to_string());
         match format {
             RunFormat::Text => {

@@ -13,11 +13,9 @@
 //! A log cut short (the process was killed while it wrote) keeps the transitions before the cut
 //! and says how many bytes were left over.
 
-use std::collections::BTreeMap;
-
-use quick_xml::Reader;
-use quick_xml::events::Event;
 use thiserror::Error;
+
+use super::monitored::{MonitoredTree, MonitoredTreeError, read_monitored_tree};
 
 use crate::limits::{LimitExceeded, Limits};
 use crate::status::Status;
@@ -26,33 +24,18 @@ use crate::status::Status;
 pub const MAGIC: &[u8; 18] = b"BTCPP4-FileLogger2";
 
 /// A `.btlog`, read.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BtLog {
     /// The protocol version byte (1 for BT.CPP 4).
     pub protocol: u8,
-    /// The tree XML the log embeds.
-    pub xml: String,
+    /// The tree the log embeds, with its nodes by uid.
+    pub tree: MonitoredTree,
     /// When the log started, microseconds since the Unix epoch.
     pub start_usec: i64,
-    /// The nodes the XML names by uid.
-    pub nodes: BTreeMap<u16, LoggedNode>,
     /// The status transitions, in the order they were logged.
     pub transitions: Vec<Transition>,
     /// Bytes after the last whole transition (a log cut short); 0 normally.
     pub trailing_bytes: usize,
-}
-
-/// A node of the logged tree, by its `_uid`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct LoggedNode {
-    /// The element's tag (`Sequence`, `SubTree`, an action's ID, …; `Action`-style generic
-    /// elements give their `ID`).
-    pub kind: String,
-    /// Its `name` attribute, if any.
-    pub name: Option<String>,
-    /// The `_fullpath` of the tree instance it belongs to (`""` for the main tree, `Sub::2`
-    /// for the SubTree node of uid 2).
-    pub tree_path: String,
 }
 
 /// One status change of one node.
@@ -60,14 +43,14 @@ pub struct LoggedNode {
 pub struct Transition {
     /// Microseconds since [`BtLog::start_usec`].
     pub offset_usec: u64,
-    /// The node's uid ([`BtLog::nodes`]).
+    /// The node's uid ([`MonitoredTree::nodes`]).
     pub uid: u16,
     /// Its new status; `None` for IDLE (the node was reset or halted).
     pub status: Option<Status>,
 }
 
 /// Why a `.btlog` could not be read: where in the file, and what was expected there.
-#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[derive(Clone, Debug, PartialEq, Error)]
 pub enum BtLogError {
     /// The file breaks the format at `offset`.
     #[error("byte {offset}: {message}")]
@@ -80,6 +63,14 @@ pub enum BtLogError {
     /// The file is larger than the limits allow.
     #[error(transparent)]
     Limit(#[from] LimitExceeded),
+    /// The embedded tree XML cannot be read.
+    #[error("the tree XML at byte {offset}: {source}")]
+    Tree {
+        /// Where the XML starts in the file.
+        offset: usize,
+        /// Why it cannot be read.
+        source: MonitoredTreeError,
+    },
 }
 
 fn format_error(offset: usize, message: impl Into<String>) -> BtLogError {
@@ -107,7 +98,7 @@ pub fn read_btlog(bytes: &[u8], limits: &Limits) -> Result<BtLog, BtLogError> {
         .ok_or_else(|| format_error(at, format!("expected {xml_length} bytes of tree XML, found {}", bytes.len() - at)))?;
     let xml = String::from_utf8(xml_bytes.to_vec())
         .map_err(|error| format_error(at + error.utf8_error().valid_up_to(), "the tree XML is not UTF-8"))?;
-    let nodes = logged_nodes(&xml).map_err(|message| format_error(at, format!("the tree XML: {message}")))?;
+    let tree = read_monitored_tree(&xml, limits).map_err(|source| BtLogError::Tree { offset: at, source })?;
     at += xml_length;
     let start_usec = i64::from_le_bytes(take::<8>(bytes, at, "the start time")?);
     at += 8;
@@ -116,17 +107,37 @@ pub fn read_btlog(bytes: &[u8], limits: &Limits) -> Result<BtLog, BtLogError> {
     for (index, record) in records.chunks_exact(9).enumerate() {
         let mut offset = [0_u8; 8];
         offset[..6].copy_from_slice(&record[..6]);
-        let status = match record[8] {
-            0 => None,
-            1 => Some(Status::Running),
-            2 => Some(Status::Success),
-            3 => Some(Status::Failure),
-            4 => Some(Status::Skipped),
-            other => return Err(format_error(at + index * 9 + 8, format!("status {other}; expected 0 (IDLE) to 4 (SKIPPED)"))),
-        };
+        let status = status_from_byte(record[8])
+            .map_err(|other| format_error(at + index * 9 + 8, format!("status {other}; expected 0 (IDLE) to 4 (SKIPPED)")))?;
         transitions.push(Transition { offset_usec: u64::from_le_bytes(offset), uid: u16::from_le_bytes([record[6], record[7]]), status });
     }
-    Ok(BtLog { protocol, xml, start_usec, nodes, transitions, trailing_bytes: records.len() % 9 })
+    Ok(BtLog { protocol, tree, start_usec, transitions, trailing_bytes: records.len() % 9 })
+}
+
+/// The status BT.CPP's `NodeStatus` byte names (0 IDLE → `None`, 1 RUNNING, 2 SUCCESS, 3 FAILURE,
+/// 4 SKIPPED); the byte itself if it names none. The one reading of the byte, for logs and for
+/// the Groot2 protocol.
+pub fn status_from_byte(byte: u8) -> Result<Option<Status>, u8> {
+    match byte {
+        0 => Ok(None),
+        1 => Ok(Some(Status::Running)),
+        2 => Ok(Some(Status::Success)),
+        3 => Ok(Some(Status::Failure)),
+        4 => Ok(Some(Status::Skipped)),
+        other => Err(other),
+    }
+}
+
+/// BT.CPP's `NodeStatus` byte of a status (`None` is IDLE). PAUSED, which BT.CPP does not have,
+/// is RUNNING: the node has not finished.
+pub fn status_byte(status: Option<Status>) -> u8 {
+    match status {
+        None => 0,
+        Some(Status::Running | Status::Paused) => 1,
+        Some(Status::Success) => 2,
+        Some(Status::Failure) => 3,
+        Some(Status::Skipped) => 4,
+    }
 }
 
 fn take<const N: usize>(bytes: &[u8], at: usize, what: &str) -> Result<[u8; N], BtLogError> {
@@ -134,36 +145,6 @@ fn take<const N: usize>(bytes: &[u8], at: usize, what: &str) -> Result<[u8; N], 
         .get(at..at + N)
         .and_then(|slice| <[u8; N]>::try_from(slice).ok())
         .ok_or_else(|| format_error(at, format!("expected {what} ({N} bytes); the file ends")))
-}
-
-/// Every element of the logged XML with a `_uid`, with the `_fullpath` of its `<BehaviorTree>`.
-fn logged_nodes(xml: &str) -> Result<BTreeMap<u16, LoggedNode>, String> {
-    let mut reader = Reader::from_str(xml);
-    let mut nodes = BTreeMap::new();
-    let mut tree_path = String::new();
-    loop {
-        let element = match reader.read_event().map_err(|error| format!("at byte {}: {error}", reader.error_position()))? {
-            Event::Start(element) | Event::Empty(element) => element,
-            Event::Eof => return Ok(nodes),
-            _ => continue,
-        };
-        let tag = String::from_utf8_lossy(element.name().as_ref()).into_owned();
-        let mut attributes: BTreeMap<String, String> = BTreeMap::new();
-        for attribute in element.attributes() {
-            let attribute = attribute.map_err(|error| format!("at byte {}: {error}", reader.buffer_position()))?;
-            let value = attribute.unescape_value().map_err(|error| format!("at byte {}: {error}", reader.buffer_position()))?;
-            attributes.insert(String::from_utf8_lossy(attribute.key.as_ref()).into_owned(), value.into_owned());
-        }
-        if tag == "BehaviorTree" {
-            tree_path = attributes.remove("_fullpath").unwrap_or_default();
-            continue;
-        }
-        let Some(uid) = attributes.get("_uid") else { continue };
-        let uid: u16 = uid.parse().map_err(|_| format!("`<{tag}>` has the uid {uid:?}; expected a number up to 65535"))?;
-        let generic = matches!(tag.as_str(), "Action" | "Condition" | "Decorator" | "Control");
-        let kind = if generic { attributes.get("ID").cloned().unwrap_or(tag) } else { tag };
-        nodes.insert(uid, LoggedNode { kind, name: attributes.remove("name"), tree_path: tree_path.clone() });
-    }
 }
 
 #[cfg(test)]
@@ -192,8 +173,12 @@ mod tests {
     fn a_log_gives_its_tree_nodes_and_transitions() {
         let read = read_btlog(&log(&[(5, 1, 1), (9, 3, 2), (1 << 40, 3, 0)], &[7, 7]), &Limits::default()).unwrap();
         assert_eq!(read.start_usec, 1_000);
-        assert_eq!(read.nodes[&1], LoggedNode { kind: "Sequence".to_owned(), name: Some("main".to_owned()), tree_path: String::new() });
-        assert_eq!(read.nodes[&3], LoggedNode { kind: "Go".to_owned(), name: None, tree_path: "S::2".to_owned() });
+        let node = |uid: u16| {
+            let node = &read.tree.nodes[&uid];
+            (node.kind.as_str(), node.name.as_deref(), node.tree_path.as_str(), node.tree.as_str())
+        };
+        assert_eq!(node(1), ("Sequence", Some("main"), "", "M"));
+        assert_eq!(node(3), ("Go", None, "S::2", "S::2"));
         assert_eq!(read.transitions[1], Transition { offset_usec: 9, uid: 3, status: Some(Status::Success) });
         assert_eq!(read.transitions[2], Transition { offset_usec: 1 << 40, uid: 3, status: None });
         assert_eq!(read.trailing_bytes, 2, "a log cut short keeps what came before");

@@ -8,6 +8,7 @@
 pub mod btcpp;
 pub mod btlog;
 pub mod json;
+pub mod monitored;
 
 use std::collections::BTreeMap;
 use std::fmt;

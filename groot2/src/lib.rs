@@ -1,0 +1,16 @@
+//! The Groot2 monitoring protocol of BehaviorTree.CPP 4 (see [`protocol`]), so that Umbra can
+//! watch a running BT.CPP robot and BT.CPP's tools can watch Umbra:
+//!
+//! * [`zmtp`] — ZeroMQ's wire protocol (ZMTP 3.0 over TCP, NULL mechanism) with limits checked
+//!   before anything a peer announces is read;
+//! * [`protocol`] — the Groot2 messages, encoded and decoded in one place;
+//! * [`client`] — attaching to a process's `Groot2Publisher`: tree, statuses, transitions,
+//!   blackboards, hooks (breakpoints and status injection).
+//!
+//! Native only (tokio).
+
+pub mod client;
+pub mod protocol;
+pub mod zmtp;
+
+pub use client::{ClientError, ClientOptions, Groot2Client};
