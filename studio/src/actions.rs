@@ -50,6 +50,14 @@ pub enum Action {
         /// Its text.
         text: String,
     },
+    /// Open a file's bytes: a BehaviorTree.CPP run log (`.btlog`, told apart by its magic
+    /// bytes) to replay, else text as [`Action::OpenText`].
+    OpenBytes {
+        /// The file's name (or path).
+        name: String,
+        /// Its bytes.
+        bytes: Vec<u8>,
+    },
     /// Open the file at this path (native).
     OpenPath(String),
     /// Write the document to this path (native) or download it under this name (web).
@@ -153,6 +161,10 @@ pub enum Action {
     SetTickRate(f32),
     /// Show this recorded tick (an index into the run's history); `None` follows the latest.
     ShowTick(Option<usize>),
+    /// Show the monitored run after this many transitions; `None` follows the latest.
+    ShowTransition(Option<usize>),
+    /// Stop showing the monitored run (the document stays).
+    CloseMonitor,
     /// Run against the simulated cell `name` with `seed`.
     PickCell {
         /// The cell (`conveyor`, …).

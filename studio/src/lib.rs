@@ -7,7 +7,8 @@
 //! - [`layout`]: the tidy top-down tree layout (a pure function) and its incremental cache.
 //! - [`canvas`]: drawing and interacting with the laid-out tree.
 //! - [`palette`], [`inspector`], [`diagnostics`], [`run`]: the panels around the canvas;
-//!   [`learn`]: learning a node library from demonstrations (thesis ch. 5) off the UI thread.
+//!   [`learn`]: learning a node library from demonstrations (thesis ch. 5) off the UI thread;
+//!   [`monitor`]: a BehaviorTree.CPP run (its `.btlog`) replayed on the canvas.
 //! - [`remote`]: the server — `umbra serve` or a World Wide Lab store — behind one HTTP boundary;
 //!   [`store_palette`]: the store's libraries and subtrees in the palette.
 //! - [`StudioApp`]: everything together, as an `eframe::App`.
@@ -26,6 +27,7 @@ pub mod inspector;
 pub mod layout;
 pub mod learn;
 pub mod models;
+pub mod monitor;
 pub mod palette;
 pub mod persist;
 pub mod remote;

@@ -15,7 +15,7 @@ use super::{BottomTab, StudioApp, default_file_name};
 use crate::actions::{Action, SHORTCUTS};
 
 /// Files read by the browser's file picker, waiting to be opened.
-type Inbox = Rc<RefCell<Vec<(String, String)>>>;
+type Inbox = Rc<RefCell<Vec<(String, Vec<u8>)>>>;
 
 /// Open dialogs and pending questions.
 #[derive(Default)]
@@ -104,6 +104,13 @@ fn pddl_file(text: &str) -> Option<PddlFile> {
     }
 }
 
+/// How long a monitored run lasts, in seconds (to its last transition).
+fn monitor_seconds(monitor: &crate::monitor::MonitorSession) -> f64 {
+    #[allow(clippy::cast_precision_loss)] // a display of seconds
+    let seconds = monitor.offset_usec_at(monitor.len()) as f64 / 1e6;
+    seconds
+}
+
 fn is_file_path(name: &str) -> bool {
     !cfg!(target_arch = "wasm32") && std::path::Path::new(name).is_absolute()
 }
@@ -128,6 +135,56 @@ impl StudioApp {
         {
             let _ = ctx;
             self.panels.dialogs.file_dialog = Some(FileDialog::new(DialogMode::Open, String::new()));
+        }
+    }
+
+    /// Opens a file from its bytes: a BehaviorTree.CPP run log to replay, or text
+    /// ([`Self::open_text`]).
+    pub fn open_bytes(&mut self, name: &str, bytes: &[u8]) {
+        if bytes.starts_with(umbra_engine::format::btlog::MAGIC) {
+            return self.open_btlog(name, bytes);
+        }
+        match std::str::from_utf8(bytes) {
+            Ok(text) => self.open_text(name, text),
+            Err(error) => {
+                let at = error.valid_up_to();
+                self.error(format!("Could not open {name}: byte {at} is not UTF-8 text; expected a tree, PDDL, CSV or library file, or a BehaviorTree.CPP .btlog"));
+                self.view.bottom_tab = BottomTab::Log;
+            }
+        }
+    }
+
+    /// Opens a BehaviorTree.CPP run log: its tree becomes the document (one tree per tree
+    /// instance) and its transitions the Run tab's timeline.
+    fn open_btlog(&mut self, name: &str, bytes: &[u8]) {
+        match umbra_engine::format::btlog::read_btlog(bytes, &self.limits) {
+            Ok(log) => {
+                let monitor = crate::monitor::MonitorSession::from_log(name, &log);
+                let document = monitor.document().clone();
+                let summary = format!(
+                    "Opened the BehaviorTree.CPP run log {name}: {} nodes in {} tree instances, {} transitions over {:.1} s.",
+                    log.tree.nodes.len(),
+                    document.trees.len(),
+                    monitor.len(),
+                    monitor_seconds(&monitor),
+                );
+                self.editor.replace_document(document, None, TreeFormat::BtCppXml, false);
+                self.sources.import_warnings.clear();
+                self.after_document_replaced();
+                self.monitor = Some(monitor);
+                self.view.bottom_tab = BottomTab::Run;
+                self.info(summary);
+                if log.trailing_bytes > 0 {
+                    self.warning(format!(
+                        "{name} ends in the middle of a transition ({} bytes left over): the run was cut short.",
+                        log.trailing_bytes
+                    ));
+                }
+            }
+            Err(error) => {
+                self.error(format!("Could not open {name}: {error}"));
+                self.view.bottom_tab = BottomTab::Log;
+            }
         }
     }
 
@@ -236,7 +293,7 @@ impl StudioApp {
         let name = file.path().display().to_string();
         #[cfg(not(target_arch = "wasm32"))]
         match file.bytes() {
-            Ok(bytes) => actions.push(Action::OpenText { name, text: String::from_utf8_lossy(&bytes).into_owned() }),
+            Ok(bytes) => actions.push(Action::OpenBytes { name, bytes: bytes.clone() }),
             Err(error) => self.error(format!("Could not read {name}: {error}")),
         }
         #[cfg(target_arch = "wasm32")]
@@ -247,7 +304,7 @@ impl StudioApp {
             let inbox = Rc::clone(&self.panels.dialogs.inbox);
             wasm_bindgen_futures::spawn_local(async move {
                 if let Ok(bytes) = file.bytes_async().await {
-                    inbox.borrow_mut().push((name, String::from_utf8_lossy(&bytes).into_owned()));
+                    inbox.borrow_mut().push((name, bytes.to_vec()));
                 }
             });
         }
@@ -305,8 +362,8 @@ impl StudioApp {
     }
 
     pub(super) fn dialogs_ui(&mut self, ctx: &Context, actions: &mut Vec<Action>) {
-        let arrived: Vec<(String, String)> = self.panels.dialogs.inbox.borrow_mut().drain(..).collect();
-        actions.extend(arrived.into_iter().map(|(name, text)| Action::OpenText { name, text }));
+        let arrived: Vec<(String, Vec<u8>)> = self.panels.dialogs.inbox.borrow_mut().drain(..).collect();
+        actions.extend(arrived.into_iter().map(|(name, bytes)| Action::OpenBytes { name, bytes }));
         if let Some(action) = self.panels.dialogs.confirm_discard.clone() {
             let mut close = false;
             egui::Modal::new(egui::Id::unique("confirm_discard")).show(ctx, |ui| {
@@ -415,8 +472,8 @@ impl StudioApp {
     #[cfg(not(target_arch = "wasm32"))]
     pub(super) fn open_path(&mut self, path: &str) {
         let absolute = std::fs::canonicalize(path).map_or_else(|_| path.to_owned(), |path| path.display().to_string());
-        match umbra_files::read_text(std::path::Path::new(&absolute), &self.limits) {
-            Ok(text) => self.open_text(&absolute, &text),
+        match umbra_files::read_bytes(std::path::Path::new(&absolute), &self.limits) {
+            Ok(bytes) => self.open_bytes(&absolute, &bytes),
             Err(error) => self.error(format!("Could not open {error}")),
         }
     }
@@ -449,7 +506,7 @@ mod web {
         let input: web_sys::HtmlInputElement =
             document()?.create_element("input").map_err(js_error)?.dyn_into().map_err(|_| "not an input element".to_owned())?;
         input.set_type("file");
-        input.set_accept(".json,.xml,.pddl,.csv");
+        input.set_accept(".json,.xml,.pddl,.csv,.btlog");
         input.set_multiple(true);
         let picked = input.clone();
         let on_change = wasm_bindgen::closure::Closure::once_into_js(move || {
@@ -457,12 +514,10 @@ mod web {
             // Several files (demonstrations for learning) arrive one by one.
             for index in 0..files.length() {
                 let Some(file) = files.get(index) else { continue };
-                let (name, promise, inbox, ctx) = (file.name(), file.text(), std::rc::Rc::clone(&inbox), ctx.clone());
+                let (name, promise, inbox, ctx) = (file.name(), file.array_buffer(), std::rc::Rc::clone(&inbox), ctx.clone());
                 wasm_bindgen_futures::spawn_local(async move {
-                    if let Ok(text) = wasm_bindgen_futures::JsFuture::from(promise).await
-                        && let Some(text) = text.as_string()
-                    {
-                        inbox.borrow_mut().push((name, text));
+                    if let Ok(buffer) = wasm_bindgen_futures::JsFuture::from(promise).await {
+                        inbox.borrow_mut().push((name, js_sys::Uint8Array::new(&buffer).to_vec()));
                         ctx.request_repaint();
                     }
                 });

@@ -6,6 +6,7 @@
 mod files;
 mod learning;
 pub mod menus;
+mod monitor_panel;
 mod panels;
 mod perform;
 mod state;
@@ -63,6 +64,9 @@ pub struct StudioApp {
     pub remote: Option<crate::remote::Remote>,
     /// *Learn from demonstrations…*: the files, the running job and its result.
     pub learn: crate::learn::LearnUi,
+    /// The BehaviorTree.CPP run shown on the canvas instead of the studio's own run, if one is
+    /// open (a `.btlog`).
+    pub monitor: Option<crate::monitor::MonitorSession>,
 }
 
 impl Default for StudioApp {
@@ -105,6 +109,7 @@ impl StudioApp {
             limits: Limits::default(),
             remote: None,
             learn: crate::learn::LearnUi::default(),
+            monitor: None,
         }
     }
 
@@ -309,6 +314,11 @@ impl StudioApp {
         self.log.push(LogLine { severity: Severity::Info, text: text.into() });
     }
 
+    /// Adds a warning line to the log.
+    pub fn warning(&mut self, text: impl Into<String>) {
+        self.log.push(LogLine { severity: Severity::Warning, text: text.into() });
+    }
+
     /// Adds an error line to the log.
     pub fn error(&mut self, text: impl Into<String>) {
         self.log.push(LogLine { severity: Severity::Error, text: text.into() });
@@ -321,6 +331,7 @@ impl StudioApp {
             self.info("This tree is large: it opens collapsed (View › Expand all shows everything).");
         }
         self.run.invalidate();
+        self.monitor = None;
         self.diagnostics.invalidate();
         self.view.tree_history.clear();
         self.canvas.request_open_fit();
@@ -491,7 +502,10 @@ impl StudioApp {
         });
         egui::CentralPanel::default_margins().frame(egui::Frame::NONE).show(ui, |ui| {
             menus::tree_tabs(ui, self, &mut actions);
-            let statuses = self.run.shown_statuses(self.editor.current_tree_name());
+            let statuses = match &self.monitor {
+                Some(monitor) => monitor.shown_statuses(self.editor.current_tree_name()),
+                None => self.run.shown_statuses(self.editor.current_tree_name()),
+            };
             let marks = self.marks();
             let overlay = Overlay { statuses: &statuses, marks: &marks, dark: self.view.dark_mode };
             actions.extend(self.canvas.show(ui, &self.editor, &overlay));

@@ -51,7 +51,7 @@ pub fn bottom_panel(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
         }
         let tabs = [
             (BottomTab::Diagnostics, diagnostics),
-            (BottomTab::Run, "▶ Run & knowledge base".to_owned()),
+            (BottomTab::Run, if app.monitor.is_some() { "◉ BT.CPP run".to_owned() } else { "▶ Run & knowledge base".to_owned() }),
             (BottomTab::Log, format!("☰ Log ({})", app.log.len())),
         ];
         for (tab, text) in tabs {
@@ -63,7 +63,10 @@ pub fn bottom_panel(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     ui.separator();
     match app.view.bottom_tab {
         BottomTab::Diagnostics => diagnostics_tab(ui, app, actions),
-        BottomTab::Run => run_tab(ui, app, actions),
+        BottomTab::Run => match &app.monitor {
+            Some(monitor) => super::monitor_panel::monitor_tab(ui, monitor, actions),
+            None => run_tab(ui, app, actions),
+        },
         BottomTab::Log => log_tab(ui, app),
     }
 }

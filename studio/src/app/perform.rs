@@ -31,6 +31,7 @@ impl StudioApp {
             }),
             Action::Open => self.guard_unsaved(Action::Open, |app| app.open_file_dialog(ctx)),
             Action::OpenText { name, text } => self.open_text(&name, &text),
+            Action::OpenBytes { name, bytes } => self.open_bytes(&name, &bytes),
             Action::OpenPath(path) => self.open_path(&path),
             Action::Save => self.save(false),
             Action::SaveAs => self.save(true),
@@ -171,6 +172,16 @@ impl StudioApp {
             Action::SetTickRate(hz) => {
                 if hz.is_finite() {
                     self.run.tick_rate_hz = hz.clamp(0.5, 60.0);
+                }
+            }
+            Action::ShowTransition(count) => {
+                if let Some(monitor) = &mut self.monitor {
+                    monitor.cursor = count.filter(|&count| count < monitor.len());
+                }
+            }
+            Action::CloseMonitor => {
+                if self.monitor.take().is_some() {
+                    self.info("Closed the monitored run; the tree stays open.");
                 }
             }
             Action::ShowTick(index) => {

@@ -71,10 +71,14 @@ pub(super) fn ports_editor(ui: &mut Ui, ports: &mut BTreeMap<String, String>, ti
                     rename = Some((key.clone(), name));
                 }
                 ui.label("=");
-                changed |= ui.add(egui::TextEdit::singleline(value).desired_width(ui.available_width() - 30.0)).changed();
-                if ui.small_button("✖").on_hover_text("Remove this port").clicked() {
-                    remove = Some(key.clone());
-                }
+                // The button first, from the right, so the value takes exactly what is left: a
+                // row wider than the panel would widen the panel frame after frame.
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    if ui.small_button("✖").on_hover_text("Remove this port").clicked() {
+                        remove = Some(key.clone());
+                    }
+                    changed |= ui.add(egui::TextEdit::singleline(value).desired_width(ui.available_width())).changed();
+                });
             });
         }
         if let Some((old, new)) = rename

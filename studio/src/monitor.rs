@@ -1,0 +1,251 @@
+//! Watching a BehaviorTree.CPP run: the tree a process logged in a `.btlog` (BT.CPP's
+//! FileLogger2) or publishes to monitors, shown on the canvas with the status of every node at
+//! any moment of the run.
+//!
+//! The run is its status transitions, in order. The statuses after `k` transitions come from
+//! the nearest checkpoint (a copy of every node's status, taken every [`CHECKPOINT_EVERY`]
+//! transitions) and the transitions after it, so scrubbing a long run costs at most that many
+//! steps. Like Groot2, a node BT.CPP reset to IDLE keeps showing what it returned last, faded.
+
+use std::collections::HashMap;
+
+use rustc_hash::FxHashMap;
+use umbra_engine::format::btlog::{BtLog, Transition};
+use umbra_engine::format::monitored::{MonitoredNode, MonitoredTree};
+use umbra_engine::{NodeId, Status, TreeDocument};
+
+use crate::run::ShownStatus;
+
+/// Transitions between two checkpoints of every node's status.
+pub const CHECKPOINT_EVERY: usize = 256;
+
+/// One node's status at a moment of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NodeMoment {
+    /// Its status (`None`: IDLE).
+    pub now: Option<Status>,
+    /// What it returned or was last (kept when it goes IDLE).
+    pub last: Option<Status>,
+}
+
+/// A watched run of a BT.CPP process.
+pub struct MonitorSession {
+    /// Where the run comes from (the log's file name).
+    pub source: String,
+    /// When the run started, µs since the Unix epoch (the process's clock).
+    pub started_usec: i64,
+    tree: MonitoredTree,
+    /// The monitored nodes in uid order; transitions refer to them by index.
+    nodes: Vec<(u16, MonitoredNode)>,
+    index_of_uid: FxHashMap<u16, u32>,
+    transitions: Vec<(u64, u32, Option<Status>)>,
+    /// Transitions naming a uid the tree does not have (counted, not shown).
+    pub unknown_transitions: usize,
+    checkpoints: Vec<Box<[NodeMoment]>>,
+    latest: Box<[NodeMoment]>,
+    /// The number of transitions shown; `None` follows the latest.
+    pub cursor: Option<usize>,
+}
+
+impl MonitorSession {
+    /// A session replaying the run `log` (read from the file `source`).
+    pub fn from_log(source: impl Into<String>, log: &BtLog) -> Self {
+        let mut session = Self::new(source.into(), log.start_usec, log.tree.clone());
+        session.push(&log.transitions);
+        session
+    }
+
+    fn new(source: String, started_usec: i64, tree: MonitoredTree) -> Self {
+        let nodes: Vec<(u16, MonitoredNode)> = tree.nodes.iter().map(|(uid, node)| (*uid, node.clone())).collect();
+        let index_of_uid = nodes.iter().enumerate().map(|(index, (uid, _))| (*uid, u32::try_from(index).unwrap_or(u32::MAX))).collect();
+        let latest: Box<[NodeMoment]> = vec![NodeMoment::default(); nodes.len()].into();
+        Self {
+            source,
+            started_usec,
+            tree,
+            nodes,
+            index_of_uid,
+            transitions: Vec::new(),
+            unknown_transitions: 0,
+            checkpoints: vec![latest.clone()],
+            latest,
+            cursor: None,
+        }
+    }
+
+    /// Appends transitions (in the order they happened).
+    pub fn push(&mut self, transitions: &[Transition]) {
+        for transition in transitions {
+            let Some(&index) = self.index_of_uid.get(&transition.uid) else {
+                self.unknown_transitions += 1;
+                continue;
+            };
+            if self.transitions.len().is_multiple_of(CHECKPOINT_EVERY)
+                && self.transitions.len() / CHECKPOINT_EVERY == self.checkpoints.len()
+            {
+                self.checkpoints.push(self.latest.clone());
+            }
+            apply(&mut self.latest, index, transition.status);
+            self.transitions.push((transition.offset_usec, index, transition.status));
+        }
+    }
+
+    /// The document made of the process's tree: one tree per tree instance.
+    pub fn document(&self) -> &TreeDocument {
+        &self.tree.document
+    }
+
+    /// The number of transitions.
+    pub fn len(&self) -> usize {
+        self.transitions.len()
+    }
+
+    /// `true` before the first transition.
+    pub fn is_empty(&self) -> bool {
+        self.transitions.is_empty()
+    }
+
+    /// The number of transitions shown (the cursor's, or all).
+    pub fn shown_count(&self) -> usize {
+        self.cursor.map_or(self.transitions.len(), |cursor| cursor.min(self.transitions.len()))
+    }
+
+    /// µs since the start at transition `count` (after that many transitions; 0 before any).
+    pub fn offset_usec_at(&self, count: usize) -> u64 {
+        count.checked_sub(1).and_then(|index| self.transitions.get(index)).map_or(0, |(offset, _, _)| *offset)
+    }
+
+    /// The `index`-th transition: when, which node (uid and node) and its new status.
+    pub fn transition(&self, index: usize) -> Option<(u64, u16, &MonitoredNode, Option<Status>)> {
+        let (offset, node, status) = *self.transitions.get(index)?;
+        let (uid, monitored) = &self.nodes[node as usize];
+        Some((offset, *uid, monitored, status))
+    }
+
+    /// Every node's status after `count` transitions.
+    pub fn moments_at(&self, count: usize) -> Box<[NodeMoment]> {
+        let count = count.min(self.transitions.len());
+        if count == self.transitions.len() {
+            return self.latest.clone();
+        }
+        let checkpoint = (count / CHECKPOINT_EVERY).min(self.checkpoints.len() - 1);
+        let mut moments = self.checkpoints[checkpoint].clone();
+        for &(_, index, status) in &self.transitions[checkpoint * CHECKPOINT_EVERY..count] {
+            apply(&mut moments, index, status);
+        }
+        moments
+    }
+
+    /// The statuses of tree `tree`'s nodes at the shown moment, for the canvas: a node's status
+    /// now (fresh), or faded what it was before BT.CPP reset it.
+    pub fn shown_statuses(&self, tree: &str) -> HashMap<NodeId, ShownStatus> {
+        let moments = self.moments_at(self.shown_count());
+        let mut statuses = HashMap::new();
+        for ((_, node), moment) in self.nodes.iter().zip(moments.iter()) {
+            if node.tree == tree
+                && let Some(status) = moment.now.or(moment.last)
+            {
+                statuses.insert(node.node, ShownStatus { status, fresh: moment.now.is_some() });
+            }
+        }
+        statuses
+    }
+
+    /// The nodes RUNNING at the shown moment, in uid order (tree order within each instance).
+    pub fn running_nodes(&self) -> Vec<(u16, &MonitoredNode)> {
+        let moments = self.moments_at(self.shown_count());
+        self.nodes
+            .iter()
+            .zip(moments.iter())
+            .filter(|(_, moment)| moment.now == Some(Status::Running))
+            .map(|((uid, node), _)| (*uid, node))
+            .collect()
+    }
+
+    /// The uid of a node of the document, if the process monitors it.
+    pub fn uid_of(&self, tree: &str, node: NodeId) -> Option<u16> {
+        self.nodes.iter().find(|(_, monitored)| monitored.tree == tree && monitored.node == node).map(|(uid, _)| *uid)
+    }
+
+    /// For the timeline strip: the status the `index`-th transition gave the root node (the
+    /// lowest uid), or `None` for transitions of other nodes.
+    pub fn root_status_at(&self, index: usize) -> Option<Option<Status>> {
+        let (_, node, status) = *self.transitions.get(index)?;
+        (node == 0).then_some(status)
+    }
+}
+
+fn apply(moments: &mut [NodeMoment], index: u32, status: Option<Status>) {
+    let moment = &mut moments[index as usize];
+    moment.now = status;
+    if status.is_some() {
+        moment.last = status;
+    }
+}
+
+/// One transition as a line of text: time, node, instance, new status.
+pub fn describe(offset_usec: u64, uid: u16, node: &MonitoredNode, status: Option<Status>) -> String {
+    let status = status.map_or_else(|| "IDLE".to_owned(), |status| status.to_string());
+    let named = match &node.name {
+        Some(name) if *name != node.kind => format!(" \"{name}\""),
+        _ => String::new(),
+    };
+    let instance = if node.tree_path.is_empty() { String::new() } else { format!(" in {}", node.tree_path) };
+    #[allow(clippy::cast_precision_loss)] // a display of milliseconds
+    let millis = offset_usec as f64 / 1000.0;
+    format!("{millis:.3} ms · #{uid} {}{named}{instance} → {status}", node.kind)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use umbra_engine::Limits;
+    use umbra_engine::format::monitored::read_monitored_tree;
+
+    fn session(transitions: usize) -> MonitorSession {
+        let xml = r#"<root BTCPP_format="4"><BehaviorTree ID="M" _fullpath=""><Sequence name="main" _uid="1"><AlwaysSuccess _uid="2"/><Sleep msec="5" _uid="3"/></Sequence></BehaviorTree></root>"#;
+        let tree = read_monitored_tree(xml, &Limits::default()).unwrap();
+        let mut session = MonitorSession::new("run.btlog".to_owned(), 0, tree);
+        let cycle = [(1, Some(Status::Running)), (2, Some(Status::Success)), (3, Some(Status::Running)), (3, None), (2, None), (1, None)];
+        let all: Vec<Transition> = (0..transitions)
+            .map(|index| {
+                let (uid, status) = cycle[index % cycle.len()];
+                Transition { offset_usec: index as u64 * 10, uid, status }
+            })
+            .collect();
+        session.push(&all);
+        session
+    }
+
+    #[test]
+    fn every_moment_of_a_long_run_equals_replaying_it_from_the_start() {
+        let session = session(CHECKPOINT_EVERY * 3 + 17);
+        let mut replayed = vec![NodeMoment::default(); 3];
+        for count in 0..=session.len() {
+            assert_eq!(*session.moments_at(count), *replayed, "after {count} transitions");
+            if let Some((_, uid, _, status)) = session.transition(count) {
+                apply(&mut replayed, u32::from(uid) - 1, status);
+            }
+        }
+    }
+
+    #[test]
+    fn the_canvas_shows_live_statuses_and_faded_last_ones() {
+        let mut session = session(4);
+        let tree = session.document().main_tree_name().unwrap().to_owned();
+        let statuses = session.shown_statuses(&tree);
+        let by_uid = |uid: u16| statuses[&session.tree.nodes[&uid].node];
+        assert_eq!(by_uid(2), ShownStatus { status: Status::Success, fresh: true });
+        assert_eq!(by_uid(3), ShownStatus { status: Status::Running, fresh: false }, "reset to IDLE: faded");
+        assert_eq!(session.running_nodes().iter().map(|(uid, _)| *uid).collect::<Vec<_>>(), [1]);
+        session.cursor = Some(1);
+        assert_eq!(session.shown_statuses(&tree).len(), 1);
+        assert_eq!(session.offset_usec_at(2), 10);
+        session.push(&[Transition { offset_usec: 99, uid: 77, status: None }]);
+        assert_eq!(session.unknown_transitions, 1);
+        let (offset, uid, node, status) = session.transition(1).unwrap();
+        assert_eq!(describe(offset, uid, node, status), "0.010 ms · #2 AlwaysSuccess → SUCCESS");
+    }
+}
