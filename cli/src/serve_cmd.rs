@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use anyhow::{Result, bail};
 use clap::Args;
 use umbra_engine::Limits;
+use umbra_serve::monitors::{AllowList, MonitorLimits};
 use umbra_serve::{RunLimits, ServeOptions};
 use umbra_store_server::{BlobLocation, Location};
 
@@ -42,6 +43,11 @@ pub struct ServeArgs {
     /// Runs ticking at once.
     #[arg(long, default_value_t = RunLimits::default().concurrent)]
     max_runs: usize,
+    /// Hosts whose BehaviorTree.CPP processes the studio may attach to (their Groot2
+    /// publishers): an address or network per flag (`--monitor-allow 10.20.0.0/16`). Loopback
+    /// only when not given.
+    #[arg(long, value_name = "ADDRESS[/PREFIX]")]
+    monitor_allow: Vec<String>,
 }
 
 /// Runs `umbra serve`.
@@ -49,6 +55,11 @@ pub fn run(args: &ServeArgs, limits: &Limits) -> Result<ExitCode> {
     if args.max_runs == 0 {
         bail!("--max-runs must be at least 1");
     }
+    let allow = if args.monitor_allow.is_empty() {
+        AllowList::default()
+    } else {
+        AllowList::parse(args.monitor_allow.iter().map(String::as_str)).map_err(|error| anyhow::anyhow!("--monitor-allow: {error}"))?
+    };
     let started = std::time::Instant::now();
     let store = match (&args.database, &args.blobs) {
         (Some(url), Some(blobs)) => Some(Location::Database { url: url.clone(), blobs: BlobLocation::parse(blobs) }),
@@ -61,6 +72,7 @@ pub fn run(args: &ServeArgs, limits: &Limits) -> Result<ExitCode> {
         store,
         runs: RunLimits { max_ticks: args.max_run_ticks, concurrent: args.max_runs, engine: *limits, ..RunLimits::default() },
         seed_examples: !args.no_seed,
+        monitors: MonitorLimits { allow, ..MonitorLimits::default() },
     };
     let (open, seeding) = (args.open, !args.no_seed);
     tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(umbra_serve::serve(options, |ready| {

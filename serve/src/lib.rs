@@ -8,6 +8,8 @@
 //!   origin on this machine only ([`session`]);
 //! - `/api/runs…` — simulation runs of `umbra_cells`, each streamed live to a rerun gRPC server
 //!   of its own and kept as `.rrd` ([`runs`]);
+//! - `/api/monitors…` — running BehaviorTree.CPP processes watched through their Groot2
+//!   publishers, for hosts on the allow-list only ([`monitors`]);
 //! - `/viewer/` — rerun's own web viewer 0.36.3, whose wasm ships inside the
 //!   `re_web_viewer_server` crate (nothing is downloaded), pointed at a run by `?url=`.
 //!
@@ -15,6 +17,7 @@
 //! seeded with the example domains and trees and a library learned from the forging cell
 //! ([`seed`]).
 
+pub mod monitors;
 pub mod runs;
 pub mod seed;
 pub mod session;
@@ -49,6 +52,8 @@ pub struct ServeOptions {
     pub store: Option<Location>,
     /// Bounds on simulation runs.
     pub runs: RunLimits,
+    /// Where monitors may connect, and their bounds.
+    pub monitors: monitors::MonitorLimits,
     /// Seed an empty store with the examples and a learned library.
     pub seed_examples: bool,
 }
@@ -70,6 +75,8 @@ pub struct Served {
     pub token: String,
     /// Simulation runs.
     pub runs: runs::Runs,
+    /// Monitors of running BT.CPP processes.
+    pub monitors: monitors::Monitors,
     /// The store's router (the seeding and recording publication go through its routes).
     pub store_app: Router,
 }
@@ -142,7 +149,8 @@ pub async fn serve(options: ServeOptions, ready: impl FnOnce(&Started)) -> Resul
     let (token, created) = session::local_owner_token(&store, &options.data).await?;
     let store_app = umbra_store_server::app(Arc::clone(&store));
     let runs = runs::Runs::open(&options.data.join("runs"), options.runs)?;
-    let served = Arc::new(Served { token: token.clone(), runs, store_app: store_app.clone() });
+    let monitors = monitors::Monitors::new(options.monitors.clone());
+    let served = Arc::new(Served { token: token.clone(), runs, monitors, store_app: store_app.clone() });
     if created && options.seed_examples {
         let seeding = Arc::clone(&served);
         tokio::spawn(async move {
@@ -180,6 +188,7 @@ pub fn app(served: &Arc<Served>, dist: &Path, store_app: Router) -> Result<Route
     Ok(Router::new()
         .merge(session::routes(Arc::clone(served)))
         .merge(runs::routes(Arc::clone(served)))
+        .merge(monitors::routes(Arc::clone(served)))
         .merge(viewer::routes())
         .merge(store_app)
         .route("/", index.clone())

@@ -38,6 +38,7 @@ fn start_in(dir: std::sync::Arc<tempfile::TempDir>, seed: bool, limits: RunLimit
         store: None,
         runs: limits,
         seed_examples: seed,
+        monitors: umbra_serve::monitors::MonitorLimits::default(),
     };
     let (sender, receiver) = std::sync::mpsc::channel::<Started>();
     // The server runs on a thread of its own until the test process ends.
@@ -325,4 +326,117 @@ fn a_new_store_is_seeded_with_the_examples_and_a_library_learned_from_the_forgin
     assert!(achieves["hits"].as_array().unwrap().iter().any(|hit| hit["artifact"] == "local/screwing-han"), "{achieves}");
     let trees = server.call("GET", "/api/search?kind=tree&per_page=100", None, None).json();
     assert!(trees["hits"].as_array().unwrap().len() >= 10, "{trees}");
+}
+
+/// Reads `out` up to the line `word` (what the BT.CPP process says when it is done).
+fn expect(out: &mut impl std::io::BufRead, word: &str) {
+    let mut line = String::new();
+    while line.trim() != word {
+        line.clear();
+        assert!(out.read_line(&mut line).unwrap() > 0, "the BT.CPP process ended before `{word}`");
+    }
+}
+
+/// A port whose successor is free too (a Groot2 publisher binds both).
+fn free_port_pair() -> u16 {
+    loop {
+        let first = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = first.local_addr().unwrap().port();
+        if port < u16::MAX && std::net::TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
+            return port;
+        }
+    }
+}
+
+/// The studio's view of a BT.CPP process through the server: attached by the owner only, to
+/// allowed hosts only; the tree and every transition the process logs itself arrive through
+/// the long-polled updates; the process quitting is reported with its address.
+#[test]
+fn a_running_btcpp_process_is_watched_through_the_server() {
+    if !std::process::Command::new("python3").args(["-c", "import behaviortreepy"]).status().is_ok_and(|status| status.success()) {
+        assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("SKIPPED: python3 with behaviortreepy is not installed");
+        }
+        return;
+    }
+    let server = start(false, RunLimits::default());
+    let port = free_port_pair();
+    let log_path = server.dir.path().join("robot.btlog");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../groot2/tests/btcpp_publisher.py");
+    let mut robot = std::process::Command::new("python3")
+        .args([script, &port.to_string(), log_path.to_str().unwrap()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut robot_in = robot.stdin.take().unwrap();
+    let mut robot_out = std::io::BufReader::new(robot.stdout.take().unwrap());
+    expect(&mut robot_out, "ready");
+
+    let address = json!({ "address": format!("127.0.0.1:{port}") });
+    assert_eq!(server.call("POST", "/api/monitors", None, Some(&address)).status, 401);
+    let refused = server.call("POST", "/api/monitors", Some(&server.token), Some(&json!({ "address": "10.1.2.3:1667" })));
+    assert_eq!(refused.status, 403);
+    assert!(refused.json()["detail"].as_str().unwrap().contains("allow-list"), "{}", refused.json());
+    let bad = server.call("POST", "/api/monitors", Some(&server.token), Some(&json!({ "address": "no port here" })));
+    assert_eq!(bad.status, 400, "{}", bad.json());
+    let attached = server.call("POST", "/api/monitors", Some(&server.token), Some(&address));
+    assert_eq!(attached.status, 201, "{}", attached.json());
+    let id = attached.json()["id"].as_str().unwrap().to_owned();
+    let updates = |after: u64| {
+        let answer = server.call("GET", &format!("/api/monitors/{id}/updates?after={after}&wait_msec=500"), Some(&server.token), None);
+        assert_eq!(answer.status, 200, "{}", answer.json());
+        serde_json::from_slice::<umbra_engine::format::monitored::MonitorUpdate>(&answer.body).unwrap()
+    };
+    let mut first = updates(0);
+    for _ in 0..20 {
+        if first.tree_xml.is_some() {
+            break;
+        }
+        first = updates(0);
+    }
+    let xml = first.tree_xml.clone().expect("the tree arrives once attached");
+    let tree = umbra_engine::format::monitored::read_monitored_tree(&xml, &umbra_engine::Limits::default()).unwrap();
+    assert_eq!(tree.nodes.len(), 13);
+
+    writeln!(robot_in, "tick 30 5").unwrap();
+    robot_in.flush().unwrap();
+    let ticking = std::thread::spawn(move || {
+        expect(&mut robot_out, "ticked");
+        robot_out
+    });
+    let mut received = Vec::new();
+    while !ticking.is_finished() {
+        let update = updates(received.len() as u64);
+        assert_eq!(update.first, received.len() as u64, "nothing is skipped");
+        received.extend(update.decoded_transitions());
+    }
+    let _robot_out = ticking.join().unwrap();
+    // Polled every 10 ms: after 100 ms the server has everything.
+    std::thread::sleep(Duration::from_millis(100));
+    received.extend(updates(received.len() as u64).decoded_transitions());
+    let log = umbra_engine::format::btlog::read_btlog(&std::fs::read(&log_path).unwrap(), &umbra_engine::Limits::default()).unwrap();
+    let steps = |transitions: &[umbra_engine::format::btlog::Transition]| -> Vec<(u16, Option<umbra_engine::Status>)> {
+        transitions.iter().map(|transition| (transition.uid, transition.status)).collect()
+    };
+    assert!(log.transitions.len() > 50);
+    assert_eq!(steps(&received), steps(&log.transitions), "the same transitions as the process logged");
+
+    // The process quits: the monitor is lost, and says where.
+    writeln!(robot_in, "quit").unwrap();
+    drop(robot_in);
+    robot.wait().unwrap();
+    let mut last = updates(received.len() as u64);
+    for _ in 0..40 {
+        if last.phase == umbra_engine::format::monitored::MonitorPhase::Lost {
+            break;
+        }
+        last = updates(received.len() as u64);
+    }
+    assert_eq!(last.phase, umbra_engine::format::monitored::MonitorPhase::Lost, "{last:?}");
+    assert!(last.error.as_deref().unwrap().contains(&format!("127.0.0.1:{port}")), "{last:?}");
+    assert_eq!(server.call("DELETE", &format!("/api/monitors/{id}"), Some(&server.token), None).status, 204);
+    assert_eq!(server.call("GET", &format!("/api/monitors/{id}/updates"), Some(&server.token), None).status, 404);
 }

@@ -233,6 +233,62 @@ fn xml_error(reader: &Reader<&[u8]>, error: &quick_xml::Error) -> MonitoredTreeE
     MonitoredTreeError::Xml(format!("the tree XML at byte {}: {error}", reader.error_position()))
 }
 
+/// Where a monitor of a running process is (`umbra serve`'s `/api/monitors`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MonitorPhase {
+    /// Connecting and downloading the tree.
+    Attaching,
+    /// Receiving statuses and transitions.
+    Attached,
+    /// The process went away, refused, or broke the protocol ([`MonitorUpdate::error`] says
+    /// which); nothing more will arrive.
+    Lost,
+    /// Stopped by the user.
+    Stopped,
+}
+
+/// What `umbra serve` sends a studio watching a process: the one wire format of the browser
+/// bridge (`GET /api/monitors/{id}/updates?after=N`), written by the server and read by the
+/// studio.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MonitorUpdate {
+    /// The process's `host:port`.
+    pub address: String,
+    /// Where the monitor is.
+    pub phase: MonitorPhase,
+    /// Why it was lost.
+    pub error: Option<String>,
+    /// The tree XML ([`read_monitored_tree`]), in the first update that has it (`after=0`).
+    pub tree_xml: Option<String>,
+    /// The process's clock when recording started, µs since the Unix epoch.
+    pub started_usec: i64,
+    /// The index of the first transition in `transitions` (transitions the server no longer
+    /// keeps are skipped: then it is more than `after`).
+    pub first: u64,
+    /// Transitions as `[µs since started, uid, status byte]` (BT.CPP's bytes: 0 IDLE … 4
+    /// SKIPPED).
+    pub transitions: Vec<[u64; 3]>,
+    /// Every node's status as last polled: `[uid, status byte]` (10 + s: IDLE after s).
+    pub statuses: Vec<[u16; 2]>,
+    /// The blackboards by tree instance, as last polled.
+    pub blackboards: serde_json::Map<String, serde_json::Value>,
+}
+
+impl MonitorUpdate {
+    /// The transitions decoded (statuses outside BT.CPP's bytes are dropped).
+    pub fn decoded_transitions(&self) -> Vec<super::btlog::Transition> {
+        self.transitions
+            .iter()
+            .filter_map(|&[offset_usec, uid, status]| {
+                let uid = u16::try_from(uid).ok()?;
+                let status = super::btlog::status_from_byte(u8::try_from(status).ok()?).ok()?;
+                Some(super::btlog::Transition { offset_usec, uid, status })
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]

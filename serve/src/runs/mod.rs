@@ -19,6 +19,7 @@ use umbra_engine::format::btcpp::NoIncludes;
 use umbra_engine::format::{TreeFormat, read_document};
 use umbra_rerun::{RecordingSummary, RerunStreamer, open_served};
 
+pub(crate) use routes::require_owner;
 pub use routes::routes;
 
 /// Bounds on runs.

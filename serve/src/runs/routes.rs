@@ -43,12 +43,12 @@ fn origin(headers: &HeaderMap) -> String {
 }
 
 /// `401` unless the request carries the local owner's token.
-fn require_owner(served: &Served, headers: &HeaderMap) -> Result<(), ApiError> {
+pub(crate) fn require_owner(served: &Served, headers: &HeaderMap) -> Result<(), ApiError> {
     let bearer = headers.get(header::AUTHORIZATION).and_then(|value| value.to_str().ok()).and_then(|value| value.strip_prefix("Bearer "));
     match bearer {
         Some(token) if umbra_store_server::hash_token(token) == umbra_store_server::hash_token(&served.token) => Ok(()),
-        Some(_) => Err(ApiError::unauthorized("runs need the local owner's token (GET /api/session gives it to the studio)")),
-        None => Err(ApiError::unauthorized("runs need `Authorization: Bearer` with the local owner's token")),
+        Some(_) => Err(ApiError::unauthorized("runs and monitors need the local owner's token (GET /api/session gives it to the studio)")),
+        None => Err(ApiError::unauthorized("runs and monitors need `Authorization: Bearer` with the local owner's token")),
     }
 }
 

@@ -1,0 +1,392 @@
+//! Watching running BehaviorTree.CPP processes from the browser: `umbra serve` attaches to a
+//! process's Groot2 publisher ([`umbra_groot2`]) and hands what it sees to the studio.
+//!
+//! `POST /api/monitors {"address": "host:port"}` attaches (the local owner's token; only to
+//! hosts on the allow-list given at start — by default loopback — so a shared server is no way
+//! into the plant network from a browser), `GET /api/monitors/{id}/updates?after=N` answers
+//! with the tree (when `after` is 0), the transitions from the `N`-th on, the last statuses
+//! and blackboards ([`MonitorUpdate`]); it waits up to `wait_msec` (at most 2 s) for something
+//! new, so a studio polling it in a loop sees a transition within one poll of the process.
+//! `DELETE /api/monitors/{id}` detaches (removing any hooks first).
+//!
+//! The bridge is this long poll rather than a WebSocket or server-sent events: the studio talks
+//! to its server through one request/response boundary (fetch in the browser, a thread
+//! natively, a fake in tests), and the poll goes through it with the same authentication,
+//! limits and errors as every other route.
+
+mod routes;
+
+pub use routes::routes;
+
+use std::collections::BTreeMap;
+use std::net::{IpAddr, SocketAddr};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use umbra_engine::Limits;
+use umbra_engine::format::btlog::{Transition, status_byte};
+use umbra_engine::format::monitored::{MonitorPhase, MonitorUpdate, read_monitored_tree};
+use umbra_groot2::protocol::{PublishedStatus, encode_statuses};
+use umbra_groot2::{ClientError, ClientOptions, Groot2Client};
+
+/// Hosts a monitor may connect to: addresses and networks (`10.0.0.0/8`, `::1`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AllowList(Vec<(IpAddr, u8)>);
+
+impl Default for AllowList {
+    /// Loopback only: `127.0.0.0/8` and `::1`.
+    fn default() -> Self {
+        Self(vec![(IpAddr::from([127, 0, 0, 0]), 8), (IpAddr::from([0, 0, 0, 0, 0, 0, 0, 1]), 128)])
+    }
+}
+
+impl AllowList {
+    /// Reads `address[/prefix]` entries (`192.168.1.20`, `10.0.0.0/8`, `fd00::/8`).
+    pub fn parse<'a>(entries: impl IntoIterator<Item = &'a str>) -> Result<Self, String> {
+        let mut nets = Vec::new();
+        for entry in entries {
+            let (address, prefix) = entry.split_once('/').map_or((entry, None), |(address, prefix)| (address, Some(prefix)));
+            let address: IpAddr = address
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{entry}` is not an IP address or network (e.g. 10.0.0.5, 10.0.0.0/8, ::1)"))?;
+            let bits = if address.is_ipv4() { 32 } else { 128 };
+            let prefix = match prefix {
+                Some(prefix) => prefix
+                    .trim()
+                    .parse::<u8>()
+                    .ok()
+                    .filter(|&prefix| prefix <= bits)
+                    .ok_or_else(|| format!("`{entry}`: the prefix must be 0 to {bits}"))?,
+                None => bits,
+            };
+            nets.push((address, prefix));
+        }
+        Ok(Self(nets))
+    }
+
+    /// `true` if `address` is in one of the networks.
+    pub fn allows(&self, address: IpAddr) -> bool {
+        let address = match address {
+            IpAddr::V6(v6) => v6.to_ipv4_mapped().map_or(address, IpAddr::V4),
+            IpAddr::V4(_) => address,
+        };
+        self.0.iter().any(|&(net, prefix)| match (net, address) {
+            (IpAddr::V4(net), IpAddr::V4(address)) => {
+                mask(u128::from(u32::from(net)), prefix, 32) == mask(u128::from(u32::from(address)), prefix, 32)
+            }
+            (IpAddr::V6(net), IpAddr::V6(address)) => mask(u128::from(net), prefix, 128) == mask(u128::from(address), prefix, 128),
+            _ => false,
+        })
+    }
+
+    /// The entries, for messages.
+    pub fn describe(&self) -> String {
+        self.0.iter().map(|(address, prefix)| format!("{address}/{prefix}")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+fn mask(value: u128, prefix: u8, bits: u32) -> u128 {
+    let shift = bits - u32::from(prefix);
+    if shift >= 128 { 0 } else { value >> shift }
+}
+
+/// Bounds on monitoring.
+#[derive(Clone, Debug)]
+pub struct MonitorLimits {
+    /// Where monitors may connect.
+    pub allow: AllowList,
+    /// Monitors attached at once.
+    pub concurrent: usize,
+    /// How often the process is asked for new transitions.
+    pub poll_interval: Duration,
+    /// Transitions kept per monitor (older ones are dropped; the studio is told).
+    pub kept_transitions: usize,
+    /// Timeouts and the size limit of what the process sends.
+    pub client: ClientOptions,
+}
+
+impl Default for MonitorLimits {
+    /// Loopback, 8 monitors, a poll every 10 ms (BT.CPP keeps the last 1,000 transitions between
+    /// two polls: 100,000 a second), 1,000,000 transitions kept.
+    fn default() -> Self {
+        Self {
+            allow: AllowList::default(),
+            concurrent: 8,
+            poll_interval: Duration::from_millis(10),
+            kept_transitions: 1_000_000,
+            client: ClientOptions::default(),
+        }
+    }
+}
+
+/// Why a monitor cannot be started.
+#[derive(Debug, thiserror::Error)]
+pub enum AttachError {
+    /// Not `host:port`, or the host does not resolve.
+    #[error("{0}")]
+    Address(String),
+    /// The host is not on the allow-list.
+    #[error("{address} is not on this server's allow-list ({allowed}); start `umbra serve --monitor-allow ADDRESS[/PREFIX]` to allow it")]
+    NotAllowed {
+        /// The refused address.
+        address: SocketAddr,
+        /// The allow-list.
+        allowed: String,
+    },
+    /// Too many monitors are attached.
+    #[error("{0} monitors are attached already; detach one first")]
+    Busy(usize),
+}
+
+/// The attached monitors.
+pub struct Monitors {
+    limits: MonitorLimits,
+    next_id: AtomicU64,
+    attached: Mutex<BTreeMap<String, Arc<Monitor>>>,
+}
+
+/// One monitor: its state, filled by its task.
+#[derive(Debug)]
+pub struct Monitor {
+    address: SocketAddr,
+    stop: AtomicBool,
+    changed: tokio::sync::Notify,
+    state: Mutex<State>,
+}
+
+#[derive(Debug, Default)]
+struct State {
+    lost: Option<String>,
+    stopped: bool,
+    attached: bool,
+    tree_xml: Option<String>,
+    started_usec: i64,
+    /// Transitions before `transitions[0]` that were dropped.
+    dropped: u64,
+    transitions: std::collections::VecDeque<Transition>,
+    statuses: Vec<(u16, PublishedStatus)>,
+    blackboards: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Monitors {
+    /// No monitors yet.
+    pub fn new(limits: MonitorLimits) -> Self {
+        Self { limits, next_id: AtomicU64::new(1), attached: Mutex::new(BTreeMap::new()) }
+    }
+
+    /// Resolves `address`, checks it against the allow-list and starts a monitor; returns its id.
+    pub async fn attach(&self, address: &str) -> Result<(String, Arc<Monitor>), AttachError> {
+        let resolved: Vec<SocketAddr> = tokio::net::lookup_host(address)
+            .await
+            .map_err(|error| AttachError::Address(format!("`{address}` is not a reachable host:port ({error})")))?
+            .collect();
+        let Some(&first) = resolved.first() else { return Err(AttachError::Address(format!("`{address}` resolves to no address"))) };
+        // Every address the name has must be allowed: a name is not a way around the list.
+        if let Some(&refused) = resolved.iter().find(|resolved| !self.limits.allow.allows(resolved.ip())) {
+            return Err(AttachError::NotAllowed { address: refused, allowed: self.limits.allow.describe() });
+        }
+        let mut monitors = self.attached.lock().unwrap_or_else(PoisonError::into_inner);
+        monitors.retain(|_, monitor| !monitor.is_over());
+        if monitors.len() >= self.limits.concurrent {
+            return Err(AttachError::Busy(monitors.len()));
+        }
+        let id = format!("m{}", self.next_id.fetch_add(1, Ordering::Relaxed));
+        let monitor = Arc::new(Monitor {
+            address: first,
+            stop: AtomicBool::new(false),
+            changed: tokio::sync::Notify::new(),
+            state: Mutex::new(State::default()),
+        });
+        monitors.insert(id.clone(), Arc::clone(&monitor));
+        tokio::spawn(watch(Arc::clone(&monitor), self.limits.clone()));
+        Ok((id, monitor))
+    }
+
+    /// The monitor `id`.
+    pub fn get(&self, id: &str) -> Option<Arc<Monitor>> {
+        self.attached.lock().unwrap_or_else(PoisonError::into_inner).get(id).cloned()
+    }
+
+    /// Stops and forgets the monitor `id`; `false` if there is none.
+    pub fn detach(&self, id: &str) -> bool {
+        let removed = self.attached.lock().unwrap_or_else(PoisonError::into_inner).remove(id);
+        removed.is_some_and(|monitor| {
+            monitor.stop.store(true, Ordering::Relaxed);
+            true
+        })
+    }
+}
+
+impl Monitor {
+    fn is_over(&self) -> bool {
+        let state = self.state.lock().unwrap_or_else(PoisonError::into_inner);
+        state.lost.is_some() || state.stopped
+    }
+
+    /// What happened from transition `after` on; waits up to `wait` for something newer.
+    pub async fn update(&self, after: u64, wait: Duration) -> MonitorUpdate {
+        let changed = self.changed.notified();
+        let fresh = {
+            let state = self.state.lock().unwrap_or_else(PoisonError::into_inner);
+            let count = state.dropped + state.transitions.len() as u64;
+            count > after || state.lost.is_some() || state.stopped || (after == 0 && state.attached)
+        };
+        if !fresh {
+            let _ = tokio::time::timeout(wait, changed).await;
+        }
+        let state = self.state.lock().unwrap_or_else(PoisonError::into_inner);
+        let first = after.max(state.dropped);
+        let skip = usize::try_from(first - state.dropped).unwrap_or(usize::MAX);
+        let phase = if state.stopped {
+            MonitorPhase::Stopped
+        } else if state.lost.is_some() {
+            MonitorPhase::Lost
+        } else if state.attached {
+            MonitorPhase::Attached
+        } else {
+            MonitorPhase::Attaching
+        };
+        MonitorUpdate {
+            address: self.address.to_string(),
+            phase,
+            error: state.lost.clone(),
+            tree_xml: if after == 0 { state.tree_xml.clone() } else { None },
+            started_usec: state.started_usec,
+            first,
+            transitions: state
+                .transitions
+                .iter()
+                .skip(skip)
+                .map(|transition| [transition.offset_usec, u64::from(transition.uid), u64::from(status_byte(transition.status))])
+                .collect(),
+            statuses: encode_statuses(state.statuses.iter().copied())
+                .chunks_exact(3)
+                .map(|entry| [u16::from_le_bytes([entry[0], entry[1]]), u16::from(entry[2])])
+                .collect(),
+            blackboards: state.blackboards.clone(),
+        }
+    }
+
+    fn edit(&self, change: impl FnOnce(&mut State)) {
+        change(&mut self.state.lock().unwrap_or_else(PoisonError::into_inner));
+        self.changed.notify_waiters();
+    }
+}
+
+/// The monitor's task: attach, then poll until stopped or lost.
+async fn watch(monitor: Arc<Monitor>, limits: MonitorLimits) {
+    let result = follow(&monitor, &limits).await;
+    monitor.edit(|state| match result {
+        Ok(()) => state.stopped = true,
+        Err(error) => state.lost = Some(error),
+    });
+}
+
+async fn follow(monitor: &Monitor, limits: &MonitorLimits) -> Result<(), String> {
+    let mut client = Groot2Client::connect(monitor.address, limits.client).await.map_err(|error| error.to_string())?;
+    let xml = client.full_tree().await.map_err(|error| error.to_string())?;
+    let tree = read_monitored_tree(&xml, &Limits::default())
+        .map_err(|error| format!("the tree {} sent cannot be read: {error}", monitor.address))?;
+    let mut instances: Vec<String> = tree.nodes.values().map(|node| node.tree_path.clone()).filter(|path| !path.is_empty()).collect();
+    instances.sort();
+    instances.dedup();
+    // The main tree's blackboard is asked for by the main tree's ID.
+    instances.insert(0, tree.document.main_tree_name().unwrap_or_default().to_owned());
+    let instances: Vec<&str> = instances.iter().map(String::as_str).collect();
+    let statuses = client.statuses().await.map_err(|error| error.to_string())?;
+    let started_usec = client.start_recording().await.map_err(|error| error.to_string())?;
+    monitor.edit(|state| {
+        state.tree_xml = Some(xml);
+        state.statuses = statuses;
+        state.started_usec = started_usec;
+        state.attached = true;
+    });
+    let mut polls: u64 = 0;
+    let mut ticker = tokio::time::interval(limits.poll_interval);
+    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    while !monitor.stop.load(Ordering::Relaxed) {
+        ticker.tick().await;
+        let transitions = client.transitions().await.map_err(|error| lost(&error))?;
+        let statuses = if polls.is_multiple_of(10) { Some(client.statuses().await.map_err(|error| lost(&error))?) } else { None };
+        let blackboards =
+            if polls.is_multiple_of(50) { Some(client.blackboards(&instances).await.map_err(|error| lost(&error))?) } else { None };
+        polls += 1;
+        if transitions.is_empty() && statuses.is_none() && blackboards.is_none() {
+            continue;
+        }
+        monitor.edit(|state| {
+            state.transitions.extend(transitions);
+            while state.transitions.len() > limits.kept_transitions {
+                state.transitions.pop_front();
+                state.dropped += 1;
+            }
+            if let Some(statuses) = statuses {
+                state.statuses = statuses;
+            }
+            if let Some(blackboards) = blackboards {
+                state.blackboards = blackboards;
+            }
+        });
+    }
+    // Leave no breakpoint behind, and stop the process recording for us.
+    let _ = client.remove_all_hooks().await;
+    let _ = client.stop_recording().await;
+    Ok(())
+}
+
+fn lost(error: &ClientError) -> String {
+    match error {
+        ClientError::Restarted { .. } => format!("{error}: attach again to watch the new tree"),
+        _ => format!("{error}: the process is gone or does not answer"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    #[test]
+    fn the_allow_list_holds_addresses_and_networks_and_nothing_else() {
+        let loopback = AllowList::default();
+        assert!(loopback.allows("127.0.0.1".parse().unwrap()) && loopback.allows("127.9.9.9".parse().unwrap()));
+        assert!(loopback.allows("::1".parse().unwrap()) && loopback.allows("::ffff:127.0.0.1".parse().unwrap()));
+        assert!(!loopback.allows("10.0.0.1".parse().unwrap()) && !loopback.allows("::2".parse().unwrap()));
+        let plant = AllowList::parse(["10.20.0.0/16", "192.168.1.7", "fd00::/8"]).unwrap();
+        assert!(plant.allows("10.20.255.1".parse().unwrap()) && !plant.allows("10.21.0.1".parse().unwrap()));
+        assert!(plant.allows("192.168.1.7".parse().unwrap()) && !plant.allows("192.168.1.8".parse().unwrap()));
+        assert!(plant.allows("fd12::1".parse().unwrap()) && !plant.allows("127.0.0.1".parse().unwrap()));
+        assert!(AllowList::parse(["0.0.0.0/0"]).unwrap().allows("8.8.8.8".parse().unwrap()));
+        assert!(AllowList::parse(["plant.local"]).unwrap_err().contains("is not an IP address"));
+        assert!(AllowList::parse(["10.0.0.0/33"]).unwrap_err().contains("0 to 32"));
+    }
+
+    #[tokio::test]
+    async fn hosts_off_the_list_are_refused_before_any_connection() {
+        let monitors = Monitors::new(MonitorLimits::default());
+        let refused = monitors.attach("10.1.2.3:1667").await.unwrap_err();
+        assert!(matches!(refused, AttachError::NotAllowed { .. }), "{refused}");
+        assert!(refused.to_string().contains("--monitor-allow"), "{refused}");
+        assert!(matches!(monitors.attach("no port").await.unwrap_err(), AttachError::Address(_)));
+    }
+
+    #[tokio::test]
+    async fn a_process_that_is_not_there_is_lost_with_a_reason() {
+        let free = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap();
+        let monitors = Monitors::new(MonitorLimits::default());
+        let (id, monitor) = monitors.attach(&free.to_string()).await.unwrap();
+        let mut update = monitor.update(0, Duration::from_secs(5)).await;
+        for _ in 0..50 {
+            if update.phase == MonitorPhase::Lost {
+                break;
+            }
+            update = monitor.update(0, Duration::from_millis(100)).await;
+        }
+        assert_eq!(update.phase, MonitorPhase::Lost);
+        assert!(update.error.unwrap().contains(&free.to_string()));
+        assert!(monitors.detach(&id) && !monitors.detach(&id));
+    }
+}
