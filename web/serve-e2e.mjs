@@ -11,10 +11,15 @@
 // the run's `.rrd` for `rerun rrd verify`, publishes the recording and finds it by provenance.
 // It then looks for the seeded forging library in the palette's store section, and learns a
 // library from the seeded forging demonstrations in the studio's web worker (dropped on the page
-// as CSV files, Ctrl+Enter). Screenshots of the studio and the viewer go to SHOTS_DIR.
+// as CSV files, Ctrl+Enter). Last, a `?attach=host:port` link watches a BehaviorTree.CPP 4.8.2
+// process (behaviortreepy's Groot2Publisher, started here) live: the studio receives as many
+// transitions as the process logs itself, and reports the process's end. Screenshots of the
+// studio and the viewer go to SHOTS_DIR.
 //
 // Usage: node web/serve-e2e.mjs BASE_URL TOKEN SHOTS_DIR
-import { writeFileSync } from 'node:fs';
+import { spawn } from 'node:child_process';
+import { readFileSync, writeFileSync } from 'node:fs';
+import { createInterface } from 'node:readline';
 import { launchChromium } from './chromium.mjs';
 
 const [base, token, shots] = process.argv.slice(2);
@@ -214,6 +219,35 @@ try {
   console.log(`learned in the browser's web worker in ${Date.now() - learnPressed} ms: ${learned.text()}`);
   await page.waitForTimeout(1_000);
   await page.screenshot({ path: `${shots}/studio-learned.png` });
+
+  // Watching a running BT.CPP process: a link attaches, the ticks arrive, the end is reported.
+  const robotPort = 21_000 + Math.floor(Math.random() * 20_000);
+  const robotLog = `${shots}/robot.btlog`;
+  const robot = spawn('python3', ['groot2/tests/btcpp_publisher.py', String(robotPort), robotLog], { stdio: ['pipe', 'pipe', 'inherit'] });
+  const robotLines = createInterface({ input: robot.stdout });
+  const robotSaid = (word) => new Promise((resolve, reject) => {
+    robotLines.on('line', (line) => line.trim() === word && resolve());
+    robot.on('exit', () => reject(new Error(`the BT.CPP process ended before '${word}'`)));
+  });
+  await robotSaid('ready');
+  const watching = page.waitForEvent('console', { predicate: (message) => message.text().startsWith('Watching the tree of'), timeout: 120_000 });
+  const attachStarted = Date.now();
+  await page.goto(`${base}/?attach=${encodeURIComponent(`127.0.0.1:${robotPort}`)}`, { waitUntil: 'load', timeout: 120_000 });
+  console.log(`${(await watching).text()} (${Date.now() - attachStarted} ms after the link was opened, page load included)`);
+  const ticked = robotSaid('ticked');
+  robot.stdin.write('tick 100 5\n');
+  await ticked;
+  await page.waitForTimeout(2_000);
+  await page.screenshot({ path: `${shots}/studio-attached.png` });
+  const lost = page.waitForEvent('console', { predicate: (message) => message.text().startsWith('Lost the running tree'), timeout: 60_000 });
+  robot.stdin.write('quit\n');
+  const lostText = (await lost).text();
+  // The process's own log: magic (18), version (1), XML length (4), XML, start (8), 9 bytes per transition.
+  const logged = readFileSync(robotLog);
+  const logTransitions = (logged.length - 31 - logged.readInt32LE(19)) / 9;
+  const received = Number(/\((\d+) transitions received\)/.exec(lostText)?.[1]);
+  console.log(`attached: the studio received ${received} transitions, the process logged ${logTransitions}; ${lostText}`);
+  if (received !== logTransitions) fail(`the studio received ${received} transitions; the process logged ${logTransitions}`);
 } catch (error) {
   fail(`the flow broke off: ${error.stack ?? error}`);
 } finally {

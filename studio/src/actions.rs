@@ -163,8 +163,14 @@ pub enum Action {
     ShowTick(Option<usize>),
     /// Show the monitored run after this many transitions; `None` follows the latest.
     ShowTransition(Option<usize>),
-    /// Stop showing the monitored run (the document stays).
+    /// Stop showing the monitored run (the document stays; a live one is detached first).
     CloseMonitor,
+    /// Open the dialog that attaches to a running BT.CPP process.
+    OpenAttachDialog,
+    /// Attach to the BT.CPP process at this `host:port` (through the server).
+    Attach(String),
+    /// Stop watching the live process (what arrived stays).
+    Detach,
     /// Run against the simulated cell `name` with `seed`.
     PickCell {
         /// The cell (`conveyor`, …).

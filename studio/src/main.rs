@@ -58,6 +58,11 @@ fn main() {
                     if let Some(reference) = query_parameter("open") {
                         app.open_from_store_link(&decode_component(&reference));
                     }
+                    // `?attach=host:port` watches a running BehaviorTree.CPP process (through the
+                    // server; a link a robot's dashboard can give).
+                    if let Some(address) = query_parameter("attach") {
+                        app.attach_link(&decode_component(&address));
+                    }
                     // `?cell=NAME` links straight to running a simulated cell.
                     if let Some(name) = query_parameter("cell") {
                         app.open_cell(&name, &cc.egui_ctx);

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 
 use rustc_hash::FxHashMap;
 use umbra_engine::format::btlog::{BtLog, Transition};
-use umbra_engine::format::monitored::{MonitoredNode, MonitoredTree};
+use umbra_engine::format::monitored::{MonitorPhase, MonitorUpdate, MonitoredNode, MonitoredTree};
 use umbra_engine::{NodeId, Status, TreeDocument};
 
 use crate::run::ShownStatus;
@@ -28,10 +28,29 @@ pub struct NodeMoment {
     pub last: Option<Status>,
 }
 
+/// A process watched live through `umbra serve` (its Groot2 publisher).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Live {
+    /// The server's id of the monitor.
+    pub id: String,
+    /// Where the monitor is.
+    pub phase: MonitorPhase,
+    /// Why it was lost.
+    pub error: Option<String>,
+    /// The blackboards by tree instance, as last polled.
+    pub blackboards: serde_json::Map<String, serde_json::Value>,
+    /// Transitions the server had dropped before the studio asked for them.
+    pub skipped: u64,
+    /// The number of transitions the server has sent (the next update's `after`).
+    pub received: u64,
+}
+
 /// A watched run of a BT.CPP process.
 pub struct MonitorSession {
-    /// Where the run comes from (the log's file name).
+    /// Where the run comes from (the log's file name, or the process's address).
     pub source: String,
+    /// Set when the run is watched live.
+    pub live: Option<Live>,
     /// When the run started, µs since the Unix epoch (the process's clock).
     pub started_usec: i64,
     tree: MonitoredTree,
@@ -55,12 +74,44 @@ impl MonitorSession {
         session
     }
 
+    /// A session watching the process at `address` live through the server's monitor `id`,
+    /// from its first update (which carries the tree).
+    pub fn live(id: &str, address: &str, update: &MonitorUpdate, tree: MonitoredTree) -> Self {
+        let mut session = Self::new(address.to_owned(), update.started_usec, tree);
+        session.live = Some(Live {
+            id: id.to_owned(),
+            phase: update.phase,
+            error: None,
+            blackboards: serde_json::Map::new(),
+            skipped: 0,
+            received: 0,
+        });
+        session.apply(update);
+        session
+    }
+
+    /// Takes in a monitor's update: its transitions (noting any the server no longer had),
+    /// phase and blackboards.
+    pub fn apply(&mut self, update: &MonitorUpdate) {
+        let transitions = update.decoded_transitions();
+        self.push(&transitions);
+        let Some(live) = self.live.as_mut() else { return };
+        live.skipped += update.first.saturating_sub(live.received);
+        live.received = update.first + update.transitions.len() as u64;
+        live.phase = update.phase;
+        live.error.clone_from(&update.error);
+        if !update.blackboards.is_empty() {
+            live.blackboards.clone_from(&update.blackboards);
+        }
+    }
+
     fn new(source: String, started_usec: i64, tree: MonitoredTree) -> Self {
         let nodes: Vec<(u16, MonitoredNode)> = tree.nodes.iter().map(|(uid, node)| (*uid, node.clone())).collect();
         let index_of_uid = nodes.iter().enumerate().map(|(index, (uid, _))| (*uid, u32::try_from(index).unwrap_or(u32::MAX))).collect();
         let latest: Box<[NodeMoment]> = vec![NodeMoment::default(); nodes.len()].into();
         Self {
             source,
+            live: None,
             started_usec,
             tree,
             nodes,

@@ -108,6 +108,13 @@ fn store_menu(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     if ui.add_enabled(!matches!(remote.connection, Connection::Offline(_)), Button::new("📥 Open from store…")).clicked() {
         actions.push(Action::OpenStoreDialog);
     }
+    if ui
+        .add_enabled(signed_in, Button::new("◉ Attach to a running tree…"))
+        .on_hover_text("Watch a running BehaviorTree.CPP process (its Groot2 publisher) live, through the server")
+        .clicked()
+    {
+        actions.push(Action::OpenAttachDialog);
+    }
     ui.separator();
     if signed_in {
         if ui.button("Sign out").clicked() {

@@ -3,6 +3,7 @@
 //! every [`Action`]. The panels only read the state and produce actions; every change goes
 //! through `perform`.
 
+mod attach;
 mod files;
 mod learning;
 pub mod menus;
@@ -512,6 +513,7 @@ impl StudioApp {
         });
         self.open_legibly();
         self.dialogs_ui(&ctx, &mut actions);
+        self.attach_dialog_ui(&ctx, &mut actions);
         self.store_dialogs_ui(&ctx);
         self.learn_ui(&ctx);
         for action in actions {

@@ -11,7 +11,12 @@ use crate::visuals;
 /// The tab's contents.
 pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
-        ui.label(RichText::new(format!("BehaviorTree.CPP run log {}", monitor.source)).strong());
+        match &monitor.live {
+            Some(live) => live_header(ui, &monitor.source, live, actions),
+            None => {
+                ui.label(RichText::new(format!("BehaviorTree.CPP run log {}", monitor.source)).strong());
+            }
+        }
         ui.weak(format!("· {} transitions", monitor.len()));
         if monitor.unknown_transitions > 0 {
             ui.label(
@@ -52,6 +57,9 @@ pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Acti
     } else {
         ui.weak("Before the first transition: every node is IDLE.");
     }
+    if let Some(live) = monitor.live.as_ref().filter(|live| !live.blackboards.is_empty()) {
+        blackboards(ui, &live.blackboards);
+    }
     let running = monitor.running_nodes();
     ui.horizontal_wrapped(|ui| {
         ui.label(RichText::new(format!("Running at this moment ({}):", running.len())).small().strong());
@@ -67,6 +75,51 @@ pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Acti
             }
         }
     });
+}
+
+/// The live process: where, how it goes, and a button to detach.
+fn live_header(ui: &mut Ui, address: &str, live: &crate::monitor::Live, actions: &mut Vec<Action>) {
+    use umbra_engine::format::monitored::MonitorPhase;
+    ui.label(RichText::new(format!("Live: BehaviorTree.CPP process at {address}")).strong());
+    let (text, color) = match live.phase {
+        MonitorPhase::Attaching => ("attaching…".to_owned(), visuals::WARNING_COLOR),
+        MonitorPhase::Attached => ("● receiving".to_owned(), visuals::status_color(umbra_engine::Status::Success)),
+        MonitorPhase::Lost => (format!("lost: {}", live.error.as_deref().unwrap_or("the process went away")), visuals::ERROR_COLOR),
+        MonitorPhase::Stopped => ("detached".to_owned(), ui.visuals().weak_text_color()),
+    };
+    ui.label(RichText::new(text).color(color));
+    if live.skipped > 0 {
+        ui.label(
+            RichText::new(format!("· {} transitions were dropped by the server before they were fetched", live.skipped))
+                .color(visuals::WARNING_COLOR),
+        );
+    }
+    if matches!(live.phase, MonitorPhase::Attaching | MonitorPhase::Attached)
+        && ui.button("⏏ Detach").on_hover_text("Stop watching; what arrived stays").clicked()
+    {
+        actions.push(Action::Detach);
+    }
+}
+
+/// The blackboards the process reported last, one line per tree instance (read-only: the
+/// Groot2 protocol of BT.CPP 4.8 has no request that writes an entry).
+fn blackboards(ui: &mut Ui, blackboards: &serde_json::Map<String, serde_json::Value>) {
+    for (instance, entries) in blackboards {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new(format!("Blackboard of {instance}:")).small().strong());
+            match entries.as_object() {
+                Some(entries) if !entries.is_empty() => {
+                    for (key, value) in entries {
+                        let value = value.as_str().map_or_else(|| value.to_string(), str::to_owned);
+                        ui.label(RichText::new(format!("{key} = {value}")).monospace());
+                    }
+                }
+                _ => {
+                    ui.weak("no entries");
+                }
+            }
+        });
+    }
 }
 
 /// One column per slice of the run, coloured by the root's status at its end; the cursor

@@ -179,7 +179,13 @@ impl StudioApp {
                     monitor.cursor = count.filter(|&count| count < monitor.len());
                 }
             }
+            Action::OpenAttachDialog => self.guard_unsaved(Action::OpenAttachDialog, |app| {
+                app.panels.attach.dialog = Some((super::attach::DEFAULT_ADDRESS.to_owned(), false));
+            }),
+            Action::Attach(address) => self.attach(&address),
+            Action::Detach => self.detach(),
             Action::CloseMonitor => {
+                self.detach();
                 if self.monitor.take().is_some() {
                     self.info("Closed the monitored run; the tree stays open.");
                 }

@@ -112,6 +112,7 @@ pub(super) struct Panels {
     pub inspector: Inspector,
     pub dialogs: Dialogs,
     pub store: super::store_ui::StoreUi,
+    pub attach: super::attach::AttachUi,
     pub palette_cache: Option<(PaletteKey, Rc<Vec<PaletteEntry>>)>,
     pub theme_applied: Option<bool>,
     pub fonts_installed: bool,

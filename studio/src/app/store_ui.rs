@@ -125,6 +125,9 @@ impl StudioApp {
     }
 
     fn on_remote_event(&mut self, event: Event, ctx: &Context) {
+        if self.on_monitor_event(&event) {
+            return;
+        }
         match event {
             Event::Connection(connection) => self.on_connection(&connection),
             Event::Published(manifests) => {
@@ -202,6 +205,8 @@ impl StudioApp {
                     form.error = Some(message);
                 }
             }
+            // Handled by `on_monitor_event`.
+            Event::Attached { .. } | Event::AttachRefused(_) | Event::MonitorUpdate { .. } | Event::MonitorFailed { .. } => {}
             Event::Failed(message) => {
                 self.error(message.clone());
                 if let Some(form) = self.panels.store.open.as_mut() {
@@ -216,6 +221,9 @@ impl StudioApp {
             Connection::SignedIn(session) => {
                 self.info(format!("Signed in to the World Wide Lab store as {}.", session.org));
                 self.relist_store_palette();
+                if let Some(address) = self.panels.attach.link.take() {
+                    self.attach(&address);
+                }
             }
             Connection::Offline(reason) => self.info(format!("No store here ({reason}); the studio works offline.")),
             Connection::SignedOut => {

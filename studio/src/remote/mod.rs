@@ -135,6 +135,29 @@ pub enum Event {
         /// Why.
         detail: String,
     },
+    /// The server attached a monitor to a BT.CPP process.
+    Attached {
+        /// The monitor's id.
+        id: String,
+        /// The process's address as the server resolved it.
+        address: String,
+    },
+    /// The server refused to attach (not allowed, bad address, too many).
+    AttachRefused(String),
+    /// News from a monitor.
+    MonitorUpdate {
+        /// The monitor's id.
+        id: String,
+        /// What happened.
+        update: Box<umbra_engine::format::monitored::MonitorUpdate>,
+    },
+    /// Asking a monitor for news failed.
+    MonitorFailed {
+        /// The monitor's id.
+        id: String,
+        /// Why.
+        detail: String,
+    },
     /// A request failed (the message says which and why).
     Failed(String),
 }
@@ -155,6 +178,9 @@ enum Purpose {
     PaletteManifest { granularity: Granularity },
     DemonstrationSearch,
     DemonstrationPull { pinned: VersionRef },
+    Attach,
+    MonitorUpdate { id: String },
+    Detach,
 }
 
 /// A publication in progress.
@@ -314,6 +340,29 @@ impl Remote {
         self.send("DELETE", format!("/api/runs/{id}"), None, Purpose::RunStatus);
     }
 
+    /// Asks the server to attach to the BT.CPP process at `address` (`host:port` of its Groot2
+    /// publisher).
+    pub fn attach(&mut self, address: &str) {
+        let body = serde_json::json!({ "address": address }).to_string().into_bytes();
+        self.send("POST", "/api/monitors".to_owned(), Some(("application/json", body)), Purpose::Attach);
+    }
+
+    /// Asks monitor `id` for what happened from transition `after` on (the server waits up to a
+    /// second for news).
+    pub fn monitor_updates(&mut self, id: &str, after: u64) {
+        self.send(
+            "GET",
+            format!("/api/monitors/{id}/updates?after={after}&wait_msec=1000"),
+            None,
+            Purpose::MonitorUpdate { id: id.to_owned() },
+        );
+    }
+
+    /// Detaches monitor `id`.
+    pub fn detach(&mut self, id: &str) {
+        self.send("DELETE", format!("/api/monitors/{id}"), None, Purpose::Detach);
+    }
+
     /// The answers that arrived since the last call, as events.
     pub fn poll(&mut self) -> Vec<Event> {
         let arrived: Vec<(u64, HttpReply)> = std::mem::take(&mut *self.inbox.lock().unwrap_or_else(PoisonError::into_inner));
@@ -412,6 +461,18 @@ impl Remote {
                 },
                 _ => Event::Failed(format!("cannot pull {pinned}: {}", reply.problem().0)),
             }),
+            Purpose::Attach => Some(match reply.json::<serde_json::Value>() {
+                Ok(value) if reply.status() == Some(201) => Event::Attached {
+                    id: value["id"].as_str().unwrap_or_default().to_owned(),
+                    address: value["address"].as_str().unwrap_or_default().to_owned(),
+                },
+                _ => Event::AttachRefused(reply.problem().0),
+            }),
+            Purpose::MonitorUpdate { id } => Some(match reply.json() {
+                Ok(update) => Event::MonitorUpdate { id, update: Box::new(update) },
+                Err(detail) => Event::MonitorFailed { id, detail },
+            }),
+            Purpose::Detach => None,
             Purpose::PaletteManifest { granularity } => {
                 Some(reply.json().map_or_else(Event::PaletteFailed, |manifest| Event::PaletteItem(manifest, granularity)))
             }
