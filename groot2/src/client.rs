@@ -15,6 +15,43 @@ use umbra_engine::format::btlog::Transition;
 use crate::protocol::{self, Hook, ProtocolError, PublishedStatus, ReplyHeader, RequestHeader, RequestKind};
 use crate::zmtp::{Connection, FrameLimits, SocketType, ZmtpError};
 
+/// The most transitions BT.CPP's publisher keeps between two requests for them; it drops the
+/// oldest beyond that.
+pub const TRANSITION_BUFFER: usize = 1_000;
+
+/// When to ask for transitions again: often enough that BT.CPP's buffer of
+/// [`TRANSITION_BUFFER`] does not overflow between two requests, rarely when little happens.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PollPacer {
+    interval: Duration,
+    fastest: Duration,
+    slowest: Duration,
+}
+
+impl PollPacer {
+    /// Polls every `slowest` while little happens, down to every millisecond.
+    pub fn new(slowest: Duration) -> Self {
+        let fastest = Duration::from_millis(1).min(slowest);
+        Self { interval: slowest, fastest, slowest }
+    }
+
+    /// The wait before the next request, after one that returned `received` transitions: none
+    /// after a full buffer (some may be lost already), half as long after a quarter of it,
+    /// twice as long after less than a tenth.
+    pub fn next(&mut self, received: usize) -> Duration {
+        if received >= TRANSITION_BUFFER {
+            self.interval = self.fastest;
+            return Duration::ZERO;
+        }
+        if received >= TRANSITION_BUFFER / 4 {
+            self.interval = (self.interval / 2).max(self.fastest);
+        } else if received < TRANSITION_BUFFER / 10 {
+            self.interval = (self.interval * 2).min(self.slowest);
+        }
+        self.interval
+    }
+}
+
 /// How long to wait and how much to accept.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ClientOptions {

@@ -13,4 +13,4 @@ pub mod client;
 pub mod protocol;
 pub mod zmtp;
 
-pub use client::{ClientError, ClientOptions, Groot2Client};
+pub use client::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};

@@ -12,6 +12,9 @@
 //!   reusing the previous check's answers (`AnalysisCache`) as the studio does, and the same in
 //!   slices (`SlicedAnalysis`, all steps of it), as the studio runs it in the browser.
 //!
+//! - `frame/monitor`: a frame of a BehaviorTree.CPP run of 1,000 nodes watched live, taking
+//!   in a 60 Hz frame's share of a 100 Hz process's transitions.
+//!
 //! Every tree is fully expanded except in `overview`. Baseline in the same run: `frame/empty`,
 //! the same studio with an empty tree.
 
@@ -178,5 +181,61 @@ fn bench_diagnostics(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_layout, bench_frames, bench_diagnostics);
+/// A BehaviorTree.CPP tree of 1,000 nodes watched live (`frame/monitor`): the tree BT.CPP
+/// sends (its generated dense shape, as in `scripts/bench-groot2.sh`), the Run tab with the
+/// timeline, and every frame 3,700 new transitions — what a process ticking it at 100 Hz
+/// makes in a 60 Hz frame (every node twice a tick). Baseline in the same run: `frame/fit` of
+/// the studio's own 1,000-node tree without a run.
+fn bench_monitor(c: &mut Criterion) {
+    use std::fmt::Write as _;
+
+    use umbra_engine::format::btlog::{BtLog, Transition};
+    let mut group = c.benchmark_group("frame");
+    group.sample_size(20);
+    let mut xml = String::from(r#"<root BTCPP_format="4"><BehaviorTree ID="Main" _fullpath=""><Sequence name="main" _uid="1">"#);
+    let mut uid = 1;
+    let mut next = || {
+        uid += 1;
+        uid
+    };
+    for _ in 0..111 {
+        let (fallback, failure, sequence) = (next(), next(), next());
+        write!(xml, r#"<Fallback _uid="{fallback}"><AlwaysFailure _uid="{failure}"/><Sequence _uid="{sequence}">"#).unwrap();
+        for _ in 0..6 {
+            write!(xml, r#"<AlwaysSuccess _uid="{}"/>"#, next()).unwrap();
+        }
+        xml.push_str("</Sequence></Fallback>");
+    }
+    xml.push_str("</Sequence></BehaviorTree></root>");
+    let tree = umbra_engine::format::monitored::read_monitored_tree(&xml, &umbra_engine::Limits::default()).unwrap();
+    assert_eq!(tree.nodes.len(), 1_000);
+    let ctx = egui::Context::default();
+    let mut app = StudioApp::with_document(tree.document.clone());
+    app.perform(Action::ExpandAll, &ctx);
+    app.perform(Action::FitView, &ctx);
+    let log = BtLog { protocol: 1, tree, start_usec: 0, transitions: Vec::new(), trailing_bytes: 0 };
+    app.monitor = Some(umbra_studio::monitor::MonitorSession::from_log("bench", &log));
+    app.view.bottom_tab = umbra_studio::app::BottomTab::Run;
+    for _ in 0..3 {
+        frame(&ctx, &mut app);
+    }
+    let mut offset_usec = 0;
+    let mut frame_transitions: Vec<Transition> = Vec::with_capacity(3_700);
+    group.bench_function(BenchmarkId::new("monitor", 1_000), |b| {
+        b.iter(|| {
+            frame_transitions.clear();
+            for index in 0..3_700_u64 {
+                offset_usec += 4;
+                let uid = u16::try_from(index % 1_000 + 1).unwrap();
+                let status = if (index / 1_000) % 2 == 0 { Some(umbra_engine::Status::Success) } else { None };
+                frame_transitions.push(Transition { offset_usec, uid, status });
+            }
+            app.monitor.as_mut().unwrap().push(&frame_transitions);
+            black_box(frame(&ctx, &mut app))
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_layout, bench_frames, bench_diagnostics, bench_monitor);
 criterion_main!(benches);

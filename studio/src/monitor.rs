@@ -19,6 +19,11 @@ use crate::run::ShownStatus;
 /// Transitions between two checkpoints of every node's status.
 pub const CHECKPOINT_EVERY: usize = 256;
 
+/// The most transitions kept (about 24 MB for a 1,000-node tree): a longer run drops its oldest,
+/// in blocks of an eighth of this, so a process watched for hours does not fill the browser's
+/// memory.
+pub const MAX_KEPT_TRANSITIONS: usize = 1 << 20;
+
 /// One node's status at a moment of the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct NodeMoment {
@@ -43,6 +48,9 @@ pub struct Live {
     pub skipped: u64,
     /// The number of transitions the server has sent (the next update's `after`).
     pub received: u64,
+    /// Requests the server made that came back with BT.CPP's whole buffer: transitions before
+    /// them may be missing.
+    pub full_buffers: u64,
 }
 
 /// A watched run of a BT.CPP process.
@@ -60,6 +68,8 @@ pub struct MonitorSession {
     transitions: Vec<(u64, u32, Option<Status>)>,
     /// Transitions naming a uid the tree does not have (counted, not shown).
     pub unknown_transitions: usize,
+    /// The oldest transitions dropped to stay within [`MAX_KEPT_TRANSITIONS`].
+    pub dropped_transitions: usize,
     checkpoints: Vec<Box<[NodeMoment]>>,
     latest: Box<[NodeMoment]>,
     /// The number of transitions shown; `None` follows the latest.
@@ -85,21 +95,29 @@ impl MonitorSession {
             blackboards: serde_json::Map::new(),
             skipped: 0,
             received: 0,
+            full_buffers: 0,
         });
         session.apply(update);
         session
     }
 
     /// Takes in a monitor's update: its transitions (noting any the server no longer had),
-    /// phase and blackboards.
+    /// phase and blackboards. After BT.CPP's buffer overflowed (transitions may be missing),
+    /// every node is set to the status the server polled with it, so the canvas shows the
+    /// process as it is.
     pub fn apply(&mut self, update: &MonitorUpdate) {
         let transitions = update.decoded_transitions();
         self.push(&transitions);
+        let lossy = self.live.as_ref().is_some_and(|live| update.full_buffers > live.full_buffers);
+        if lossy {
+            self.reconcile(&update.statuses);
+        }
         let Some(live) = self.live.as_mut() else { return };
         live.skipped += update.first.saturating_sub(live.received);
         live.received = update.first + update.transitions.len() as u64;
         live.phase = update.phase;
         live.error.clone_from(&update.error);
+        live.full_buffers = update.full_buffers;
         if !update.blackboards.is_empty() {
             live.blackboards.clone_from(&update.blackboards);
         }
@@ -118,6 +136,7 @@ impl MonitorSession {
             index_of_uid,
             transitions: Vec::new(),
             unknown_transitions: 0,
+            dropped_transitions: 0,
             checkpoints: vec![latest.clone()],
             latest,
             cursor: None,
@@ -139,6 +158,36 @@ impl MonitorSession {
             apply(&mut self.latest, index, transition.status);
             self.transitions.push((transition.offset_usec, index, transition.status));
         }
+        if self.transitions.len() > MAX_KEPT_TRANSITIONS + MAX_KEPT_TRANSITIONS / 8 {
+            self.drop_oldest(self.transitions.len() - MAX_KEPT_TRANSITIONS);
+        }
+    }
+
+    /// Adds a transition, at the latest time, for every node whose status differs from
+    /// `statuses` (`[uid, BT.CPP status byte]`, 10 + s for IDLE after s).
+    fn reconcile(&mut self, statuses: &[[u16; 2]]) {
+        let offset = self.offset_usec_at(self.transitions.len());
+        let mut corrections = Vec::new();
+        for &[uid, byte] in statuses {
+            let Ok(byte) = u8::try_from(byte) else { continue };
+            let status = if byte >= 10 { Ok(None) } else { umbra_engine::format::btlog::status_from_byte(byte) };
+            let (Ok(status), Some(&index)) = (status, self.index_of_uid.get(&uid)) else { continue };
+            if self.latest[index as usize].now != status {
+                corrections.push(Transition { offset_usec: offset, uid, status });
+            }
+        }
+        self.push(&corrections);
+    }
+
+    /// Drops about `count` of the oldest transitions, in whole checkpoint blocks, so the first
+    /// kept checkpoint is still the state before the first kept transition.
+    fn drop_oldest(&mut self, count: usize) {
+        let blocks = count.div_ceil(CHECKPOINT_EVERY).min(self.checkpoints.len() - 1);
+        let dropped = blocks * CHECKPOINT_EVERY;
+        self.transitions.drain(..dropped);
+        self.checkpoints.drain(..blocks);
+        self.dropped_transitions += dropped;
+        self.cursor = self.cursor.map(|cursor| cursor.saturating_sub(dropped));
     }
 
     /// The document made of the process's tree: one tree per tree instance.
@@ -280,6 +329,44 @@ mod tests {
                 apply(&mut replayed, u32::from(uid) - 1, status);
             }
         }
+    }
+
+    #[test]
+    fn a_long_run_keeps_its_latest_transitions_and_their_moments() {
+        let mut short = session(6);
+        short.drop_oldest(1);
+        assert_eq!((short.len(), short.dropped_transitions), (6, 0), "less than a block: nothing to drop");
+        let mut session = session(CHECKPOINT_EVERY * 2 + 6);
+        let latest = session.moments_at(session.len());
+        let middle = session.moments_at(CHECKPOINT_EVERY + 3);
+        session.drop_oldest(CHECKPOINT_EVERY);
+        assert_eq!((session.len(), session.dropped_transitions), (CHECKPOINT_EVERY + 6, CHECKPOINT_EVERY));
+        assert_eq!(session.moments_at(session.len()), latest);
+        assert_eq!(session.moments_at(3), middle, "moments are counted from the first kept transition");
+    }
+
+    #[test]
+    fn after_a_full_buffer_the_polled_statuses_correct_the_canvas() {
+        let tree = session(0).tree;
+        let update = |full_buffers: u64, transitions: Vec<[u64; 3]>, statuses: Vec<[u16; 2]>| MonitorUpdate {
+            address: "127.0.0.1:1667".to_owned(),
+            phase: MonitorPhase::Attached,
+            error: None,
+            tree_xml: None,
+            started_usec: 0,
+            first: 0,
+            transitions,
+            statuses,
+            blackboards: serde_json::Map::new(),
+            full_buffers,
+        };
+        let mut live = MonitorSession::live("m1", "127.0.0.1:1667", &update(0, vec![[5, 2, 2]], vec![[2, 1]]), tree);
+        assert_eq!(live.moments_at(live.len())[1].now, Some(Status::Success), "no loss: the transitions rule");
+        live.apply(&MonitorUpdate { first: 1, ..update(1, vec![[9, 1, 1]], vec![[1, 1], [2, 12], [3, 1]]) });
+        let moments = live.moments_at(live.len());
+        assert_eq!(moments.iter().map(|moment| moment.now).collect::<Vec<_>>(), [Some(Status::Running), None, Some(Status::Running)]);
+        assert_eq!((live.len(), live.live.as_ref().unwrap().full_buffers), (4, 1), "two corrections, at the latest time");
+        assert_eq!(live.offset_usec_at(4), 9);
     }
 
     #[test]

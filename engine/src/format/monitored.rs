@@ -273,6 +273,10 @@ pub struct MonitorUpdate {
     pub statuses: Vec<[u16; 2]>,
     /// The blackboards by tree instance, as last polled.
     pub blackboards: serde_json::Map<String, serde_json::Value>,
+    /// Requests for transitions that came back with BT.CPP's whole buffer (1,000): some
+    /// transitions before them may be missing (the statuses are right regardless).
+    #[serde(default)]
+    pub full_buffers: u64,
 }
 
 impl MonitorUpdate {

@@ -22,13 +22,18 @@ use std::collections::BTreeMap;
 use std::net::{IpAddr, SocketAddr};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use umbra_engine::Limits;
 use umbra_engine::format::btlog::{Transition, status_byte};
 use umbra_engine::format::monitored::{MonitorPhase, MonitorUpdate, read_monitored_tree};
 use umbra_groot2::protocol::{PublishedStatus, encode_statuses};
-use umbra_groot2::{ClientError, ClientOptions, Groot2Client};
+use umbra_groot2::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};
+
+/// How often every node's status is fetched (besides after a full transition buffer).
+const STATUS_INTERVAL: Duration = Duration::from_millis(100);
+/// How often the blackboards are fetched.
+const BLACKBOARD_INTERVAL: Duration = Duration::from_millis(500);
 
 /// Hosts a monitor may connect to: addresses and networks (`10.0.0.0/8`, `::1`).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -99,7 +104,8 @@ pub struct MonitorLimits {
     pub allow: AllowList,
     /// Monitors attached at once.
     pub concurrent: usize,
-    /// How often the process is asked for new transitions.
+    /// How often the process is asked for new transitions while little happens (down to every
+    /// millisecond when much does: [`PollPacer`]).
     pub poll_interval: Duration,
     /// Transitions kept per monitor (older ones are dropped; the studio is told).
     pub kept_transitions: usize,
@@ -108,8 +114,8 @@ pub struct MonitorLimits {
 }
 
 impl Default for MonitorLimits {
-    /// Loopback, 8 monitors, a poll every 10 ms (BT.CPP keeps the last 1,000 transitions between
-    /// two polls: 100,000 a second), 1,000,000 transitions kept.
+    /// Loopback, 8 monitors, a poll every 10 ms down to every 1 ms (BT.CPP keeps the last 1,000
+    /// transitions between two polls: up to a million a second), 1,000,000 transitions kept.
     fn default() -> Self {
         Self {
             allow: AllowList::default(),
@@ -168,6 +174,7 @@ struct State {
     transitions: std::collections::VecDeque<Transition>,
     statuses: Vec<(u16, PublishedStatus)>,
     blackboards: serde_json::Map<String, serde_json::Value>,
+    full_buffers: u64,
 }
 
 impl Monitors {
@@ -266,6 +273,7 @@ impl Monitor {
                 .map(|entry| [u16::from_le_bytes([entry[0], entry[1]]), u16::from(entry[2])])
                 .collect(),
             blackboards: state.blackboards.clone(),
+            full_buffers: state.full_buffers,
         }
     }
 
@@ -303,32 +311,43 @@ async fn follow(monitor: &Monitor, limits: &MonitorLimits) -> Result<(), String>
         state.started_usec = started_usec;
         state.attached = true;
     });
-    let mut polls: u64 = 0;
-    let mut ticker = tokio::time::interval(limits.poll_interval);
-    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut pacer = PollPacer::new(limits.poll_interval);
+    let (mut statuses_due, mut blackboards_due) = (Instant::now(), Instant::now());
     while !monitor.stop.load(Ordering::Relaxed) {
-        ticker.tick().await;
         let transitions = client.transitions().await.map_err(|error| lost(&error))?;
-        let statuses = if polls.is_multiple_of(10) { Some(client.statuses().await.map_err(|error| lost(&error))?) } else { None };
-        let blackboards =
-            if polls.is_multiple_of(50) { Some(client.blackboards(&instances).await.map_err(|error| lost(&error))?) } else { None };
-        polls += 1;
-        if transitions.is_empty() && statuses.is_none() && blackboards.is_none() {
-            continue;
+        let full = transitions.len() >= TRANSITION_BUFFER;
+        let wait = pacer.next(transitions.len());
+        let now = Instant::now();
+        // Every node's status ten times a second, and at once when transitions may be lost.
+        let statuses = if now >= statuses_due || full {
+            statuses_due = now + STATUS_INTERVAL;
+            Some(client.statuses().await.map_err(|error| lost(&error))?)
+        } else {
+            None
+        };
+        let blackboards = if now >= blackboards_due {
+            blackboards_due = now + BLACKBOARD_INTERVAL;
+            Some(client.blackboards(&instances).await.map_err(|error| lost(&error))?)
+        } else {
+            None
+        };
+        if !(transitions.is_empty() && statuses.is_none() && blackboards.is_none()) {
+            monitor.edit(|state| {
+                state.full_buffers += u64::from(full);
+                state.transitions.extend(transitions);
+                while state.transitions.len() > limits.kept_transitions {
+                    state.transitions.pop_front();
+                    state.dropped += 1;
+                }
+                if let Some(statuses) = statuses {
+                    state.statuses = statuses;
+                }
+                if let Some(blackboards) = blackboards {
+                    state.blackboards = blackboards;
+                }
+            });
         }
-        monitor.edit(|state| {
-            state.transitions.extend(transitions);
-            while state.transitions.len() > limits.kept_transitions {
-                state.transitions.pop_front();
-                state.dropped += 1;
-            }
-            if let Some(statuses) = statuses {
-                state.statuses = statuses;
-            }
-            if let Some(blackboards) = blackboards {
-                state.blackboards = blackboards;
-            }
-        });
+        tokio::time::sleep(wait).await;
     }
     // Leave no breakpoint behind, and stop the process recording for us.
     let _ = client.remove_all_hooks().await;

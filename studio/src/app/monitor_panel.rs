@@ -18,6 +18,9 @@ pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Acti
             }
         }
         ui.weak(format!("· {} transitions", monitor.len()));
+        if monitor.dropped_transitions > 0 {
+            ui.weak(format!("· the oldest {} dropped to save memory", monitor.dropped_transitions));
+        }
         if monitor.unknown_transitions > 0 {
             ui.label(
                 RichText::new(format!("· {} transitions of nodes the tree does not have", monitor.unknown_transitions))
@@ -88,6 +91,10 @@ fn live_header(ui: &mut Ui, address: &str, live: &crate::monitor::Live, actions:
         MonitorPhase::Stopped => ("detached".to_owned(), ui.visuals().weak_text_color()),
     };
     ui.label(RichText::new(text).color(color));
+    if live.full_buffers > 0 {
+        ui.label(RichText::new(format!("· {} polls found BT.CPP's buffer of 1,000 transitions full: some transitions may be missing", live.full_buffers)).color(visuals::WARNING_COLOR))
+            .on_hover_text("The process changes more than 1,000 statuses between two polls (BT.CPP keeps no more); the nodes' current statuses are still polled ten times a second");
+    }
     if live.skipped > 0 {
         ui.label(
             RichText::new(format!("· {} transitions were dropped by the server before they were fetched", live.skipped))
