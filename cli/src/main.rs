@@ -7,6 +7,7 @@ mod files;
 mod learn_cmd;
 mod limits_args;
 mod pddl_cmd;
+mod publish;
 mod serve_cmd;
 mod sim_cmd;
 mod store_client;

@@ -74,6 +74,14 @@ pub enum TreeCommand {
         /// Print the knowledge base after the last tick.
         #[arg(long)]
         show_kb: bool,
+        /// Publish the run with BehaviorTree.CPP's Groot2 protocol on this address (and the port
+        /// after it), as `Groot2Publisher` does, so Groot2 or `umbra serve` can watch it; the
+        /// run then ticks in real time, --tick-msec apart.
+        #[arg(long, value_name = "HOST:PORT")]
+        publish: Option<std::net::SocketAddr>,
+        /// With --publish: keep serving this long after the last tick.
+        #[arg(long, default_value_t = 5, requires = "publish")]
+        linger_secs: u64,
     },
 }
 
@@ -133,7 +141,7 @@ pub fn run(command: TreeCommand, limits: &Limits) -> Result<ExitCode> {
             report_warnings(&loaded.warnings);
             out.write_all(render_document(&loaded.document).as_bytes())?;
         }
-        TreeCommand::Run { file, kb, script, ticks, tick_msec, tree, format, show_kb } => {
+        TreeCommand::Run { file, kb, script, ticks, tick_msec, tree, format, show_kb, publish, linger_secs } => {
             let loaded = read_tree(&file, limits)?;
             report_warnings(&loaded.warnings);
             let mut kb = match kb {
@@ -155,14 +163,28 @@ pub fn run(command: TreeCommand, limits: &Limits) -> Result<ExitCode> {
             if matches!(format, RunFormat::Json) {
                 executor.record_trace();
             }
+            let published = match publish {
+                Some(address) => Some(crate::publish::start(document, &executor, address, limits)?),
+                None => None,
+            };
             for tick in 1..=ticks {
                 script.apply_events(tick, &mut kb).with_context(|| format!("script event at tick {tick}"))?;
                 let status = executor.tick_kb(&mut kb);
+                if let Some(published) = &published {
+                    published.after_tick(&executor, &name);
+                }
                 let line = match format {
                     RunFormat::Text => tick_line_text(document, &mut executor, tick, status),
                     RunFormat::Json => tick_line_json(&mut executor, tick, status),
                 };
                 writeln!(out, "{line}")?;
+                if published.is_some() {
+                    out.flush()?;
+                    std::thread::sleep(std::time::Duration::from_millis(tick_msec));
+                }
+            }
+            if published.is_some() {
+                std::thread::sleep(std::time::Duration::from_secs(linger_secs));
             }
             if show_kb {
                 writeln!(out, "--- knowledge base after tick {ticks} ---")?;

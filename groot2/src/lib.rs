@@ -5,12 +5,15 @@
 //!   before anything a peer announces is read;
 //! * [`protocol`] — the Groot2 messages, encoded and decoded in one place;
 //! * [`client`] — attaching to a process's `Groot2Publisher`: tree, statuses, transitions,
-//!   blackboards, hooks (breakpoints and status injection).
+//!   blackboards, hooks (breakpoints and status injection);
+//! * [`publisher`] — the reverse: an Umbra run served so that Groot2-protocol tools watch it.
 //!
 //! Native only (tokio).
 
 pub mod client;
 pub mod protocol;
+pub mod publisher;
 pub mod zmtp;
 
 pub use client::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};
+pub use publisher::Publisher;

@@ -304,7 +304,7 @@ impl StudioApp {
             let inbox = Rc::clone(&self.panels.dialogs.inbox);
             wasm_bindgen_futures::spawn_local(async move {
                 if let Ok(bytes) = file.bytes_async().await {
-                    inbox.borrow_mut().push((name, bytes.to_vec()));
+                    inbox.borrow_mut().push((name, bytes));
                 }
             });
         }
