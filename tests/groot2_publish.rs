@@ -15,6 +15,9 @@ use umbra_engine::{Limits, Status};
 use umbra_groot2::{ClientOptions, Groot2Client};
 use umbra_tests::umbra_binary;
 
+/// Ticks of the published run (10 ms each, so the client attaches during it).
+const TICKS: u64 = 200;
+
 const TREE: &str = r#"<root BTCPP_format="4" main_tree_to_execute="Main">
   <BehaviorTree ID="Main"><Sequence name="main"><Script code="x:=1"/><SubTree ID="Step"/><SubTree ID="Step" name="again"/><AlwaysFailure/></Sequence></BehaviorTree>
   <BehaviorTree ID="Step"><Sequence><AlwaysSuccess name="step"/><Sleep msec="20"/></Sequence></BehaviorTree>
@@ -47,8 +50,8 @@ async fn a_published_umbra_run_is_watched_as_a_btcpp_one() {
     let file = dir.path().join("steps.xml");
     std::fs::write(&file, TREE).unwrap();
     let mut run = Command::new(umbra_binary())
-        .args(["tree", "run", file.to_str().unwrap(), "--ticks", "60", "--tick-msec", "10", "--format", "json"])
-        .args(["--publish", "127.0.0.1:0", "--linger-secs", "3"])
+        .args(["tree", "run", file.to_str().unwrap(), "--ticks", &TICKS.to_string(), "--tick-msec", "10", "--format", "json"])
+        .args(["--publish", "127.0.0.1:0", "--linger-secs", "1"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -57,15 +60,19 @@ async fn a_published_umbra_run_is_watched_as_a_btcpp_one() {
     let mut line = String::new();
     stderr.read_line(&mut line).unwrap();
     let address = line.split(" on ").nth(1).and_then(|rest| rest.split(' ').next()).unwrap_or_else(|| panic!("{line}"));
+    // The run's JSON lines, as they come.
+    let (lines, ticked) = std::sync::mpsc::channel::<serde_json::Value>();
+    let stdout = BufReader::new(run.stdout.take().unwrap());
+    std::thread::spawn(move || {
+        for line in stdout.lines() {
+            let _ = lines.send(serde_json::from_str(&line.unwrap()).unwrap());
+        }
+    });
     let mut client = Groot2Client::connect(address.parse().unwrap(), ClientOptions::default()).await.unwrap();
-
+    client.start_recording().await.unwrap();
     let tree = read_monitored_tree(&client.full_tree().await.unwrap(), &Limits::default()).unwrap();
     assert_eq!(tree.document.trees.keys().map(String::as_str).collect::<Vec<_>>(), ["Main", "Step::3", "again"]);
-    if let Some(btcpp) = btcpp_tree(dir.path()) {
-        assert_eq!(shape(&tree), shape(&btcpp), "every uid is the node BT.CPP numbers so, in the same instance");
-    }
 
-    client.start_recording().await.unwrap();
     let mut transitions = Vec::new();
     for _ in 0..40 {
         transitions.extend(client.transitions().await.unwrap());
@@ -74,19 +81,23 @@ async fn a_published_umbra_run_is_watched_as_a_btcpp_one() {
     assert!(!transitions.is_empty() && transitions.iter().all(|transition| tree.nodes.contains_key(&transition.uid)));
     let sleeps: Vec<u16> = tree.nodes.iter().filter(|(_, node)| node.kind == "Sleep").map(|(uid, _)| *uid).collect();
     assert!(transitions.iter().any(|t| sleeps.contains(&t.uid) && t.status == Some(Status::Running)), "the Sleeps run: {transitions:?}");
+    if let Some(btcpp) = btcpp_tree(dir.path()) {
+        assert_eq!(shape(&tree), shape(&btcpp), "every uid is the node BT.CPP numbers and names so, in the same instance");
+    }
 
     // After the last tick (the run lingers), the statuses are the last tick's.
-    let output = tokio::task::spawn_blocking(move || {
-        let mut stdout = String::new();
-        std::io::Read::read_to_string(run.stdout.as_mut().unwrap(), &mut stdout).unwrap();
-        (run, stdout)
-    });
-    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let last = tokio::task::spawn_blocking(move || {
+        loop {
+            let line = ticked.recv_timeout(Duration::from_mins(1)).unwrap();
+            if line["tick"] == TICKS {
+                return line;
+            }
+        }
+    })
+    .await
+    .unwrap();
     let statuses = client.statuses().await.unwrap();
-    let (mut run, stdout) = output.await.unwrap();
-    assert!(run.wait().unwrap().success());
-    let last: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
-    assert_eq!(last["tick"], 60);
+    assert!(tokio::task::spawn_blocking(move || run.wait().unwrap()).await.unwrap().success());
     let root = statuses.iter().find(|(uid, _)| *uid == 1).unwrap().1;
     assert_eq!(
         umbra_groot2::protocol::status_name(root.status),

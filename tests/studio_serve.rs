@@ -97,7 +97,8 @@ fn the_native_studio_builds_on_a_tree_of_a_real_umbra_serve() {
 /// *Attach to a running tree…* from the native studio through a real `umbra serve`: a
 /// BehaviorTree.CPP 4.8.2 process (behaviortreepy's Groot2Publisher) ticks; its tree becomes
 /// the document, every transition it logs itself arrives on the timeline, its blackboard is
-/// shown, and its end is reported.
+/// shown, a status injected from the studio changes what its tree returns, and its end is
+/// reported.
 #[test]
 fn the_native_studio_watches_a_running_btcpp_process_through_umbra_serve() {
     use std::io::{BufRead as _, Write as _};
@@ -163,6 +164,22 @@ fn the_native_studio_watches_a_running_btcpp_process_through_umbra_serve() {
     frames_until(&mut app, &ctx, "the blackboard", |app| {
         app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.blackboards.contains_key("Main"))
     });
+
+    // Status injection from the studio: `give_up` returns SUCCESS, so the root succeeds.
+    let give_up = app.monitor.as_ref().unwrap().find("give_up")[0].0;
+    let hook = umbra_engine::format::monitored::MonitorHook { uid: give_up, breakpoint: false, status: umbra_engine::Status::Success, once: false };
+    app.perform(Action::SetHook(hook), &ctx);
+    frames_until(&mut app, &ctx, "the hook", |app| app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.hooks == [hook]));
+    let before = app.monitor.as_ref().unwrap().len();
+    writeln!(robot_in, "tick 24 5").unwrap();
+    robot_in.flush().unwrap();
+    said("ticked");
+    frames_until(&mut app, &ctx, "the root's success", |app| {
+        let monitor = app.monitor.as_ref().unwrap();
+        (before..monitor.len()).any(|index| monitor.transition(index).is_some_and(|(_, uid, _, status)| uid == 1 && status == Some(umbra_engine::Status::Success)))
+    });
+    app.perform(Action::RemoveHook(give_up), &ctx);
+    frames_until(&mut app, &ctx, "the hook removed", |app| app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.hooks.is_empty()));
 
     writeln!(robot_in, "quit").unwrap();
     drop(robot_in);

@@ -165,7 +165,7 @@ async fn attaching_receives_the_tree_and_every_transition_the_process_logs() {
     client.insert_hook(&hook).await.unwrap();
     assert_eq!(client.hooks().await.unwrap(), [hook]);
     client.transitions().await.unwrap();
-    process.say("tick 8 5");
+    process.say("tick 24 5");
     process.expect("ticked");
     let injected = client.transitions().await.unwrap();
     let root = tree.nodes.iter().find(|(_, node)| node.name.as_deref() == Some("main")).map(|(uid, _)| *uid).unwrap();

@@ -350,8 +350,11 @@ fn free_port_pair() -> u16 {
 
 /// The studio's view of a BT.CPP process through the server: attached by the owner only, to
 /// allowed hosts only; the tree and every transition the process logs itself arrive through
-/// the long-polled updates; the process quitting is reported with its address.
+/// the long-polled updates; a status injected into a node changes what the tree returns, a
+/// breakpoint holds the process's tick until it is released (and the update says where it
+/// waits); the process quitting is reported with its address.
 #[test]
+#[allow(clippy::too_many_lines)] // one flow with one process: attach, watch, inject, break, lose
 fn a_running_btcpp_process_is_watched_through_the_server() {
     if !std::process::Command::new("python3").args(["-c", "import behaviortreepy"]).status().is_ok_and(|status| status.success()) {
         assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
@@ -413,7 +416,7 @@ fn a_running_btcpp_process_is_watched_through_the_server() {
         assert_eq!(update.first, received.len() as u64, "nothing is skipped");
         received.extend(update.decoded_transitions());
     }
-    let _robot_out = ticking.join().unwrap();
+    let mut robot_out = ticking.join().unwrap();
     // Polled every 10 ms: after 100 ms the server has everything.
     std::thread::sleep(Duration::from_millis(100));
     received.extend(updates(received.len() as u64).decoded_transitions());
@@ -423,6 +426,53 @@ fn a_running_btcpp_process_is_watched_through_the_server() {
     };
     assert!(log.transitions.len() > 50);
     assert_eq!(steps(&received), steps(&log.transitions), "the same transitions as the process logged");
+
+    // Status injection: `give_up` returns SUCCESS instead of running, so the root succeeds.
+    let uid_of = |name: &str| {
+        tree.nodes.iter().find(|(_, node)| node.name.as_deref() == Some(name) || node.kind == name).map(|(uid, _)| *uid).unwrap()
+    };
+    let (give_up, main) = (uid_of("give_up"), uid_of("main"));
+    let hooks = format!("/api/monitors/{id}/hooks");
+    let inject = json!({ "uid": give_up, "breakpoint": false, "status": "success" });
+    assert_eq!(server.call("POST", &hooks, None, Some(&inject)).status, 401);
+    assert_eq!(server.call("POST", &hooks, Some(&server.token), Some(&inject)).status, 204);
+    assert_eq!(updates(received.len() as u64).hooks.len(), 1);
+    writeln!(robot_in, "tick 24 5").unwrap();
+    robot_in.flush().unwrap();
+    expect(&mut robot_out, "ticked");
+    std::thread::sleep(Duration::from_millis(100));
+    let injected = updates(received.len() as u64);
+    received.extend(injected.decoded_transitions());
+    assert!(
+        injected.decoded_transitions().iter().any(|t| t.uid == main && t.status == Some(umbra_engine::Status::Success)),
+        "the root succeeds with give_up injected: {:?}",
+        injected.transitions
+    );
+    assert_eq!(server.call("DELETE", &format!("{hooks}/{give_up}"), Some(&server.token), None).status, 204);
+    let refused = server.call("DELETE", &format!("{hooks}/9999"), Some(&server.token), None);
+    assert_eq!(refused.status, 409, "{}", refused.json());
+    assert!(refused.json()["detail"].as_str().unwrap().contains("Node ID not found"), "{}", refused.json());
+
+    // A breakpoint on the root (ticked by every tick): the process's tick waits there until the
+    // studio releases it.
+    let breakpoint = json!({ "uid": main, "breakpoint": true, "status": "skipped" });
+    assert_eq!(server.call("POST", &hooks, Some(&server.token), Some(&breakpoint)).status, 204);
+    writeln!(robot_in, "tick 1 5").unwrap();
+    robot_in.flush().unwrap();
+    let mut waiting = updates(received.len() as u64);
+    for _ in 0..40 {
+        if waiting.waiting_at.is_some() {
+            break;
+        }
+        waiting = updates(received.len() as u64);
+    }
+    assert_eq!(waiting.waiting_at, Some(main), "the studio learns where the process waits");
+    let unlock = json!({ "uid": main, "status": "skipped", "remove": true });
+    assert_eq!(server.call("POST", &format!("/api/monitors/{id}/unlock"), Some(&server.token), Some(&unlock)).status, 204);
+    expect(&mut robot_out, "ticked");
+    let released = updates(received.len() as u64);
+    assert!(released.waiting_at.is_none() && released.hooks.is_empty(), "{released:?}");
+    received.extend(released.decoded_transitions());
 
     // The process quits: the monitor is lost, and says where.
     writeln!(robot_in, "quit").unwrap();

@@ -171,6 +171,12 @@ pub enum Action {
     Attach(String),
     /// Stop watching the live process (what arrived stays).
     Detach,
+    /// Set a breakpoint or a status injection on a node of the live process.
+    SetHook(umbra_engine::format::monitored::MonitorHook),
+    /// Remove the hook of this node (uid) of the live process.
+    RemoveHook(u16),
+    /// Release the node waiting at its breakpoint in the live process.
+    Unlock(umbra_engine::format::monitored::UnlockRequest),
     /// Run against the simulated cell `name` with `seed`.
     PickCell {
         /// The cell (`conveyor`, …).

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 
 use rustc_hash::FxHashMap;
 use umbra_engine::format::btlog::{BtLog, Transition};
-use umbra_engine::format::monitored::{MonitorPhase, MonitorUpdate, MonitoredNode, MonitoredTree};
+use umbra_engine::format::monitored::{MonitorHook, MonitorPhase, MonitorUpdate, MonitoredNode, MonitoredTree};
 use umbra_engine::{NodeId, Status, TreeDocument};
 
 use crate::run::ShownStatus;
@@ -51,6 +51,10 @@ pub struct Live {
     /// Requests the server made that came back with BT.CPP's whole buffer: transitions before
     /// them may be missing.
     pub full_buffers: u64,
+    /// The process's hooks (breakpoints and status injections).
+    pub hooks: Vec<MonitorHook>,
+    /// The node waiting at its breakpoint, if one is.
+    pub waiting_at: Option<u16>,
 }
 
 /// A watched run of a BT.CPP process.
@@ -96,6 +100,8 @@ impl MonitorSession {
             skipped: 0,
             received: 0,
             full_buffers: 0,
+            hooks: Vec::new(),
+            waiting_at: None,
         });
         session.apply(update);
         session
@@ -118,6 +124,8 @@ impl MonitorSession {
         live.phase = update.phase;
         live.error.clone_from(&update.error);
         live.full_buffers = update.full_buffers;
+        live.hooks.clone_from(&update.hooks);
+        live.waiting_at = update.waiting_at;
         if !update.blackboards.is_empty() {
             live.blackboards.clone_from(&update.blackboards);
         }
@@ -262,6 +270,20 @@ impl MonitorSession {
             .collect()
     }
 
+    /// The nodes whose type, name or tree instance contains `query` (any case), in uid order.
+    pub fn find(&self, query: &str) -> Vec<(u16, &MonitoredNode)> {
+        let query = query.trim().to_lowercase();
+        if query.is_empty() {
+            return Vec::new();
+        }
+        let matches = |text: &str| text.to_lowercase().contains(&query);
+        self.nodes
+            .iter()
+            .filter(|(_, node)| matches(&node.kind) || node.name.as_deref().is_some_and(matches) || matches(&node.tree_path))
+            .map(|(uid, node)| (*uid, node))
+            .collect()
+    }
+
     /// The uid of a node of the document, if the process monitors it.
     pub fn uid_of(&self, tree: &str, node: NodeId) -> Option<u16> {
         self.nodes.iter().find(|(_, monitored)| monitored.tree == tree && monitored.node == node).map(|(uid, _)| *uid)
@@ -359,6 +381,8 @@ mod tests {
             statuses,
             blackboards: serde_json::Map::new(),
             full_buffers,
+            hooks: Vec::new(),
+            waiting_at: None,
         };
         let mut live = MonitorSession::live("m1", "127.0.0.1:1667", &update(0, vec![[5, 2, 2]], vec![[2, 1]]), tree);
         assert_eq!(live.moments_at(live.len())[1].now, Some(Status::Success), "no loss: the transitions rule");
@@ -378,6 +402,9 @@ mod tests {
         assert_eq!(by_uid(2), ShownStatus { status: Status::Success, fresh: true });
         assert_eq!(by_uid(3), ShownStatus { status: Status::Running, fresh: false }, "reset to IDLE: faded");
         assert_eq!(session.running_nodes().iter().map(|(uid, _)| *uid).collect::<Vec<_>>(), [1]);
+        assert_eq!(session.find("SLEEP").iter().map(|(uid, _)| *uid).collect::<Vec<_>>(), [3], "any case, by type");
+        assert_eq!(session.find("main").len(), 1, "by name");
+        assert!(session.find("  ").is_empty());
         session.cursor = Some(1);
         assert_eq!(session.shown_statuses(&tree).len(), 1);
         assert_eq!(session.offset_usec_at(2), 10);

@@ -26,8 +26,10 @@ use std::time::{Duration, Instant};
 
 use umbra_engine::Limits;
 use umbra_engine::format::btlog::{Transition, status_byte};
-use umbra_engine::format::monitored::{MonitorPhase, MonitorUpdate, read_monitored_tree};
+use umbra_engine::format::monitored::{MonitorHook, MonitorPhase, MonitorUpdate, UnlockRequest, read_monitored_tree};
 use umbra_groot2::protocol::{PublishedStatus, encode_statuses};
+use umbra_groot2::protocol::{RequestHeader, RequestKind};
+use umbra_groot2::zmtp::{Connection, SocketType};
 use umbra_groot2::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};
 
 /// How often every node's status is fetched (besides after a full transition buffer).
@@ -153,11 +155,25 @@ pub struct Monitors {
     attached: Mutex<BTreeMap<String, Arc<Monitor>>>,
 }
 
+/// What the studio asks a monitor to do to its process (answered once the process answered).
+#[derive(Debug)]
+pub enum Command {
+    /// Insert or update a hook.
+    SetHook(MonitorHook),
+    /// Remove the hook of a node.
+    RemoveHook(u16),
+    /// Release a node waiting at its breakpoint.
+    Unlock(UnlockRequest),
+}
+
+type Reply = tokio::sync::oneshot::Sender<Result<(), String>>;
+
 /// One monitor: its state, filled by its task.
 #[derive(Debug)]
 pub struct Monitor {
     address: SocketAddr,
     stop: AtomicBool,
+    commands: tokio::sync::mpsc::UnboundedSender<(Command, Reply)>,
     changed: tokio::sync::Notify,
     state: Mutex<State>,
 }
@@ -175,6 +191,8 @@ struct State {
     statuses: Vec<(u16, PublishedStatus)>,
     blackboards: serde_json::Map<String, serde_json::Value>,
     full_buffers: u64,
+    hooks: Vec<MonitorHook>,
+    waiting_at: Option<u16>,
 }
 
 impl Monitors {
@@ -200,14 +218,16 @@ impl Monitors {
             return Err(AttachError::Busy(monitors.len()));
         }
         let id = format!("m{}", self.next_id.fetch_add(1, Ordering::Relaxed));
+        let (commands, received) = tokio::sync::mpsc::unbounded_channel();
         let monitor = Arc::new(Monitor {
             address: first,
             stop: AtomicBool::new(false),
+            commands,
             changed: tokio::sync::Notify::new(),
             state: Mutex::new(State::default()),
         });
         monitors.insert(id.clone(), Arc::clone(&monitor));
-        tokio::spawn(watch(Arc::clone(&monitor), self.limits.clone()));
+        tokio::spawn(watch(Arc::clone(&monitor), self.limits.clone(), received));
         Ok((id, monitor))
     }
 
@@ -274,7 +294,16 @@ impl Monitor {
                 .collect(),
             blackboards: state.blackboards.clone(),
             full_buffers: state.full_buffers,
+            hooks: state.hooks.clone(),
+            waiting_at: state.waiting_at,
         }
+    }
+
+    /// Has the process do `command`; its refusal (or the monitor's end) as the error.
+    pub async fn command(&self, command: Command) -> Result<(), String> {
+        let (reply, answer) = tokio::sync::oneshot::channel();
+        self.commands.send((command, reply)).map_err(|_| "the monitor has ended".to_owned())?;
+        answer.await.map_err(|_| "the monitor ended before the process answered".to_owned())?
     }
 
     fn edit(&self, change: impl FnOnce(&mut State)) {
@@ -284,15 +313,17 @@ impl Monitor {
 }
 
 /// The monitor's task: attach, then poll until stopped or lost.
-async fn watch(monitor: Arc<Monitor>, limits: MonitorLimits) {
-    let result = follow(&monitor, &limits).await;
+async fn watch(monitor: Arc<Monitor>, limits: MonitorLimits, commands: Commands) {
+    let result = follow(&monitor, &limits, commands).await;
     monitor.edit(|state| match result {
         Ok(()) => state.stopped = true,
         Err(error) => state.lost = Some(error),
     });
 }
 
-async fn follow(monitor: &Monitor, limits: &MonitorLimits) -> Result<(), String> {
+type Commands = tokio::sync::mpsc::UnboundedReceiver<(Command, Reply)>;
+
+async fn follow(monitor: &Arc<Monitor>, limits: &MonitorLimits, mut commands: Commands) -> Result<(), String> {
     let mut client = Groot2Client::connect(monitor.address, limits.client).await.map_err(|error| error.to_string())?;
     let xml = client.full_tree().await.map_err(|error| error.to_string())?;
     let tree = read_monitored_tree(&xml, &Limits::default())
@@ -311,9 +342,17 @@ async fn follow(monitor: &Monitor, limits: &MonitorLimits) -> Result<(), String>
         state.started_usec = started_usec;
         state.attached = true;
     });
+    // Breakpoints reached are announced on the publisher's next port (PUB); without it (an
+    // older publisher) breakpoints still work, the studio only does not learn where one waits.
+    let breakpoints = tokio::spawn(breakpoints_reached(Arc::clone(monitor), limits.client));
+    let _stop_listening = AbortOnDrop(breakpoints.abort_handle());
     let mut pacer = PollPacer::new(limits.poll_interval);
     let (mut statuses_due, mut blackboards_due) = (Instant::now(), Instant::now());
     while !monitor.stop.load(Ordering::Relaxed) {
+        while let Ok((command, reply)) = commands.try_recv() {
+            let done = run_command(&mut client, monitor, command).await;
+            let _ = reply.send(done);
+        }
         let transitions = client.transitions().await.map_err(|error| lost(&error))?;
         let full = transitions.len() >= TRANSITION_BUFFER;
         let wait = pacer.next(transitions.len());
@@ -353,6 +392,77 @@ async fn follow(monitor: &Monitor, limits: &MonitorLimits) -> Result<(), String>
     let _ = client.remove_all_hooks().await;
     let _ = client.stop_recording().await;
     Ok(())
+}
+
+/// Aborts a task when dropped (the breakpoint listener, when the monitor's task ends).
+struct AbortOnDrop(tokio::task::AbortHandle);
+
+impl Drop for AbortOnDrop {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
+}
+
+/// Carries out a studio's command, then reads the process's hooks back.
+async fn run_command(client: &mut Groot2Client, monitor: &Monitor, command: Command) -> Result<(), String> {
+    use umbra_groot2::protocol::{Hook, HookMode, HookPosition};
+    let done = match command {
+        Command::SetHook(hook) => {
+            let mode = if hook.breakpoint { HookMode::Breakpoint } else { HookMode::Replace };
+            let hook =
+                Hook { uid: hook.uid, position: HookPosition::Pre, mode, once: hook.once, enabled: true, desired_status: hook.status };
+            client.insert_hook(&hook).await
+        }
+        Command::RemoveHook(uid) => client.remove_hook(uid).await,
+        Command::Unlock(unlock) => {
+            let done = client.unlock_breakpoint(unlock.uid, unlock.status, unlock.remove).await;
+            if done.is_ok() {
+                monitor.edit(|state| state.waiting_at = None);
+            }
+            done
+        }
+    };
+    done.map_err(|error| error.to_string())?;
+    let hooks = client.hooks().await.map_err(|error| error.to_string())?;
+    monitor.edit(|state| {
+        state.hooks = hooks
+            .iter()
+            .map(|hook| MonitorHook {
+                uid: hook.uid,
+                breakpoint: hook.mode == HookMode::Breakpoint,
+                status: hook.desired_status,
+                once: hook.once,
+            })
+            .collect();
+    });
+    Ok(())
+}
+
+/// Listens on the publisher's PUB port for reached breakpoints (a request header of type `N`
+/// and the node's uid in decimal).
+async fn breakpoints_reached(monitor: Arc<Monitor>, options: ClientOptions) {
+    let address = SocketAddr::new(monitor.address.ip(), monitor.address.port().wrapping_add(1));
+    let connect = Connection::connect(address, SocketType::Sub, options.limits);
+    let Ok(Ok(mut connection)) = tokio::time::timeout(options.connect_timeout, connect).await else { return };
+    // Subscribe to everything (ZMTP 3.0: a message of 1 and the prefix).
+    if connection.send(&[&[1]]).await.is_err() {
+        return;
+    }
+    while let Ok(frames) = connection.receive().await {
+        let reached = frames
+            .first()
+            .and_then(|header| RequestHeader::decode(header).ok())
+            .is_some_and(|header| header.kind == RequestKind::BreakpointReached);
+        let uid = frames.get(1).and_then(|uid| String::from_utf8_lossy(uid).trim().parse::<u16>().ok());
+        // BT.CPP announces every hook that acts, status injections too: only a breakpoint waits.
+        if let (true, Some(uid)) = (reached, uid) {
+            monitor.edit(|state| {
+                if state.hooks.iter().any(|hook| hook.uid == uid && hook.breakpoint) {
+                    state.waiting_at = Some(uid);
+                }
+            });
+        }
+    }
 }
 
 fn lost(error: &ClientError) -> String {

@@ -1,5 +1,7 @@
-//! The monitors API (see the module above): attaching and detaching need the local owner's
-//! token, since a monitor reaches into whatever network the server is on; reading a monitor's
+//! The monitors API (see the module above), with hooks: `POST …/{id}/hooks` sets a breakpoint
+//! or a status the node returns instead of running ([`MonitorHook`]), `DELETE …/hooks/{uid}`
+//! removes it, `POST …/{id}/unlock` releases a node waiting at its breakpoint. Attaching,
+//! detaching and hooks need the local owner's token, since a monitor reaches into whatever network the server is on; reading a monitor's
 //! updates needs it too, since the process's blackboard may hold anything. Errors are problem
 //! details.
 
@@ -11,10 +13,10 @@ use axum::extract::{Path, Query, State};
 use axum::http::{HeaderMap, StatusCode};
 use axum::routing::{get, post};
 use axum::{Json, Router};
-use umbra_engine::format::monitored::MonitorUpdate;
+use umbra_engine::format::monitored::{MonitorHook, MonitorUpdate, UnlockRequest};
 use umbra_store_server::ApiError;
 
-use super::AttachError;
+use super::{AttachError, Command};
 use crate::Served;
 
 /// The longest an update request waits for news.
@@ -44,6 +46,9 @@ pub fn routes(served: Arc<Served>) -> Router {
         .route("/api/monitors", post(attach))
         .route("/api/monitors/{id}", axum::routing::delete(detach))
         .route("/api/monitors/{id}/updates", get(updates))
+        .route("/api/monitors/{id}/hooks", post(set_hook))
+        .route("/api/monitors/{id}/hooks/{uid}", axum::routing::delete(remove_hook))
+        .route("/api/monitors/{id}/unlock", post(unlock))
         .layer(axum::extract::DefaultBodyLimit::max(64 << 10))
         .layer(axum::middleware::map_response(umbra_store_server::problem_for_plain_errors))
         .with_state(served)
@@ -83,4 +88,43 @@ async fn updates(
 async fn detach(State(served): State<Arc<Served>>, headers: HeaderMap, Path(id): Path<String>) -> Result<StatusCode, ApiError> {
     crate::runs::require_owner(&served, &headers)?;
     if served.monitors.detach(&id) { Ok(StatusCode::NO_CONTENT) } else { Err(ApiError::not_found(&format!("monitor `{id}`"))) }
+}
+
+fn monitor_of(served: &Served, id: &str) -> Result<Arc<super::Monitor>, ApiError> {
+    served.monitors.get(id).ok_or_else(|| ApiError::not_found(&format!("monitor `{id}`")))
+}
+
+/// Has the process do `command`; its refusal is a `409` with its reason.
+async fn command(served: &Served, headers: &HeaderMap, id: &str, command: Command) -> Result<StatusCode, ApiError> {
+    crate::runs::require_owner(served, headers)?;
+    let monitor = monitor_of(served, id)?;
+    monitor.command(command).await.map(|()| StatusCode::NO_CONTENT).map_err(ApiError::conflict)
+}
+
+async fn set_hook(
+    State(served): State<Arc<Served>>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+    hook: Result<Json<MonitorHook>, JsonRejection>,
+) -> Result<StatusCode, ApiError> {
+    let Json(hook) = hook.map_err(|rejection| ApiError::new(rejection.status(), "bad-request", rejection.body_text()))?;
+    command(&served, &headers, &id, Command::SetHook(hook)).await
+}
+
+async fn remove_hook(
+    State(served): State<Arc<Served>>,
+    headers: HeaderMap,
+    Path((id, uid)): Path<(String, u16)>,
+) -> Result<StatusCode, ApiError> {
+    command(&served, &headers, &id, Command::RemoveHook(uid)).await
+}
+
+async fn unlock(
+    State(served): State<Arc<Served>>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+    request: Result<Json<UnlockRequest>, JsonRejection>,
+) -> Result<StatusCode, ApiError> {
+    let Json(request) = request.map_err(|rejection| ApiError::new(rejection.status(), "bad-request", rejection.body_text()))?;
+    command(&served, &headers, &id, Command::Unlock(request)).await
 }

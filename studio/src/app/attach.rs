@@ -57,6 +57,15 @@ impl StudioApp {
         }
     }
 
+    /// Sends a hook command for the live process (through the server).
+    pub(super) fn monitor_command(&mut self, send: impl FnOnce(&mut crate::remote::Remote, &str)) {
+        let id = self.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).map(|live| live.id.clone());
+        match (id, self.remote.as_mut()) {
+            (Some(id), Some(remote)) => send(remote, &id),
+            _ => self.error("Breakpoints and status injection act on a process watched live (Attach to a running tree…)."),
+        }
+    }
+
     /// Handles the monitor events of the server; `false` for other events.
     pub(super) fn on_monitor_event(&mut self, event: &Event) -> bool {
         match event {
@@ -76,6 +85,7 @@ impl StudioApp {
                 }
             }
             Event::MonitorUpdate { id, update } => self.on_monitor_update(id, update),
+            Event::MonitorCommandRefused(detail) => self.error(format!("The process refused: {detail}")),
             Event::MonitorFailed { id, detail } => {
                 if let Some(live) = self.monitor.as_mut().and_then(|monitor| monitor.live.as_mut()).filter(|live| live.id == *id) {
                     live.phase = umbra_engine::format::monitored::MonitorPhase::Lost;

@@ -9,7 +9,7 @@ use crate::monitor::{MonitorSession, describe};
 use crate::visuals;
 
 /// The tab's contents.
-pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Action>) {
+pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, selected: Option<(&str, umbra_engine::NodeId)>, actions: &mut Vec<Action>) {
     ui.horizontal_wrapped(|ui| {
         match &monitor.live {
             Some(live) => live_header(ui, &monitor.source, live, actions),
@@ -60,24 +60,57 @@ pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Acti
     } else {
         ui.weak("Before the first transition: every node is IDLE.");
     }
-    if let Some(live) = monitor.live.as_ref().filter(|live| !live.blackboards.is_empty()) {
-        blackboards(ui, &live.blackboards);
+    if let Some(live) = monitor.live.as_ref() {
+        hooks(ui, monitor, live, selected, actions);
+        if !live.blackboards.is_empty() {
+            blackboards(ui, &live.blackboards);
+        }
     }
     let running = monitor.running_nodes();
     ui.horizontal_wrapped(|ui| {
         ui.label(RichText::new(format!("Running at this moment ({}):", running.len())).small().strong());
         for (uid, node) in running {
-            let title = node
-                .name
-                .as_deref()
-                .filter(|name| *name != node.kind)
-                .map_or_else(|| node.kind.clone(), |name| format!("{} \"{name}\"", node.kind));
-            let instance = if node.tree_path.is_empty() { String::new() } else { format!(" in {}", node.tree_path) };
-            if ui.small_button(format!("#{uid} {title}{instance}")).on_hover_text("Show this node on the canvas").clicked() {
-                actions.push(Action::Focus(node.tree.clone(), node.node));
-            }
+            node_button(ui, uid, node, actions);
         }
     });
+    find_nodes(ui, monitor, actions);
+}
+
+/// A button naming a monitored node (uid, type, name, instance) that shows it on the canvas.
+fn node_button(ui: &mut Ui, uid: u16, node: &umbra_engine::format::monitored::MonitoredNode, actions: &mut Vec<Action>) {
+    let title = node
+        .name
+        .as_deref()
+        .filter(|name| *name != node.kind)
+        .map_or_else(|| node.kind.clone(), |name| format!("{} \"{name}\"", node.kind));
+    let instance = if node.tree_path.is_empty() { String::new() } else { format!(" in {}", node.tree_path) };
+    if ui.small_button(format!("#{uid} {title}{instance}")).on_hover_text("Show this node on the canvas").clicked() {
+        actions.push(Action::Focus(node.tree.clone(), node.node));
+    }
+}
+
+/// The most matches listed by the node search.
+const MAX_FOUND: usize = 24;
+
+/// Finding a node of the monitored tree by type, name or instance, in every tree instance.
+fn find_nodes(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Action>) {
+    let id = egui::Id::unique("monitor_find");
+    let mut query: String = ui.data_mut(|data| data.get_temp(id)).unwrap_or_default();
+    ui.horizontal_wrapped(|ui| {
+        ui.label(RichText::new("Find a node:").small().strong());
+        ui.add(egui::TextEdit::singleline(&mut query).hint_text("type, name or instance").desired_width(180.0).id_salt(id));
+        let found = monitor.find(&query);
+        if !query.trim().is_empty() {
+            ui.weak(format!("{} found", found.len()));
+        }
+        for (uid, node) in found.iter().take(MAX_FOUND) {
+            node_button(ui, *uid, node, actions);
+        }
+        if found.len() > MAX_FOUND {
+            ui.weak(format!("… and {} more", found.len() - MAX_FOUND));
+        }
+    });
+    ui.data_mut(|data| data.insert_temp(id, query));
 }
 
 /// The live process: where, how it goes, and a button to detach.
@@ -106,6 +139,69 @@ fn live_header(ui: &mut Ui, address: &str, live: &crate::monitor::Live, actions:
     {
         actions.push(Action::Detach);
     }
+}
+
+/// Breakpoints and status injection (BT.CPP acts on them before it ticks the node): the
+/// node waiting at its breakpoint with the buttons that release it, and for the selected node
+/// the hooks it may get.
+fn hooks(
+    ui: &mut Ui,
+    monitor: &MonitorSession,
+    live: &crate::monitor::Live,
+    selected: Option<(&str, umbra_engine::NodeId)>,
+    actions: &mut Vec<Action>,
+) {
+    use umbra_engine::Status;
+    use umbra_engine::format::monitored::{MonitorHook, MonitorPhase, UnlockRequest};
+    if live.phase != MonitorPhase::Attached {
+        return;
+    }
+    if let Some(uid) = live.waiting_at {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new(format!("⏸ The process waits at the breakpoint of #{uid}:")).color(visuals::WARNING_COLOR).strong());
+            for (text, status, remove) in [("▶ Continue", Status::Skipped, false), ("▶ Continue and remove it", Status::Skipped, true)]
+            {
+                if ui.small_button(text).clicked() {
+                    actions.push(Action::Unlock(UnlockRequest { uid, status, remove }));
+                }
+            }
+            for status in [Status::Success, Status::Failure] {
+                if ui.small_button(format!("Return {status} instead")).clicked() {
+                    actions.push(Action::Unlock(UnlockRequest { uid, status, remove: false }));
+                }
+            }
+        });
+    }
+    let Some(uid) = selected.and_then(|(tree, node)| monitor.uid_of(tree, node)) else {
+        if !live.hooks.is_empty() {
+            ui.weak(format!("{} hooks set; select a node to change its own.", live.hooks.len()));
+        }
+        return;
+    };
+    ui.horizontal_wrapped(|ui| {
+        ui.label(RichText::new(format!("Selected node #{uid}:")).small().strong());
+        if let Some(hook) = live.hooks.iter().find(|hook| hook.uid == uid) {
+            let what = if hook.breakpoint { "a breakpoint".to_owned() } else { format!("returns {} instead of running", hook.status) };
+            ui.label(RichText::new(what).color(visuals::WARNING_COLOR));
+            if ui.small_button("✖ Remove").clicked() {
+                actions.push(Action::RemoveHook(uid));
+            }
+        } else {
+            if ui.small_button("⏸ Break before it").on_hover_text("The process's tick waits before this node until you continue").clicked()
+            {
+                actions.push(Action::SetHook(MonitorHook { uid, breakpoint: true, status: Status::Skipped, once: false }));
+            }
+            for status in [Status::Success, Status::Failure] {
+                if ui
+                    .small_button(format!("Return {status} instead"))
+                    .on_hover_text("The node returns this without running, every tick, until removed")
+                    .clicked()
+                {
+                    actions.push(Action::SetHook(MonitorHook { uid, breakpoint: false, status, once: false }));
+                }
+            }
+        }
+    });
 }
 
 /// The blackboards the process reported last, one line per tree instance (read-only: the

@@ -64,7 +64,10 @@ pub fn bottom_panel(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
     match app.view.bottom_tab {
         BottomTab::Diagnostics => diagnostics_tab(ui, app, actions),
         BottomTab::Run => match &app.monitor {
-            Some(monitor) => super::monitor_panel::monitor_tab(ui, monitor, actions),
+            Some(monitor) => {
+                let selected = app.editor.primary().map(|node| (app.editor.current_tree_name(), node));
+                super::monitor_panel::monitor_tab(ui, monitor, selected, actions);
+            }
             None => run_tab(ui, app, actions),
         },
         BottomTab::Log => log_tab(ui, app),

@@ -184,6 +184,9 @@ impl StudioApp {
             }),
             Action::Attach(address) => self.attach(&address),
             Action::Detach => self.detach(),
+            Action::SetHook(hook) => self.monitor_command(|remote, id| remote.monitor_hook(id, &hook)),
+            Action::RemoveHook(uid) => self.monitor_command(|remote, id| remote.monitor_remove_hook(id, uid)),
+            Action::Unlock(unlock) => self.monitor_command(|remote, id| remote.monitor_unlock(id, &unlock)),
             Action::CloseMonitor => {
                 self.detach();
                 if self.monitor.take().is_some() {

@@ -206,7 +206,11 @@ impl StudioApp {
                 }
             }
             // Handled by `on_monitor_event`.
-            Event::Attached { .. } | Event::AttachRefused(_) | Event::MonitorUpdate { .. } | Event::MonitorFailed { .. } => {}
+            Event::Attached { .. }
+            | Event::AttachRefused(_)
+            | Event::MonitorUpdate { .. }
+            | Event::MonitorFailed { .. }
+            | Event::MonitorCommandRefused(_) => {}
             Event::Failed(message) => {
                 self.error(message.clone());
                 if let Some(form) = self.panels.store.open.as_mut() {

@@ -151,6 +151,8 @@ pub enum Event {
         /// What happened.
         update: Box<umbra_engine::format::monitored::MonitorUpdate>,
     },
+    /// The process refused a hook or an unlock (the reason).
+    MonitorCommandRefused(String),
     /// Asking a monitor for news failed.
     MonitorFailed {
         /// The monitor's id.
@@ -181,6 +183,7 @@ enum Purpose {
     Attach,
     MonitorUpdate { id: String },
     Detach,
+    MonitorCommand,
 }
 
 /// A publication in progress.
@@ -358,6 +361,27 @@ impl Remote {
         );
     }
 
+    /// Sets a breakpoint or a status injection on a node of monitor `id`'s process.
+    pub fn monitor_hook(&mut self, id: &str, hook: &umbra_engine::format::monitored::MonitorHook) {
+        match serde_json::to_vec(hook) {
+            Ok(body) => self.send("POST", format!("/api/monitors/{id}/hooks"), Some(("application/json", body)), Purpose::MonitorCommand),
+            Err(error) => self.local.push(Event::Failed(format!("cannot write the hook: {error}"))),
+        }
+    }
+
+    /// Removes the hook of node `uid` of monitor `id`'s process.
+    pub fn monitor_remove_hook(&mut self, id: &str, uid: u16) {
+        self.send("DELETE", format!("/api/monitors/{id}/hooks/{uid}"), None, Purpose::MonitorCommand);
+    }
+
+    /// Releases the node waiting at its breakpoint in monitor `id`'s process.
+    pub fn monitor_unlock(&mut self, id: &str, unlock: &umbra_engine::format::monitored::UnlockRequest) {
+        match serde_json::to_vec(unlock) {
+            Ok(body) => self.send("POST", format!("/api/monitors/{id}/unlock"), Some(("application/json", body)), Purpose::MonitorCommand),
+            Err(error) => self.local.push(Event::Failed(format!("cannot write the release: {error}"))),
+        }
+    }
+
     /// Detaches monitor `id`.
     pub fn detach(&mut self, id: &str) {
         self.send("DELETE", format!("/api/monitors/{id}"), None, Purpose::Detach);
@@ -461,18 +485,7 @@ impl Remote {
                 },
                 _ => Event::Failed(format!("cannot pull {pinned}: {}", reply.problem().0)),
             }),
-            Purpose::Attach => Some(match reply.json::<serde_json::Value>() {
-                Ok(value) if reply.status() == Some(201) => Event::Attached {
-                    id: value["id"].as_str().unwrap_or_default().to_owned(),
-                    address: value["address"].as_str().unwrap_or_default().to_owned(),
-                },
-                _ => Event::AttachRefused(reply.problem().0),
-            }),
-            Purpose::MonitorUpdate { id } => Some(match reply.json() {
-                Ok(update) => Event::MonitorUpdate { id, update: Box::new(update) },
-                Err(detail) => Event::MonitorFailed { id, detail },
-            }),
-            Purpose::Detach => None,
+            Purpose::Attach | Purpose::MonitorUpdate { .. } | Purpose::Detach | Purpose::MonitorCommand => monitor_answer(purpose, reply),
             Purpose::PaletteManifest { granularity } => {
                 Some(reply.json().map_or_else(Event::PaletteFailed, |manifest| Event::PaletteItem(manifest, granularity)))
             }
@@ -530,5 +543,28 @@ impl Remote {
         let job = self.job.take()?;
         let target = job.items.get(step).map(|item| item.target.to_string()).unwrap_or_default();
         Some(Event::PublishRefused { target, detail, diagnostics })
+    }
+}
+
+/// What an answer to a monitor's request meant (attaching, updates, hooks).
+fn monitor_answer(purpose: Purpose, reply: &HttpReply) -> Option<Event> {
+    match purpose {
+        Purpose::Attach => Some(match reply.json::<serde_json::Value>() {
+            Ok(value) if reply.status() == Some(201) => Event::Attached {
+                id: value["id"].as_str().unwrap_or_default().to_owned(),
+                address: value["address"].as_str().unwrap_or_default().to_owned(),
+            },
+            _ => Event::AttachRefused(reply.problem().0),
+        }),
+        Purpose::MonitorUpdate { id } => Some(match reply.json() {
+            Ok(update) => Event::MonitorUpdate { id, update: Box::new(update) },
+            Err(detail) => Event::MonitorFailed { id, detail },
+        }),
+        Purpose::MonitorCommand => match reply.status() {
+            Some(204) => None,
+            _ => Some(Event::MonitorCommandRefused(reply.problem().0)),
+        },
+        // Detaching answers nothing the studio waits for.
+        _ => None,
     }
 }
