@@ -196,12 +196,7 @@ fn tree_run_without_a_script_succeeds_every_action() {
 /// FileLogger2): `umbra tree log` reads its tree and every transition.
 #[test]
 fn tree_log_reads_a_btlog_written_by_btcpp() {
-    if std::process::Command::new("python3").args(["-c", "import behaviortreepy"]).status().map_or(true, |status| !status.success()) {
-        assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
-        #[allow(clippy::print_stderr)]
-        {
-            eprintln!("SKIPPED: python3 with behaviortreepy is not installed");
-        }
+    if !umbra_tests::have_behaviortreepy("the .btlog test") {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -30,12 +30,7 @@ fn shape(tree: &MonitoredTree) -> Vec<(u16, String, Option<String>, String)> {
 
 /// The tree BT.CPP 4.8.2 logs for `TREE` (its FileLogger2 embeds what its publisher sends).
 fn btcpp_tree(dir: &std::path::Path) -> Option<MonitoredTree> {
-    if !Command::new("python3").args(["-c", "import behaviortreepy"]).status().is_ok_and(|status| status.success()) {
-        assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
-        #[allow(clippy::print_stderr)]
-        {
-            eprintln!("SKIPPED (the comparison with BT.CPP): python3 with behaviortreepy is not installed");
-        }
+    if !umbra_tests::have_behaviortreepy("the comparison with BT.CPP") {
         return None;
     }
     let log = dir.join("btcpp.btlog");

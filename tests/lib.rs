@@ -39,6 +39,20 @@ pub fn umbra_binary() -> PathBuf {
     binary
 }
 
+/// `true` if `python3` has `behaviortreepy` (BT.CPP 4.8.2); otherwise says that `what` is
+/// skipped — and fails in CI, which installs it.
+pub fn have_behaviortreepy(what: &str) -> bool {
+    if Command::new("python3").args(["-c", "import behaviortreepy"]).status().is_ok_and(|status| status.success()) {
+        return true;
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
+    #[allow(clippy::print_stderr)]
+    {
+        eprintln!("SKIPPED ({what}): python3 with behaviortreepy is not installed");
+    }
+    false
+}
+
 /// Runs `umbra ARGS…` in the repository root.
 pub fn umbra(args: &[&str]) -> Output {
     Command::new(umbra_binary()).args(args).current_dir(workspace()).output().unwrap()

@@ -102,22 +102,12 @@ fn the_native_studio_builds_on_a_tree_of_a_real_umbra_serve() {
 #[test]
 fn the_native_studio_watches_a_running_btcpp_process_through_umbra_serve() {
     use std::io::{BufRead as _, Write as _};
-    if !Command::new("python3").args(["-c", "import behaviortreepy"]).status().is_ok_and(|status| status.success()) {
-        assert!(std::env::var_os("CI").is_none(), "CI must have behaviortreepy (pip install behaviortreepy==0.1.4)");
-        #[allow(clippy::print_stderr)]
-        {
-            eprintln!("SKIPPED: python3 with behaviortreepy is not installed");
-        }
+    if !umbra_tests::have_behaviortreepy("watching a BT.CPP process") {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let (_served, url, _token) = start_serve(dir.path());
-    let port = loop {
-        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-        if port < u16::MAX && std::net::TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
-            break port;
-        }
-    };
+    let port = umbra_groot2::free_port_pair();
     let log_path = dir.path().join("robot.btlog");
     let mut robot = Command::new("python3")
         .args([workspace().join("groot2/tests/btcpp_publisher.py").to_str().unwrap(), &port.to_string(), log_path.to_str().unwrap()])
@@ -167,19 +157,30 @@ fn the_native_studio_watches_a_running_btcpp_process_through_umbra_serve() {
 
     // Status injection from the studio: `give_up` returns SUCCESS, so the root succeeds.
     let give_up = app.monitor.as_ref().unwrap().find("give_up")[0].0;
-    let hook = umbra_engine::format::monitored::MonitorHook { uid: give_up, breakpoint: false, status: umbra_engine::Status::Success, once: false };
+    let hook = umbra_engine::format::monitored::MonitorHook {
+        uid: give_up,
+        breakpoint: false,
+        status: umbra_engine::Status::Success,
+        once: false,
+    };
     app.perform(Action::SetHook(hook), &ctx);
-    frames_until(&mut app, &ctx, "the hook", |app| app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.hooks == [hook]));
+    frames_until(&mut app, &ctx, "the hook", |app| {
+        app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.hooks == [hook])
+    });
     let before = app.monitor.as_ref().unwrap().len();
     writeln!(robot_in, "tick 24 5").unwrap();
     robot_in.flush().unwrap();
     said("ticked");
     frames_until(&mut app, &ctx, "the root's success", |app| {
         let monitor = app.monitor.as_ref().unwrap();
-        (before..monitor.len()).any(|index| monitor.transition(index).is_some_and(|(_, uid, _, status)| uid == 1 && status == Some(umbra_engine::Status::Success)))
+        (before..monitor.len()).any(|index| {
+            monitor.transition(index).is_some_and(|(_, uid, _, status)| uid == 1 && status == Some(umbra_engine::Status::Success))
+        })
     });
     app.perform(Action::RemoveHook(give_up), &ctx);
-    frames_until(&mut app, &ctx, "the hook removed", |app| app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.hooks.is_empty()));
+    frames_until(&mut app, &ctx, "the hook removed", |app| {
+        app.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.hooks.is_empty())
+    });
 
     writeln!(robot_in, "quit").unwrap();
     drop(robot_in);

@@ -17,7 +17,7 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::print_stdout, clippy::cast_precision_loss)]
 
 use std::io::{BufRead as _, BufReader, Write as _};
-use std::net::{SocketAddr, TcpListener};
+use std::net::SocketAddr;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -29,16 +29,6 @@ use umbra_groot2::{ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};
 const NODES: usize = 1_000;
 const HZ: u32 = 100;
 const SECONDS: u32 = 5;
-
-fn free_port_pair() -> u16 {
-    loop {
-        let first = TcpListener::bind("127.0.0.1:0").unwrap();
-        let port = first.local_addr().unwrap().port();
-        if port < u16::MAX && TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
-            return port;
-        }
-    }
-}
 
 fn percentile(sorted: &[f64], fraction: f64) -> f64 {
     let index = ((sorted.len() - 1) as f64 * fraction).round();
@@ -69,7 +59,7 @@ async fn main() {
 async fn workload(shape: &str) {
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("bench.btlog");
-    let port = free_port_pair();
+    let port = umbra_groot2::free_port_pair();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/btcpp_publisher.py");
     let mut process = Command::new("python3")
         .args([script, &port.to_string(), log_path.to_str().unwrap(), &NODES.to_string(), shape])

@@ -17,3 +17,16 @@ pub mod zmtp;
 
 pub use client::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};
 pub use publisher::Publisher;
+
+/// A free port whose successor is free too, for starting a Groot2 publisher (BT.CPP's binds
+/// the port it is given and the next one) in tests and benchmarks. Another process may take
+/// either before the publisher binds them.
+pub fn free_port_pair() -> u16 {
+    loop {
+        let Ok(first) = std::net::TcpListener::bind("127.0.0.1:0") else { continue };
+        let Ok(port) = first.local_addr().map(|address| address.port()) else { continue };
+        if port < u16::MAX && std::net::TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
+            return port;
+        }
+    }
+}

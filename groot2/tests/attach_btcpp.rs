@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use std::io::{BufRead, BufReader, Write};
-use std::net::{SocketAddr, TcpListener};
+use std::net::SocketAddr;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Duration;
 
@@ -73,17 +73,6 @@ fn have_behaviortreepy() -> bool {
     false
 }
 
-/// A port whose successor is free too (the publisher binds both).
-fn free_port_pair() -> u16 {
-    loop {
-        let first = TcpListener::bind("127.0.0.1:0").unwrap();
-        let port = first.local_addr().unwrap().port();
-        if port < u16::MAX && TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
-            return port;
-        }
-    }
-}
-
 #[tokio::test]
 async fn attaching_receives_the_tree_and_every_transition_the_process_logs() {
     if !have_behaviortreepy() {
@@ -91,7 +80,7 @@ async fn attaching_receives_the_tree_and_every_transition_the_process_logs() {
     }
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("run.btlog");
-    let port = free_port_pair();
+    let port = umbra_groot2::free_port_pair();
     let mut process = Process::start(port, &log_path);
     let address: SocketAddr = ([127, 0, 0, 1], port).into();
     let mut client = Groot2Client::connect(address, ClientOptions::default()).await.unwrap();

@@ -337,17 +337,6 @@ fn expect(out: &mut impl std::io::BufRead, word: &str) {
     }
 }
 
-/// A port whose successor is free too (a Groot2 publisher binds both).
-fn free_port_pair() -> u16 {
-    loop {
-        let first = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-        let port = first.local_addr().unwrap().port();
-        if port < u16::MAX && std::net::TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
-            return port;
-        }
-    }
-}
-
 /// The studio's view of a BT.CPP process through the server: attached by the owner only, to
 /// allowed hosts only; the tree and every transition the process logs itself arrive through
 /// the long-polled updates; a status injected into a node changes what the tree returns, a
@@ -365,7 +354,7 @@ fn a_running_btcpp_process_is_watched_through_the_server() {
         return;
     }
     let server = start(false, RunLimits::default());
-    let port = free_port_pair();
+    let port = umbra_groot2::free_port_pair();
     let log_path = server.dir.path().join("robot.btlog");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../groot2/tests/btcpp_publisher.py");
     let mut robot = std::process::Command::new("python3")
