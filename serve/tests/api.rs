@@ -377,18 +377,21 @@ fn a_running_btcpp_process_is_watched_through_the_server() {
     let attached = server.call("POST", "/api/monitors", Some(&server.token), Some(&address));
     assert_eq!(attached.status, 201, "{}", attached.json());
     let id = attached.json()["id"].as_str().unwrap().to_owned();
-    let updates = |after: u64| {
-        let answer = server.call("GET", &format!("/api/monitors/{id}/updates?after={after}&wait_msec=500"), Some(&server.token), None);
+    let updates_with = |after: u64, tree: bool| {
+        let path = format!("/api/monitors/{id}/updates?after={after}&wait_msec=500&tree={tree}");
+        let answer = server.call("GET", &path, Some(&server.token), None);
         assert_eq!(answer.status, 200, "{}", answer.json());
         serde_json::from_slice::<umbra_engine::format::monitored::MonitorUpdate>(&answer.body).unwrap()
     };
-    let mut first = updates(0);
+    let updates = |after: u64| updates_with(after, false);
+    let mut first = updates_with(0, true);
     for _ in 0..20 {
         if first.tree_xml.is_some() {
             break;
         }
-        first = updates(0);
+        first = updates_with(0, true);
     }
+    assert!(updates(0).tree_xml.is_none(), "the tree only when asked for");
     let xml = first.tree_xml.clone().expect("the tree arrives once attached");
     let tree = umbra_engine::format::monitored::read_monitored_tree(&xml, &umbra_engine::Limits::default()).unwrap();
     assert_eq!(tree.nodes.len(), 13);

@@ -4,7 +4,7 @@
 //! `POST /api/monitors {"address": "host:port"}` attaches (the local owner's token; only to
 //! hosts on the allow-list given at start — by default loopback — so a shared server is no way
 //! into the plant network from a browser), `GET /api/monitors/{id}/updates?after=N` answers
-//! with the tree (when `after` is 0), the transitions from the `N`-th on, the last statuses
+//! with the tree (with `tree=true`), the transitions from the `N`-th on, the last statuses
 //! and blackboards ([`MonitorUpdate`]); it waits up to `wait_msec` (at most 2 s) for something
 //! new, so a studio polling it in a loop sees a transition within one poll of the process.
 //! `DELETE /api/monitors/{id}` detaches (removing any hooks first).
@@ -252,13 +252,14 @@ impl Monitor {
         state.lost.is_some() || state.stopped
     }
 
-    /// What happened from transition `after` on; waits up to `wait` for something newer.
-    pub async fn update(&self, after: u64, wait: Duration) -> MonitorUpdate {
+    /// What happened from transition `after` on, with the tree XML if `with_tree`; waits up to
+    /// `wait` for something newer (a tree asked for is news once attached).
+    pub async fn update(&self, after: u64, wait: Duration, with_tree: bool) -> MonitorUpdate {
         let changed = self.changed.notified();
         let fresh = {
             let state = self.state.lock().unwrap_or_else(PoisonError::into_inner);
             let count = state.dropped + state.transitions.len() as u64;
-            count > after || state.lost.is_some() || state.stopped || (after == 0 && state.attached)
+            count > after || state.lost.is_some() || state.stopped || (with_tree && state.attached)
         };
         if !fresh {
             let _ = tokio::time::timeout(wait, changed).await;
@@ -279,7 +280,7 @@ impl Monitor {
             address: self.address.to_string(),
             phase,
             error: state.lost.clone(),
-            tree_xml: if after == 0 { state.tree_xml.clone() } else { None },
+            tree_xml: if with_tree { state.tree_xml.clone() } else { None },
             started_usec: state.started_usec,
             first,
             transitions: state
@@ -507,12 +508,12 @@ mod tests {
         let free = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap();
         let monitors = Monitors::new(MonitorLimits::default());
         let (id, monitor) = monitors.attach(&free.to_string()).await.unwrap();
-        let mut update = monitor.update(0, Duration::from_secs(5)).await;
+        let mut update = monitor.update(0, Duration::from_secs(5), true).await;
         for _ in 0..50 {
             if update.phase == MonitorPhase::Lost {
                 break;
             }
-            update = monitor.update(0, Duration::from_millis(100)).await;
+            update = monitor.update(0, Duration::from_millis(100), true).await;
         }
         assert_eq!(update.phase, MonitorPhase::Lost);
         assert!(update.error.unwrap().contains(&free.to_string()));

@@ -38,6 +38,9 @@ struct UpdateQuery {
     /// How long to wait for something new (ms, at most 2,000; default 0: answer at once).
     #[serde(default)]
     wait_msec: u64,
+    /// Send the tree XML too (the first request of a studio).
+    #[serde(default)]
+    tree: bool,
 }
 
 /// The monitors routes.
@@ -63,7 +66,7 @@ async fn attach(
     let Json(request) = request.map_err(|rejection| ApiError::new(rejection.status(), "bad-request", rejection.body_text()))?;
     match served.monitors.attach(&request.address).await {
         Ok((id, monitor)) => {
-            let update = monitor.update(0, Duration::ZERO).await;
+            let update = monitor.update(0, Duration::ZERO, false).await;
             Ok((StatusCode::CREATED, Json(serde_json::json!({ "id": id, "address": update.address, "phase": update.phase }))))
         }
         Err(error @ AttachError::Address(_)) => Err(ApiError::bad_request(error.to_string())),
@@ -82,7 +85,7 @@ async fn updates(
     let Query(query) = query.map_err(|rejection| ApiError::bad_request(rejection.body_text()))?;
     let monitor = served.monitors.get(&id).ok_or_else(|| ApiError::not_found(&format!("monitor `{id}`")))?;
     let wait = Duration::from_millis(query.wait_msec).min(MAX_WAIT);
-    Ok(Json(monitor.update(query.after, wait).await))
+    Ok(Json(monitor.update(query.after, wait, query.tree).await))
 }
 
 async fn detach(State(served): State<Arc<Served>>, headers: HeaderMap, Path(id): Path<String>) -> Result<StatusCode, ApiError> {

@@ -74,7 +74,7 @@ impl StudioApp {
                 self.panels.attach.dialog = None;
                 self.info(format!("Attached to {address}; downloading its tree."));
                 if let Some(remote) = self.remote.as_mut() {
-                    remote.monitor_updates(id, 0);
+                    remote.monitor_updates(id, 0, true);
                 }
             }
             Event::AttachRefused(detail) => {
@@ -128,17 +128,24 @@ impl StudioApp {
                 let message = format!("Lost the running tree: {error} ({} transitions received)", monitor.len());
                 self.tell(message, true);
             }
-        } else if update.phase == MonitorPhase::Attaching || self.panels.attach.pending.as_ref().is_some_and(|(pending, _)| pending == id) {
+        } else if self.panels.attach.pending.as_ref().is_some_and(|(pending, _)| pending == id) {
+            if update.phase == MonitorPhase::Lost {
+                self.panels.attach.pending = None;
+                let error = update.error.clone().unwrap_or_default();
+                self.tell(format!("Cannot attach to {}: {error}", update.address), true);
+                return;
+            }
             // Still connecting: ask again.
         } else {
             return;
         }
+        let waiting_for_tree = self.panels.attach.pending.as_ref().is_some_and(|(pending, _)| pending == id);
         let live = self.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).filter(|live| live.id == id);
         let next = live.map_or(0, |live| live.received);
         let over = matches!(update.phase, MonitorPhase::Lost | MonitorPhase::Stopped)
             || live.is_some_and(|live| live.phase == MonitorPhase::Stopped);
         if !over && let Some(remote) = self.remote.as_mut() {
-            remote.monitor_updates(id, next);
+            remote.monitor_updates(id, next, waiting_for_tree);
         }
     }
 

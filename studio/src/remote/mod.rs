@@ -350,12 +350,12 @@ impl Remote {
         self.send("POST", "/api/monitors".to_owned(), Some(("application/json", body)), Purpose::Attach);
     }
 
-    /// Asks monitor `id` for what happened from transition `after` on (the server waits up to a
-    /// second for news).
-    pub fn monitor_updates(&mut self, id: &str, after: u64) {
+    /// Asks monitor `id` for what happened from transition `after` on, with the tree if
+    /// `with_tree` (the server waits up to a second for news).
+    pub fn monitor_updates(&mut self, id: &str, after: u64, with_tree: bool) {
         self.send(
             "GET",
-            format!("/api/monitors/{id}/updates?after={after}&wait_msec=1000"),
+            format!("/api/monitors/{id}/updates?after={after}&wait_msec=1000&tree={with_tree}"),
             None,
             Purpose::MonitorUpdate { id: id.to_owned() },
         );

@@ -27,7 +27,7 @@ pub struct MonitorUpdate {
     pub phase: MonitorPhase,
     /// Why it was lost.
     pub error: Option<String>,
-    /// The tree XML ([`read_monitored_tree`]), in the first update that has it (`after=0`).
+    /// The tree XML ([`super::read_monitored_tree`]), when asked for (`tree=true`).
     pub tree_xml: Option<String>,
     /// The process's clock when recording started, µs since the Unix epoch.
     pub started_usec: i64,
