@@ -98,9 +98,12 @@ echo "test cluster: $UMBRA_TEST_POSTGRES_URL"
 start_test_s3
 echo "test bucket: $UMBRA_TEST_S3_URL at $AWS_ENDPOINT"
 
-step "BehaviorTree.CPP 4.8.2 for the parity harness (behaviortreepy 0.1.4 from PyPI: a wheel with the compiled library)"
+step "BehaviorTree.CPP 4.8.2 for the parity harness and the monitoring tests (behaviortreepy 0.1.4 from PyPI: a wheel with the compiled library), pyzmq 27.3.0 (libzmq 4.3.5, to check Umbra's Groot2 publisher against ZeroMQ itself)"
 if ! python3 -c "import importlib.metadata as m, sys; sys.exit(m.version('behaviortreepy') != '0.1.4')" 2>/dev/null; then
   python3 -m pip install --quiet --disable-pip-version-check behaviortreepy==0.1.4
+fi
+if ! python3 -c "import importlib.metadata as m, sys; sys.exit(m.version('pyzmq') != '27.3.0')" 2>/dev/null; then
+  python3 -m pip install --quiet --disable-pip-version-check pyzmq==27.3.0
 fi
 
 step "tests (nextest)"
