@@ -42,7 +42,16 @@ pub struct Publisher {
     tasks: Tasks,
 }
 
-type Tasks = Arc<Mutex<Vec<tokio::task::AbortHandle>>>;
+/// The tasks to stop, and whether the publisher is dropped (a task tracked after that stops at
+/// once).
+type Tasks = Arc<Mutex<(bool, Vec<tokio::task::AbortHandle>)>>;
+
+/// How long a connecting client may take for the ZeroMQ handshake.
+const HANDSHAKE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
+/// A client that sends nothing this long is disconnected (Groot2 polls many times a second).
+const IDLE_TIMEOUT: std::time::Duration = std::time::Duration::from_mins(1);
+/// Clients connected at once, per port.
+const MAX_CONNECTIONS: usize = 32;
 
 impl Publisher {
     /// Serves `xml` (written by [`umbra_engine::format::monitored::write_monitored_tree`]) for
@@ -66,7 +75,7 @@ impl Publisher {
             tokio::spawn(serve_requests(requests, Arc::clone(&shared), limits, Arc::clone(&tasks))).abort_handle(),
             tokio::spawn(serve_subscribers(publications, limits, Arc::clone(&tasks))).abort_handle(),
         ];
-        tasks.lock().unwrap_or_else(PoisonError::into_inner).extend(listeners);
+        tasks.lock().unwrap_or_else(PoisonError::into_inner).1.extend(listeners);
         Ok(Self { shared, address, tasks })
     }
 
@@ -106,17 +115,36 @@ impl Publisher {
 
 impl Drop for Publisher {
     fn drop(&mut self) {
-        for task in self.tasks.lock().unwrap_or_else(PoisonError::into_inner).drain(..) {
+        let mut tasks = self.tasks.lock().unwrap_or_else(PoisonError::into_inner);
+        tasks.0 = true;
+        for task in tasks.1.drain(..) {
             task.abort();
         }
     }
 }
 
-/// Keeps `task`'s handle (forgetting those of finished tasks) so dropping the publisher stops it.
+/// Keeps `task`'s handle (forgetting those of finished tasks) so dropping the publisher stops it;
+/// stops it at once if the publisher is dropped already.
 fn track(tasks: &Tasks, task: &JoinHandle<()>) {
     let mut tasks = tasks.lock().unwrap_or_else(PoisonError::into_inner);
-    tasks.retain(|task| !task.is_finished());
-    tasks.push(task.abort_handle());
+    if tasks.0 {
+        task.abort();
+        return;
+    }
+    tasks.1.retain(|task| !task.is_finished());
+    tasks.1.push(task.abort_handle());
+}
+
+/// `true` if another client may connect (the listeners' two tasks aside).
+fn room(tasks: &Tasks) -> bool {
+    let mut tasks = tasks.lock().unwrap_or_else(PoisonError::into_inner);
+    tasks.1.retain(|task| !task.is_finished());
+    tasks.1.len() < MAX_CONNECTIONS + 2
+}
+
+/// The handshake within [`HANDSHAKE_TIMEOUT`].
+async fn handshake(stream: tokio::net::TcpStream, socket_type: SocketType, limits: FrameLimits) -> Option<Connection> {
+    tokio::time::timeout(HANDSHAKE_TIMEOUT, Connection::handshake(stream, socket_type, limits)).await.ok()?.ok()
 }
 
 /// Two listeners on consecutive ports (a free pair for port 0).
@@ -139,9 +167,12 @@ async fn bind_pair(address: SocketAddr) -> std::io::Result<(TcpListener, TcpList
 
 async fn serve_requests(listener: TcpListener, shared: Arc<Mutex<Published>>, limits: FrameLimits, tasks: Tasks) {
     while let Ok((stream, _)) = listener.accept().await {
+        if !room(&tasks) {
+            continue;
+        }
         let shared = Arc::clone(&shared);
         let task = tokio::spawn(async move {
-            if let Ok(mut connection) = Connection::handshake(stream, SocketType::Rep, limits).await {
+            if let Some(mut connection) = handshake(stream, SocketType::Rep, limits).await {
                 let _ = answer_requests(&mut connection, &shared).await;
             }
         });
@@ -152,8 +183,11 @@ async fn serve_requests(listener: TcpListener, shared: Arc<Mutex<Published>>, li
 /// Subscribers connect and subscribe; nothing is published (Umbra's runs have no breakpoints).
 async fn serve_subscribers(listener: TcpListener, limits: FrameLimits, tasks: Tasks) {
     while let Ok((stream, _)) = listener.accept().await {
+        if !room(&tasks) {
+            continue;
+        }
         let task = tokio::spawn(async move {
-            if let Ok(mut connection) = Connection::handshake(stream, SocketType::Pub, limits).await {
+            if let Some(mut connection) = handshake(stream, SocketType::Pub, limits).await {
                 while connection.receive().await.is_ok() {}
             }
         });
@@ -163,7 +197,8 @@ async fn serve_subscribers(listener: TcpListener, limits: FrameLimits, tasks: Ta
 
 async fn answer_requests(connection: &mut Connection, shared: &Mutex<Published>) -> Result<(), ZmtpError> {
     loop {
-        let frames = connection.receive().await?;
+        let Ok(frames) = tokio::time::timeout(IDLE_TIMEOUT, connection.receive()).await else { return Ok(()) };
+        let frames = frames?;
         // REP: the envelope (routing frames up to the empty delimiter) goes back with the answer.
         let split = frames.iter().position(Vec::is_empty).map_or(0, |delimiter| delimiter + 1);
         let (envelope, body) = frames.split_at(split);

@@ -55,6 +55,10 @@ pub struct Live {
     pub hooks: Vec<MonitorHook>,
     /// The node waiting at its breakpoint, if one is.
     pub waiting_at: Option<u16>,
+    /// Per node (by index): 1 + the server's index of its last transition (0: none yet).
+    changed_before: Vec<u64>,
+    /// `true` once the first update's statuses were taken in.
+    reconciled: bool,
 }
 
 /// A watched run of a BT.CPP process.
@@ -92,6 +96,7 @@ impl MonitorSession {
     /// from its first update (which carries the tree).
     pub fn live(id: &str, address: &str, update: &MonitorUpdate, tree: MonitoredTree) -> Self {
         let mut session = Self::new(address.to_owned(), update.started_usec, tree);
+        let nodes = session.nodes.len();
         session.live = Some(Live {
             id: id.to_owned(),
             phase: update.phase,
@@ -102,6 +107,8 @@ impl MonitorSession {
             full_buffers: 0,
             hooks: Vec::new(),
             waiting_at: None,
+            changed_before: vec![0; nodes],
+            reconciled: false,
         });
         session.apply(update);
         session
@@ -114,11 +121,22 @@ impl MonitorSession {
     pub fn apply(&mut self, update: &MonitorUpdate) {
         let transitions = update.decoded_transitions();
         self.push(&transitions);
+        if let Some(live) = self.live.as_mut() {
+            for (offset, transition) in transitions.iter().enumerate() {
+                if let Some(&index) = self.index_of_uid.get(&transition.uid) {
+                    live.changed_before[index as usize] = update.first + offset as u64 + 1;
+                }
+            }
+        }
+        // The statuses polled at attach (a node running since before produces no transition),
+        // and again whenever transitions may have been lost.
+        let first = self.live.as_ref().is_some_and(|live| !live.reconciled);
         let lossy = self.live.as_ref().is_some_and(|live| update.full_buffers > live.full_buffers);
-        if lossy {
-            self.reconcile(&update.statuses);
+        if first || lossy {
+            self.reconcile(&update.statuses, update.statuses_at);
         }
         let Some(live) = self.live.as_mut() else { return };
+        live.reconciled = true;
         live.skipped += update.first.saturating_sub(live.received);
         live.received = update.first + update.transitions.len() as u64;
         live.phase = update.phase;
@@ -172,15 +190,17 @@ impl MonitorSession {
     }
 
     /// Adds a transition, at the latest time, for every node whose status differs from
-    /// `statuses` (`[uid, BT.CPP status byte]`, 10 + s for IDLE after s).
-    fn reconcile(&mut self, statuses: &[[u16; 2]]) {
+    /// `statuses` (`[uid, BT.CPP status byte]`, 10 + s for IDLE after s, polled when the server
+    /// had `statuses_at` transitions) and that has no transition since.
+    fn reconcile(&mut self, statuses: &[[u16; 2]], statuses_at: u64) {
         let offset = self.offset_usec_at(self.transitions.len());
         let mut corrections = Vec::new();
         for &[uid, byte] in statuses {
             let Ok(byte) = u8::try_from(byte) else { continue };
             let status = if byte >= 10 { Ok(None) } else { umbra_engine::format::btlog::status_from_byte(byte) };
             let (Ok(status), Some(&index)) = (status, self.index_of_uid.get(&uid)) else { continue };
-            if self.latest[index as usize].now != status {
+            let changed_since = self.live.as_ref().is_some_and(|live| live.changed_before[index as usize] > statuses_at);
+            if !changed_since && self.latest[index as usize].now != status {
                 corrections.push(Transition { offset_usec: offset, uid, status });
             }
         }
@@ -368,29 +388,37 @@ mod tests {
     }
 
     #[test]
-    fn after_a_full_buffer_the_polled_statuses_correct_the_canvas() {
+    fn the_polled_statuses_correct_the_canvas_at_attach_and_after_a_full_buffer() {
         let tree = session(0).tree;
-        let update = |full_buffers: u64, transitions: Vec<[u64; 3]>, statuses: Vec<[u16; 2]>| MonitorUpdate {
+        let update = |first: u64, full_buffers: u64, transitions: Vec<[u64; 3]>, statuses: Vec<[u16; 2]>, statuses_at: u64| MonitorUpdate {
             address: "127.0.0.1:1667".to_owned(),
             phase: MonitorPhase::Attached,
             error: None,
             tree_xml: None,
             started_usec: 0,
-            first: 0,
+            first,
             transitions,
             statuses,
             blackboards: serde_json::Map::new(),
             full_buffers,
             hooks: Vec::new(),
             waiting_at: None,
+            statuses_at,
         };
-        let mut live = MonitorSession::live("m1", "127.0.0.1:1667", &update(0, vec![[5, 2, 2]], vec![[2, 1]]), tree);
-        assert_eq!(live.moments_at(live.len())[1].now, Some(Status::Success), "no loss: the transitions rule");
-        live.apply(&MonitorUpdate { first: 1, ..update(1, vec![[9, 1, 1]], vec![[1, 1], [2, 12], [3, 1]]) });
-        let moments = live.moments_at(live.len());
-        assert_eq!(moments.iter().map(|moment| moment.now).collect::<Vec<_>>(), [Some(Status::Running), None, Some(Status::Running)]);
-        assert_eq!((live.len(), live.live.as_ref().unwrap().full_buffers), (4, 1), "two corrections, at the latest time");
-        assert_eq!(live.offset_usec_at(4), 9);
+        let now = |live: &MonitorSession| live.moments_at(live.len()).iter().map(|moment| moment.now).collect::<Vec<_>>();
+        // At attach the root was already running (no transition says so); node 2's transition
+        // came after the statuses were polled, so it is kept.
+        let mut live = MonitorSession::live("m1", "127.0.0.1:1667", &update(0, 0, vec![[5, 2, 2]], vec![[1, 1], [2, 1]], 0), tree);
+        assert_eq!(now(&live), [Some(Status::Running), Some(Status::Success), None]);
+        // No loss: later statuses do not touch the transitions.
+        live.apply(&update(1, 0, vec![], vec![[1, 2], [2, 2], [3, 2]], 1));
+        assert_eq!(now(&live), [Some(Status::Running), Some(Status::Success), None]);
+        // A full buffer: the statuses (polled after transition 2) correct nodes 2 and 3, not node
+        // 1, whose transition at index 2 is newer than them.
+        live.apply(&update(1, 1, vec![[9, 1, 3], [10, 1, 1]], vec![[1, 3], [2, 12], [3, 1]], 2));
+        assert_eq!(now(&live), [Some(Status::Running), None, Some(Status::Running)]);
+        assert_eq!(live.live.as_ref().unwrap().full_buffers, 1);
+        assert_eq!(live.offset_usec_at(live.len()), 10, "corrections at the latest time");
     }
 
     #[test]

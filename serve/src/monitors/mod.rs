@@ -36,6 +36,8 @@ use umbra_groot2::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITI
 const STATUS_INTERVAL: Duration = Duration::from_millis(100);
 /// How often the blackboards are fetched.
 const BLACKBOARD_INTERVAL: Duration = Duration::from_millis(500);
+/// A monitor no studio asked for updates this long stops (removing its hooks).
+const IDLE_TIMEOUT: Duration = Duration::from_secs(15);
 
 /// Hosts a monitor may connect to: addresses and networks (`10.0.0.0/8`, `::1`).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -173,6 +175,11 @@ type Reply = tokio::sync::oneshot::Sender<Result<(), String>>;
 pub struct Monitor {
     address: SocketAddr,
     stop: AtomicBool,
+    /// Studios attached to it (the same process attached twice shares one monitor).
+    users: std::sync::atomic::AtomicUsize,
+    /// When a studio last asked for updates: a monitor nobody asks for stops after
+    /// [`IDLE_TIMEOUT`] (a closed tab leaves no hooks behind).
+    last_seen: Mutex<Instant>,
     commands: tokio::sync::mpsc::UnboundedSender<(Command, Reply)>,
     changed: tokio::sync::Notify,
     state: Mutex<State>,
@@ -193,6 +200,11 @@ struct State {
     full_buffers: u64,
     hooks: Vec<MonitorHook>,
     waiting_at: Option<u16>,
+    /// The number of transitions there were when `statuses` was polled.
+    statuses_at: u64,
+    /// The nodes this monitor set breakpoints on (known before the process lists them, so a
+    /// breakpoint reached at once is not missed).
+    breakpoints: std::collections::BTreeSet<u16>,
 }
 
 impl Monitors {
@@ -214,6 +226,13 @@ impl Monitors {
         }
         let mut monitors = self.attached.lock().unwrap_or_else(PoisonError::into_inner);
         monitors.retain(|_, monitor| !monitor.is_over());
+        // One monitor per process, shared: BT.CPP's publisher has one transition buffer, which
+        // every request for transitions empties (and one recording switch).
+        if let Some((id, monitor)) = monitors.iter().find(|(_, monitor)| monitor.address == first) {
+            monitor.users.fetch_add(1, Ordering::Relaxed);
+            monitor.seen();
+            return Ok((id.clone(), Arc::clone(monitor)));
+        }
         if monitors.len() >= self.limits.concurrent {
             return Err(AttachError::Busy(monitors.len()));
         }
@@ -222,6 +241,8 @@ impl Monitors {
         let monitor = Arc::new(Monitor {
             address: first,
             stop: AtomicBool::new(false),
+            users: std::sync::atomic::AtomicUsize::new(1),
+            last_seen: Mutex::new(Instant::now()),
             commands,
             changed: tokio::sync::Notify::new(),
             state: Mutex::new(State::default()),
@@ -236,13 +257,16 @@ impl Monitors {
         self.attached.lock().unwrap_or_else(PoisonError::into_inner).get(id).cloned()
     }
 
-    /// Stops and forgets the monitor `id`; `false` if there is none.
+    /// One user of the monitor `id` leaves; the last one stops and forgets it. `false` if there
+    /// is none.
     pub fn detach(&self, id: &str) -> bool {
-        let removed = self.attached.lock().unwrap_or_else(PoisonError::into_inner).remove(id);
-        removed.is_some_and(|monitor| {
+        let mut monitors = self.attached.lock().unwrap_or_else(PoisonError::into_inner);
+        let Some(monitor) = monitors.get(id) else { return false };
+        if monitor.users.fetch_sub(1, Ordering::Relaxed) <= 1 {
             monitor.stop.store(true, Ordering::Relaxed);
-            true
-        })
+            monitors.remove(id);
+        }
+        true
     }
 }
 
@@ -255,6 +279,7 @@ impl Monitor {
     /// What happened from transition `after` on, with the tree XML if `with_tree`; waits up to
     /// `wait` for something newer (a tree asked for is news once attached).
     pub async fn update(&self, after: u64, wait: Duration, with_tree: bool) -> MonitorUpdate {
+        self.seen();
         let changed = self.changed.notified();
         let fresh = {
             let state = self.state.lock().unwrap_or_else(PoisonError::into_inner);
@@ -297,7 +322,16 @@ impl Monitor {
             full_buffers: state.full_buffers,
             hooks: state.hooks.clone(),
             waiting_at: state.waiting_at,
+            statuses_at: state.statuses_at,
         }
+    }
+
+    fn seen(&self) {
+        *self.last_seen.lock().unwrap_or_else(PoisonError::into_inner) = Instant::now();
+    }
+
+    fn idle(&self) -> bool {
+        self.last_seen.lock().unwrap_or_else(PoisonError::into_inner).elapsed() > IDLE_TIMEOUT
     }
 
     /// Has the process do `command`; its refusal (or the monitor's end) as the error.
@@ -350,6 +384,9 @@ async fn follow(monitor: &Arc<Monitor>, limits: &MonitorLimits, mut commands: Co
     let mut pacer = PollPacer::new(limits.poll_interval);
     let (mut statuses_due, mut blackboards_due) = (Instant::now(), Instant::now());
     while !monitor.stop.load(Ordering::Relaxed) {
+        if monitor.idle() {
+            break;
+        }
         while let Ok((command, reply)) = commands.try_recv() {
             let done = run_command(&mut client, monitor, command).await;
             let _ = reply.send(done);
@@ -381,6 +418,7 @@ async fn follow(monitor: &Arc<Monitor>, limits: &MonitorLimits, mut commands: Co
                 }
                 if let Some(statuses) = statuses {
                     state.statuses = statuses;
+                    state.statuses_at = state.dropped + state.transitions.len() as u64;
                 }
                 if let Some(blackboards) = blackboards {
                     state.blackboards = blackboards;
@@ -409,16 +447,44 @@ async fn run_command(client: &mut Groot2Client, monitor: &Monitor, command: Comm
     use umbra_groot2::protocol::{Hook, HookMode, HookPosition};
     let done = match command {
         Command::SetHook(hook) => {
+            monitor.edit(|state| {
+                if hook.breakpoint {
+                    state.breakpoints.insert(hook.uid);
+                } else {
+                    // A breakpoint turned into a status injection releases the waiting node.
+                    state.breakpoints.remove(&hook.uid);
+                    if state.waiting_at == Some(hook.uid) {
+                        state.waiting_at = None;
+                    }
+                }
+            });
             let mode = if hook.breakpoint { HookMode::Breakpoint } else { HookMode::Replace };
             let hook =
                 Hook { uid: hook.uid, position: HookPosition::Pre, mode, once: hook.once, enabled: true, desired_status: hook.status };
             client.insert_hook(&hook).await
         }
-        Command::RemoveHook(uid) => client.remove_hook(uid).await,
+        Command::RemoveHook(uid) => {
+            let done = client.remove_hook(uid).await;
+            if done.is_ok() {
+                // Removing a breakpoint releases the node waiting at it.
+                monitor.edit(|state| {
+                    state.breakpoints.remove(&uid);
+                    if state.waiting_at == Some(uid) {
+                        state.waiting_at = None;
+                    }
+                });
+            }
+            done
+        }
         Command::Unlock(unlock) => {
             let done = client.unlock_breakpoint(unlock.uid, unlock.status, unlock.remove).await;
             if done.is_ok() {
-                monitor.edit(|state| state.waiting_at = None);
+                monitor.edit(|state| {
+                    state.waiting_at = None;
+                    if unlock.remove {
+                        state.breakpoints.remove(&unlock.uid);
+                    }
+                });
             }
             done
         }
@@ -458,7 +524,7 @@ async fn breakpoints_reached(monitor: Arc<Monitor>, options: ClientOptions) {
         // BT.CPP announces every hook that acts, status injections too: only a breakpoint waits.
         if let (true, Some(uid)) = (reached, uid) {
             monitor.edit(|state| {
-                if state.hooks.iter().any(|hook| hook.uid == uid && hook.breakpoint) {
+                if state.breakpoints.contains(&uid) {
                     state.waiting_at = Some(uid);
                 }
             });

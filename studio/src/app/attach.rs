@@ -49,12 +49,22 @@ impl StudioApp {
 
     /// Stops watching the live process (the tree and what arrived stay).
     pub(super) fn detach(&mut self) {
-        let live = self.monitor.as_mut().and_then(|monitor| monitor.live.as_mut());
-        if let (Some(live), Some(remote)) = (live, self.remote.as_mut()) {
-            remote.detach(&live.id);
-            live.phase = umbra_engine::format::monitored::MonitorPhase::Stopped;
+        if self.release_live() {
             self.info("Detached from the running tree; what arrived stays on the timeline.");
         }
+    }
+
+    /// Tells the server this studio no longer watches its live process (so its hooks are
+    /// removed and the monitor stops); `true` if there was one to leave.
+    pub(super) fn release_live(&mut self) -> bool {
+        use umbra_engine::format::monitored::MonitorPhase;
+        let live = self.monitor.as_mut().and_then(|monitor| monitor.live.as_mut());
+        let Some(live) = live.filter(|live| matches!(live.phase, MonitorPhase::Attaching | MonitorPhase::Attached)) else { return false };
+        if let Some(remote) = self.remote.as_mut() {
+            remote.detach(&live.id);
+        }
+        live.phase = MonitorPhase::Stopped;
+        true
     }
 
     /// Sends a hook command for the live process (through the server).
@@ -87,7 +97,12 @@ impl StudioApp {
             Event::MonitorUpdate { id, update } => self.on_monitor_update(id, update),
             Event::MonitorCommandRefused(detail) => self.error(format!("The process refused: {detail}")),
             Event::MonitorFailed { id, detail } => {
-                if let Some(live) = self.monitor.as_mut().and_then(|monitor| monitor.live.as_mut()).filter(|live| live.id == *id) {
+                let ours = self.monitor.as_ref().and_then(|monitor| monitor.live.as_ref()).is_some_and(|live| live.id == *id);
+                // The server may still watch the process: leave it, so its hooks go.
+                if ours
+                    && self.release_live()
+                    && let Some(live) = self.monitor.as_mut().and_then(|monitor| monitor.live.as_mut())
+                {
                     live.phase = umbra_engine::format::monitored::MonitorPhase::Lost;
                     live.error = Some(detail.clone());
                 }

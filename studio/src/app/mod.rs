@@ -332,6 +332,8 @@ impl StudioApp {
             self.info("This tree is large: it opens collapsed (View › Expand all shows everything).");
         }
         self.run.invalidate();
+        // A process watched live is left on the server too (its hooks removed).
+        self.release_live();
         self.monitor = None;
         self.diagnostics.invalidate();
         self.view.tree_history.clear();

@@ -32,9 +32,32 @@ pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, selected: Option<(&str
         }
     });
     if monitor.is_empty() {
-        ui.weak("The log holds no transitions: the tree was not ticked while it was logged.");
-        return;
+        if monitor.live.is_none() {
+            ui.weak("The log holds no transitions: the tree was not ticked while it was logged.");
+            return;
+        }
+        ui.weak("No status has changed since attaching: the process has not ticked its tree.");
+    } else {
+        timeline(ui, monitor, actions);
     }
+    if let Some(live) = monitor.live.as_ref() {
+        hooks(ui, monitor, live, selected, actions);
+        if !live.blackboards.is_empty() {
+            blackboards(ui, &live.blackboards);
+        }
+    }
+    let running = monitor.running_nodes();
+    ui.horizontal_wrapped(|ui| {
+        ui.label(RichText::new(format!("Running at this moment ({}):", running.len())).small().strong());
+        for (uid, node) in running {
+            node_button(ui, uid, node, actions);
+        }
+    });
+    find_nodes(ui, monitor, actions);
+}
+
+/// The slider and strip over the run's transitions, and the transition at the cursor.
+fn timeline(ui: &mut Ui, monitor: &MonitorSession, actions: &mut Vec<Action>) {
     let count = monitor.len();
     let shown = monitor.shown_count();
     ui.horizontal(|ui| {
@@ -60,20 +83,6 @@ pub fn monitor_tab(ui: &mut Ui, monitor: &MonitorSession, selected: Option<(&str
     } else {
         ui.weak("Before the first transition: every node is IDLE.");
     }
-    if let Some(live) = monitor.live.as_ref() {
-        hooks(ui, monitor, live, selected, actions);
-        if !live.blackboards.is_empty() {
-            blackboards(ui, &live.blackboards);
-        }
-    }
-    let running = monitor.running_nodes();
-    ui.horizontal_wrapped(|ui| {
-        ui.label(RichText::new(format!("Running at this moment ({}):", running.len())).small().strong());
-        for (uid, node) in running {
-            node_button(ui, uid, node, actions);
-        }
-    });
-    find_nodes(ui, monitor, actions);
 }
 
 /// A button naming a monitored node (uid, type, name, instance) that shows it on the canvas.

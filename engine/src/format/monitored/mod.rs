@@ -89,8 +89,8 @@ pub fn read_monitored_tree(xml: &str, limits: &Limits) -> Result<MonitoredTree, 
     let by_position: FxHashMap<LineCol, (String, NodeId)> =
         imported.locations.into_iter().map(|((tree, node), location)| (location.at, (tree, node))).collect();
     let mut nodes = BTreeMap::new();
-    for element in elements {
-        let at = LineCol::of_offset(&text, element.offset);
+    let positions = line_cols(&text, elements.iter().map(|element| element.offset));
+    for (element, at) in elements.into_iter().zip(positions) {
         let Some((tree, node)) = by_position.get(&at).cloned() else {
             return Err(MonitoredTreeError::Xml(format!(
                 "the node of uid {} (`<{}>`) is not a node of the tree",
@@ -100,6 +100,30 @@ pub fn read_monitored_tree(xml: &str, limits: &Limits) -> Result<MonitoredTree, 
         nodes.insert(element.uid, MonitoredNode { kind: element.kind, name: element.name, tree_path: element.tree_path, tree, node });
     }
     Ok(MonitoredTree { xml: xml.to_owned(), document, nodes })
+}
+
+/// The line and column of each of `offsets` (ascending, at characters) in `text`, in one pass:
+/// the rewritten tree may be one long line, so no position is counted from its line's start.
+fn line_cols(text: &str, offsets: impl Iterator<Item = usize>) -> Vec<LineCol> {
+    let mut positions = Vec::new();
+    let (mut at, mut line, mut col) = (0, 1, 1);
+    for offset in offsets {
+        let Some(between) = text.get(at..offset) else {
+            positions.push(LineCol::of_offset(text, offset));
+            continue;
+        };
+        for character in between.chars() {
+            if character == '\n' {
+                line += 1;
+                col = 1;
+            } else {
+                col += 1;
+            }
+        }
+        at = offset;
+        positions.push(LineCol { line, col });
+    }
+    positions
 }
 
 /// The document tree name of each instance `_fullpath`: the main tree (`""`) keeps its `ID`, an
@@ -120,7 +144,7 @@ fn instance_names(xml: &str) -> Result<BTreeMap<String, String>, MonitoredTreeEr
         }
     }
     let mut names = BTreeMap::new();
-    let mut taken: Vec<String> = Vec::new();
+    let mut taken = rustc_hash::FxHashSet::default();
     for (path, id) in paths {
         let base = if path.is_empty() { id } else { path.clone() };
         let mut name = base.clone();
@@ -132,7 +156,7 @@ fn instance_names(xml: &str) -> Result<BTreeMap<String, String>, MonitoredTreeEr
         if names.insert(path.clone(), name.clone()).is_some() {
             return Err(MonitoredTreeError::Xml(format!("two `<BehaviorTree>` elements have the `_fullpath` {path:?}")));
         }
-        taken.push(name);
+        taken.insert(name);
     }
     Ok(names)
 }

@@ -52,6 +52,10 @@ pub struct MonitorUpdate {
     /// is released: [`UnlockRequest`]).
     #[serde(default)]
     pub waiting_at: Option<u16>,
+    /// The number of transitions there were when `statuses` was polled: a node with a
+    /// transition from this index on has changed since.
+    #[serde(default)]
+    pub statuses_at: u64,
 }
 
 /// A hook on one node of the process (BT.CPP acts before the node is ticked): a breakpoint,

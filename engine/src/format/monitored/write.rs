@@ -43,34 +43,40 @@ pub fn write_monitored_tree(document: &TreeDocument, instances: &[InstanceRef<'_
         let parent = instance.parent.map(|parent| parent as usize).filter(|&parent| parent < index);
         let parent_node = parent.and_then(|parent| document.tree(instances[parent].tree).and_then(|tree| tree.get(instances[parent].node)));
         let starts_instance = parent.is_none() || matches!(parent_node.map(|node| &node.kind), Some(crate::tree::NodeKind::SubTree { .. }));
-        let own_path = placed.get(parent.unwrap_or(usize::MAX)).map_or("", |&(tree_index, _)| trees[tree_index].1.as_str());
+        // The path of the tree instance this node is in: a new one under a SubTree node.
+        let new_path = match (starts_instance, parent, parent_node) {
+            (true, Some(parent), Some(subtree)) => Some(instance_path(
+                &trees[placed[parent].0].1,
+                subtree.label.as_deref(),
+                instance.tree,
+                u16::try_from(parent + 1).unwrap_or(u16::MAX),
+            )),
+            (true, _, _) => Some(String::new()),
+            (false, _, _) => None,
+        };
+        let own_path = match (&new_path, parent) {
+            (Some(path), _) => path.clone(),
+            (None, Some(parent)) => trees[placed[parent].0].1.clone(),
+            (None, None) => String::new(),
+        };
         if let crate::tree::NodeKind::SubTree { tree, .. } = &mut node.kind {
             // Points at the instance tree it opens.
-            *tree = instance_path(own_path, node.label.as_deref(), tree, uid);
+            *tree = instance_path(&own_path, node.label.as_deref(), tree, uid);
         }
-        let (tree_index, id) = if starts_instance {
-            let path = match (parent, parent_node) {
-                (Some(parent), Some(subtree)) => {
-                    let grandparent = placed[parent].0;
-                    instance_path(
-                        &trees[grandparent].1,
-                        subtree.label.as_deref(),
-                        instance.tree,
-                        u16::try_from(parent + 1).unwrap_or(u16::MAX),
-                    )
-                }
-                _ => String::new(),
-            };
-            let mut copy = crate::tree::Tree::new();
-            let id = copy.set_root(node).map_err(|error| broken(error.to_string()))?;
-            trees.push((instance.tree.to_owned(), path, copy, FxHashMap::default()));
-            (trees.len() - 1, id)
-        } else {
-            let Some(parent) = parent else { unreachable!("an instance that starts no tree instance has a parent") };
-            let (tree_index, parent_id) = placed[parent];
-            let position = crate::tree::Position { parent: parent_id, index: usize::MAX };
-            let id = trees[tree_index].2.insert(position, node).map_err(|error| broken(error.to_string()))?;
-            (tree_index, id)
+        let (tree_index, id) = match (new_path, parent) {
+            (Some(path), _) => {
+                let mut copy = crate::tree::Tree::new();
+                let id = copy.set_root(node).map_err(|error| broken(error.to_string()))?;
+                trees.push((instance.tree.to_owned(), path, copy, FxHashMap::default()));
+                (trees.len() - 1, id)
+            }
+            (None, Some(parent)) => {
+                let (tree_index, parent_id) = placed[parent];
+                let position = crate::tree::Position { parent: parent_id, index: usize::MAX };
+                let id = trees[tree_index].2.insert(position, node).map_err(|error| broken(error.to_string()))?;
+                (tree_index, id)
+            }
+            (None, None) => return Err(broken(format!("instance {index} has no parent and is not the root"))),
         };
         trees[tree_index].3.insert(id, uid);
         placed.push((tree_index, id));
@@ -78,7 +84,10 @@ pub fn write_monitored_tree(document: &TreeDocument, instances: &[InstanceRef<'_
     let mut copy = TreeDocument { node_models: document.node_models.clone(), ..TreeDocument::default() };
     let instance_name = |source: &str, path: &str| if path.is_empty() { source.to_owned() } else { path.to_owned() };
     for (source, path, tree, _) in &trees {
-        copy.trees.insert(instance_name(source, path), tree.clone());
+        let name = instance_name(source, path);
+        if copy.trees.insert(name.clone(), tree.clone()).is_some() {
+            return Err(broken(format!("two tree instances are both named `{name}` (a SubTree named like a tree)")));
+        }
     }
     copy.main_tree = Some(main.to_owned());
     let exported = crate::format::btcpp::export_xml(&copy, limits).map_err(|error| broken(error.to_string()))?;
@@ -219,5 +228,32 @@ mod tests {
         }
         let too_many = vec![instances[0]; 70_000];
         assert!(write_monitored_tree(&document, &too_many, &Limits::default()).unwrap_err().to_string().contains("16 bits"));
+    }
+
+    #[test]
+    fn a_subtree_whose_root_is_a_subtree_opens_its_own_instance() {
+        let document = crate::format::btcpp::import_xml(
+            r#"<root BTCPP_format="4" main_tree_to_execute="Main">
+                <BehaviorTree ID="Main"><Sequence><SubTree ID="Wrap"/></Sequence></BehaviorTree>
+                <BehaviorTree ID="Wrap"><SubTree ID="Inner"/></BehaviorTree>
+                <BehaviorTree ID="Inner"><AlwaysSuccess/></BehaviorTree></root>"#,
+            None,
+            &mut NoIncludes,
+            &Limits::default(),
+        )
+        .unwrap()
+        .document;
+        let root = |tree: &str| document.tree(tree).unwrap().root().unwrap();
+        let main: Vec<NodeId> = document.tree("Main").unwrap().iter_depth_first_from_root().collect();
+        let instances = [
+            InstanceRef { tree: "Main", node: main[0], parent: None },
+            InstanceRef { tree: "Main", node: main[1], parent: Some(0) },
+            InstanceRef { tree: "Wrap", node: root("Wrap"), parent: Some(1) },
+            InstanceRef { tree: "Inner", node: root("Inner"), parent: Some(2) },
+        ];
+        let xml = write_monitored_tree(&document, &instances, &Limits::default()).unwrap();
+        let read = read_monitored_tree(&xml, &Limits::default()).unwrap();
+        let paths: Vec<(u16, &str)> = read.nodes.iter().map(|(uid, node)| (*uid, node.tree_path.as_str())).collect();
+        assert_eq!(paths, [(1, ""), (2, ""), (3, "Wrap::2"), (4, "Wrap::2/Inner::3")], "{xml}");
     }
 }
