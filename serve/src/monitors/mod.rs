@@ -585,4 +585,20 @@ mod tests {
         assert!(update.error.unwrap().contains(&free.to_string()));
         assert!(monitors.detach(&id) && !monitors.detach(&id));
     }
+
+    #[tokio::test]
+    async fn one_process_attached_twice_shares_one_monitor_until_both_leave() {
+        // A listener that accepts and never answers: the monitor stays attaching.
+        let silent = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let address = silent.local_addr().unwrap().to_string();
+        let monitors = Monitors::new(MonitorLimits::default());
+        let (first, _) = monitors.attach(&address).await.unwrap();
+        let (second, monitor) = monitors.attach(&address).await.unwrap();
+        assert_eq!(first, second, "BT.CPP has one transition buffer per process: one monitor reads it");
+        assert!(monitors.detach(&first));
+        assert!(monitors.get(&first).is_some() && !monitor.stop.load(Ordering::Relaxed), "the other studio still watches");
+        assert!(monitors.detach(&first));
+        assert!(monitors.get(&first).is_none() && monitor.stop.load(Ordering::Relaxed));
+        drop(silent);
+    }
 }
