@@ -19,6 +19,7 @@ pub mod kb;
 pub mod limits;
 pub mod logic;
 pub mod model;
+pub mod order;
 pub mod pddl;
 pub mod sexpr;
 pub mod span;

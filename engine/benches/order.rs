@@ -1,0 +1,46 @@
+//! Ordering a Dynamic Sequence Node's children (`umbra_engine::order`): exact Held–Karp for 8 to
+//! 16 children with its table allocated once (as the executor holds it), the heuristic for 16,
+//! and brute force over every permutation for 8 — the baseline, in the same run. Costs are
+//! distances between seeded random positions, with every fifth edge infeasible.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use umbra_engine::order::{CostMatrix, HeldKarp, MAX_EXACT_CHILDREN, brute_force, heuristic};
+
+/// Positions from a fixed linear congruential stream (deterministic, no RNG crate needed).
+fn problem(children: usize) -> CostMatrix {
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15 ^ children as u64;
+    let mut next = || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        #[allow(clippy::cast_precision_loss)]
+        let value = (state >> 11) as f64 / (1_u64 << 53) as f64;
+        value
+    };
+    let points: Vec<(f64, f64)> = (0..=children).map(|_| (next(), next())).collect();
+    CostMatrix::from_fn(children, |from, to| {
+        let ((ax, ay), (bx, by)) = (points[from], points[to]);
+        ((from * 7 + to) % 5 != 0).then(|| (ax - bx).hypot(ay - by))
+    })
+}
+
+fn bench_order(c: &mut Criterion) {
+    let mut group = c.benchmark_group("order");
+    let mut solver = HeldKarp::with_capacity(MAX_EXACT_CHILDREN);
+    let mut order = Vec::with_capacity(MAX_EXACT_CHILDREN);
+    for children in [8, 10, 12, 14, 16] {
+        let matrix = problem(children);
+        assert!(solver.solve(&matrix, &mut order).is_some(), "{children} children: a feasible order exists");
+        group.bench_function(BenchmarkId::new("held_karp", children), |b| b.iter(|| black_box(solver.solve(&matrix, &mut order))));
+    }
+    let matrix = problem(16);
+    group.bench_function(BenchmarkId::new("heuristic", 16), |b| b.iter(|| black_box(heuristic(&matrix))));
+    let matrix = problem(8);
+    group.sample_size(10);
+    group.bench_function(BenchmarkId::new("brute_force", 8), |b| b.iter(|| black_box(brute_force(&matrix))));
+    group.finish();
+}
+
+criterion_group!(benches, bench_order);
+criterion_main!(benches);
