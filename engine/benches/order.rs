@@ -1,8 +1,9 @@
 //! Ordering a Dynamic Sequence Node's children (`umbra_engine::order`): exact Held–Karp for 8 to
 //! 16 children with its table allocated once (as the executor holds it), the heuristic for 16,
-//! and brute force over every permutation for 8 — the baseline, in the same run. Costs are
+//! and brute force over every permutation for 8 — the baseline, in the same run. It first prints
+//! the heuristic's gap to the optimum for 10 to 16 children (20 seeded problems each). Costs are
 //! distances between seeded random positions, with every fifth edge infeasible.
-#![allow(missing_docs, clippy::unwrap_used)]
+#![allow(missing_docs, clippy::unwrap_used, clippy::cast_precision_loss)]
 
 use std::hint::black_box;
 
@@ -11,7 +12,11 @@ use umbra_engine::order::{CostMatrix, HeldKarp, MAX_EXACT_CHILDREN, brute_force,
 
 /// Positions from a fixed linear congruential stream (deterministic, no RNG crate needed).
 fn problem(children: usize) -> CostMatrix {
-    let mut state: u64 = 0x9e37_79b9_7f4a_7c15 ^ children as u64;
+    problem_seeded(children, 0)
+}
+
+fn problem_seeded(children: usize, seed: u64) -> CostMatrix {
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15 ^ (children as u64) ^ seed.wrapping_mul(0x2545_f491_4f6c_dd1d);
     let mut next = || {
         state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
         #[allow(clippy::cast_precision_loss)]
@@ -25,7 +30,37 @@ fn problem(children: usize) -> CostMatrix {
     })
 }
 
+/// The heuristic's cost over the optimum on 20 seeded problems per size (printed once).
+fn heuristic_gap() {
+    let mut solver = HeldKarp::with_capacity(MAX_EXACT_CHILDREN);
+    let mut order = Vec::new();
+    for children in 10..=16 {
+        let mut gaps: Vec<f64> = (0..20)
+            .filter_map(|seed| {
+                let matrix = problem_seeded(children, seed);
+                let optimum = solver.solve(&matrix, &mut order)?;
+                let (found, _) = heuristic(&matrix)?;
+                Some(found / optimum - 1.0)
+            })
+            .collect();
+        gaps.sort_by(f64::total_cmp);
+        let mean = gaps.iter().sum::<f64>() / gaps.len().max(1) as f64;
+        #[allow(clippy::print_stdout)]
+        {
+            println!(
+                "heuristic gap, {children} children: mean {:.2} %, median {:.2} %, max {:.2} %, optimal in {} of {}",
+                mean * 100.0,
+                gaps.get(gaps.len() / 2).copied().unwrap_or(f64::NAN) * 100.0,
+                gaps.last().copied().unwrap_or(f64::NAN) * 100.0,
+                gaps.iter().filter(|gap| **gap < 1e-9).count(),
+                gaps.len()
+            );
+        }
+    }
+}
+
 fn bench_order(c: &mut Criterion) {
+    heuristic_gap();
     let mut group = c.benchmark_group("order");
     let mut solver = HeldKarp::with_capacity(MAX_EXACT_CHILDREN);
     let mut order = Vec::with_capacity(MAX_EXACT_CHILDREN);

@@ -198,11 +198,27 @@ fn permute(order: &mut [usize], from: usize, matrix: &CostMatrix, best: &mut Opt
     }
 }
 
-/// A good feasible order for any number of children (not necessarily the cheapest): nearest
-/// feasible neighbour from the end-effector (backtracking when it gets stuck), then 2-opt
-/// (reverse a run) and or-opt (move a run of up to 3) moves while one lowers the cost.
+/// A good feasible order for any number of children (not necessarily the cheapest): from each
+/// child as the first, the nearest feasible neighbour at each step (backtracking when it gets
+/// stuck), then 2-opt (reverse a run) and or-opt (move a run of up to 3) moves while one lowers
+/// the cost; the cheapest of these.
 pub fn heuristic(matrix: &CostMatrix) -> Option<(f64, Vec<usize>)> {
-    let mut order = nearest_neighbour(matrix)?;
+    let mut best: Option<(f64, Vec<usize>)> = None;
+    for first in 1..=matrix.children() {
+        let Some(start) = nearest_neighbour(matrix, first) else { continue };
+        let Some(found) = improve(matrix, start) else { continue };
+        if best.as_ref().is_none_or(|(lowest, _)| found.0 < *lowest) {
+            best = Some(found);
+        }
+    }
+    if matrix.children() == 0 {
+        return Some((0.0, Vec::new()));
+    }
+    best
+}
+
+/// 2-opt and or-opt moves on `order` while one lowers its cost.
+fn improve(matrix: &CostMatrix, mut order: Vec<usize>) -> Option<(f64, Vec<usize>)> {
     let mut cost = matrix.path_cost(&order)?;
     let n = order.len();
     let mut improved = true;
@@ -237,14 +253,18 @@ fn accept(matrix: &CostMatrix, order: &mut Vec<usize>, cost: &mut f64, candidate
     }
 }
 
-/// The nearest feasible neighbour at each step, trying the next nearest where a choice leads
-/// to a dead end (depth-first, cheapest first; bounded to `n²` dead ends, then `None`).
-fn nearest_neighbour(matrix: &CostMatrix) -> Option<Vec<usize>> {
+/// `first` (if the end-effector can start there), then the nearest feasible neighbour at each
+/// step, trying the next nearest where a choice leads to a dead end (depth-first, cheapest
+/// first; bounded to `n²` dead ends, then `None`).
+fn nearest_neighbour(matrix: &CostMatrix, first: usize) -> Option<Vec<usize>> {
+    matrix.cost(0, first)?;
     let n = matrix.children();
     let mut order = Vec::with_capacity(n);
     let mut used = vec![false; n + 1];
+    used[first] = true;
+    order.push(first);
     let mut budget = n * n + 1;
-    extend(matrix, 0, &mut order, &mut used, &mut budget).then_some(order)
+    extend(matrix, first, &mut order, &mut used, &mut budget).then_some(order)
 }
 
 fn extend(matrix: &CostMatrix, at: usize, order: &mut Vec<usize>, used: &mut [bool], budget: &mut usize) -> bool {
