@@ -178,6 +178,16 @@ pub struct PublishedStatus {
     pub before_idle: Option<Status>,
 }
 
+impl PublishedStatus {
+    /// The status byte: BT.CPP's `NodeStatus`, or 10 + the status before an IDLE.
+    pub fn byte(self) -> u8 {
+        match (self.status, self.before_idle) {
+            (None, Some(before)) if before != Status::Skipped => 10 + status_byte(Some(before)),
+            (status, _) => status_byte(status),
+        }
+    }
+}
+
 /// Reads a status answer: 3 bytes per node.
 pub fn decode_statuses(bytes: &[u8]) -> Result<Vec<(u16, PublishedStatus)>, ProtocolError> {
     if !bytes.len().is_multiple_of(3) {
@@ -202,10 +212,7 @@ pub fn encode_statuses(statuses: impl IntoIterator<Item = (u16, PublishedStatus)
     let mut bytes = Vec::new();
     for (uid, published) in statuses {
         bytes.extend_from_slice(&uid.to_le_bytes());
-        bytes.push(match (published.status, published.before_idle) {
-            (None, Some(before)) if before != Status::Skipped => 10 + status_byte(Some(before)),
-            (status, _) => status_byte(status),
-        });
+        bytes.push(published.byte());
     }
     bytes
 }

@@ -133,7 +133,7 @@ impl MonitorSession {
         let first = self.live.as_ref().is_some_and(|live| !live.reconciled);
         let lossy = self.live.as_ref().is_some_and(|live| update.full_buffers > live.full_buffers);
         if first || lossy {
-            self.reconcile(&update.statuses, update.statuses_at);
+            self.reconcile(update.decoded_statuses(), update.statuses_at);
         }
         let Some(live) = self.live.as_mut() else { return };
         live.reconciled = true;
@@ -192,13 +192,11 @@ impl MonitorSession {
     /// Adds a transition, at the latest time, for every node whose status differs from
     /// `statuses` (`[uid, BT.CPP status byte]`, 10 + s for IDLE after s, polled when the server
     /// had `statuses_at` transitions) and that has no transition since.
-    fn reconcile(&mut self, statuses: &[[u16; 2]], statuses_at: u64) {
+    fn reconcile(&mut self, statuses: Vec<(u16, Option<Status>)>, statuses_at: u64) {
         let offset = self.offset_usec_at(self.transitions.len());
         let mut corrections = Vec::new();
-        for &[uid, byte] in statuses {
-            let Ok(byte) = u8::try_from(byte) else { continue };
-            let status = if byte >= 10 { Ok(None) } else { umbra_engine::format::btlog::status_from_byte(byte) };
-            let (Ok(status), Some(&index)) = (status, self.index_of_uid.get(&uid)) else { continue };
+        for (uid, status) in statuses {
+            let Some(&index) = self.index_of_uid.get(&uid) else { continue };
             let changed_since = self.live.as_ref().is_some_and(|live| live.changed_before[index as usize] > statuses_at);
             if !changed_since && self.latest[index as usize].now != status {
                 corrections.push(Transition { offset_usec: offset, uid, status });
@@ -251,17 +249,18 @@ impl MonitorSession {
     }
 
     /// Every node's status after `count` transitions.
-    pub fn moments_at(&self, count: usize) -> Box<[NodeMoment]> {
+    pub fn moments_at(&self, count: usize) -> std::borrow::Cow<'_, [NodeMoment]> {
         let count = count.min(self.transitions.len());
         if count == self.transitions.len() {
-            return self.latest.clone();
+            // The latest moment is kept: no copy per frame while following a live run.
+            return std::borrow::Cow::Borrowed(&self.latest);
         }
         let checkpoint = (count / CHECKPOINT_EVERY).min(self.checkpoints.len() - 1);
         let mut moments = self.checkpoints[checkpoint].clone();
         for &(_, index, status) in &self.transitions[checkpoint * CHECKPOINT_EVERY..count] {
             apply(&mut moments, index, status);
         }
-        moments
+        std::borrow::Cow::Owned(moments.into_vec())
     }
 
     /// The statuses of tree `tree`'s nodes at the shown moment, for the canvas: a node's status
@@ -379,8 +378,8 @@ mod tests {
         short.drop_oldest(1);
         assert_eq!((short.len(), short.dropped_transitions), (6, 0), "less than a block: nothing to drop");
         let mut session = session(CHECKPOINT_EVERY * 2 + 6);
-        let latest = session.moments_at(session.len());
-        let middle = session.moments_at(CHECKPOINT_EVERY + 3);
+        let latest = session.moments_at(session.len()).into_owned();
+        let middle = session.moments_at(CHECKPOINT_EVERY + 3).into_owned();
         session.drop_oldest(CHECKPOINT_EVERY);
         assert_eq!((session.len(), session.dropped_transitions), (CHECKPOINT_EVERY + 6, CHECKPOINT_EVERY));
         assert_eq!(session.moments_at(session.len()), latest);

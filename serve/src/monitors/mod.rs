@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 use umbra_engine::Limits;
 use umbra_engine::format::btlog::{Transition, status_byte};
 use umbra_engine::format::monitored::{MonitorHook, MonitorPhase, MonitorUpdate, UnlockRequest, read_monitored_tree};
-use umbra_groot2::protocol::{PublishedStatus, encode_statuses};
+use umbra_groot2::protocol::PublishedStatus;
 use umbra_groot2::protocol::{RequestHeader, RequestKind};
 use umbra_groot2::zmtp::{Connection, SocketType};
 use umbra_groot2::{ClientError, ClientOptions, Groot2Client, PollPacer, TRANSITION_BUFFER};
@@ -314,10 +314,7 @@ impl Monitor {
                 .skip(skip)
                 .map(|transition| [transition.offset_usec, u64::from(transition.uid), u64::from(status_byte(transition.status))])
                 .collect(),
-            statuses: encode_statuses(state.statuses.iter().copied())
-                .chunks_exact(3)
-                .map(|entry| [u16::from_le_bytes([entry[0], entry[1]]), u16::from(entry[2])])
-                .collect(),
+            statuses: state.statuses.iter().map(|(uid, status)| [*uid, u16::from(status.byte())]).collect(),
             blackboards: state.blackboards.clone(),
             full_buffers: state.full_buffers,
             hooks: state.hooks.clone(),

@@ -89,6 +89,19 @@ pub struct UnlockRequest {
 }
 
 impl MonitorUpdate {
+    /// The polled statuses decoded: `None` for IDLE, also after a status (bytes outside
+    /// BT.CPP's are dropped).
+    pub fn decoded_statuses(&self) -> Vec<(u16, Option<crate::status::Status>)> {
+        self.statuses
+            .iter()
+            .filter_map(|&[uid, byte]| {
+                let byte = u8::try_from(byte).ok()?;
+                let status = if byte >= 10 { Ok(None) } else { crate::format::btlog::status_from_byte(byte) };
+                Some((uid, status.ok()?))
+            })
+            .collect()
+    }
+
     /// The transitions decoded (statuses outside BT.CPP's bytes are dropped).
     pub fn decoded_transitions(&self) -> Vec<crate::format::btlog::Transition> {
         self.transitions
