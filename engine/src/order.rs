@@ -34,6 +34,14 @@ impl CostMatrix {
         Self { size, costs: vec![f64::INFINITY; size * size] }
     }
 
+    /// Makes this an all-infeasible matrix for `children` children, reusing its memory (no
+    /// allocation once it has held as many).
+    pub fn reset(&mut self, children: usize) {
+        self.size = children + 1;
+        self.costs.clear();
+        self.costs.resize(self.size * self.size, f64::INFINITY);
+    }
+
     /// A matrix with `cost(from, to)` for every pair of distinct nodes.
     pub fn from_fn(children: usize, mut cost: impl FnMut(usize, usize) -> Option<f64>) -> Self {
         let mut matrix = Self::new(children);

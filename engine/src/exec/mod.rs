@@ -31,6 +31,7 @@
 
 mod builtins;
 mod catalogue;
+mod dynamic;
 mod entries;
 mod op;
 mod plan;
@@ -43,6 +44,7 @@ mod trace;
 
 pub use builtins::executes_builtin;
 pub use catalogue::{BehaviourCatalogue, BehaviourKind, BehaviourSpec, CatalogueMismatch};
+pub use dynamic::DsnState;
 pub use plan::{CompileError, CompileProblem, PhaseRef, PlanIndex};
 pub use registry::{
     ActionBehavior, BarrierFunction, BehaviorRegistry, ConditionBehavior, ConditionContext, Factory, LeafContext, SharedControlFunction,
@@ -86,6 +88,10 @@ pub struct Executor<W = ()> {
     /// The blackboard before the first tick, for [`Executor::reset`].
     initial_blackboard: Blackboard,
     script_errors: Vec<ScriptFailure>,
+    /// The Dynamic Sequence Nodes ([`dynamic`]), with one ordering memory sized to the largest.
+    dsns: Vec<dynamic::DsnRuntime>,
+    order_search: crate::dsn::search::OrderSearch,
+    motion: std::rc::Rc<dyn crate::dsn::weigh::MotionModel<W>>,
 }
 
 /// A node instance of the plan, as seen from outside (for status colours and traces).
@@ -141,6 +147,10 @@ impl<W: 'static> Executor<W> {
         limits: &Limits,
     ) -> Result<Self, CompileError> {
         let compiled = plan::compile(document, tree_name, libraries, registry, kb, limits)?;
+        let documents: Vec<&TreeDocument> = std::iter::once(document).chain(libraries.iter().copied()).collect();
+        let dsns = dynamic::compile_dsns(&compiled.plan, &compiled.leaves, &documents, kb, None);
+        let order_search = order_search_for(&dsns);
+        let motion = registry.motion.clone().unwrap_or_else(|| std::rc::Rc::new(crate::dsn::weigh::KbMotion));
         let nodes = compiled.plan.nodes.len();
         let leaves = compiled.leaves.len();
         Ok(Self {
@@ -159,7 +169,24 @@ impl<W: 'static> Executor<W> {
             initial_blackboard: compiled.blackboard.clone(),
             blackboard: compiled.blackboard,
             script_errors: Vec::new(),
+            dsns,
+            order_search,
+            motion,
         })
+    }
+
+    /// Recompiles the DSNs with eq 6.3's `A` = `actions` (the domain's ground actions) instead
+    /// of the tree's own action models. Call it before the first tick.
+    pub fn set_domain_actions(
+        &mut self,
+        document: &TreeDocument,
+        libraries: &[&TreeDocument],
+        actions: &[crate::ActionModel],
+        kb: &mut KnowledgeBase,
+    ) {
+        let documents: Vec<&TreeDocument> = std::iter::once(document).chain(libraries.iter().copied()).collect();
+        self.dsns = dynamic::compile_dsns(&self.plan, &self.leaves, &documents, kb, Some(actions));
+        self.order_search = order_search_for(&self.dsns);
     }
 
     /// Ticks the root once and returns its status. The clock that `Sleep`, `Delay` and `Timeout`
@@ -212,6 +239,9 @@ impl<W: 'static> Executor<W> {
             repeats_left: self.max_repeats_per_tick,
             wake_up: false,
             trace: self.trace.as_mut(),
+            dsns: &mut self.dsns,
+            order_search: &mut self.order_search,
+            motion: &*self.motion,
         }
     }
 
@@ -226,6 +256,12 @@ impl<W: 'static> Executor<W> {
         self.visited_last_tick = 0;
         self.blackboard = self.initial_blackboard.clone();
         self.script_errors.clear();
+        for dsn in &mut self.dsns {
+            dsn.start();
+            dsn.choices = 0;
+            dsn.strips_rejections = 0;
+            dsn.method = None;
+        }
         if let Some(trace) = &mut self.trace {
             trace.clear();
         }
@@ -239,6 +275,11 @@ impl<W> Executor<W> {
         for state in &mut self.state {
             state.paused = false;
         }
+    }
+
+    /// Every Dynamic Sequence Node's current order, cost and failure reason, in plan order.
+    pub fn dsn_states(&self) -> impl Iterator<Item = DsnState<'_>> {
+        self.dsns.iter().map(dynamic::DsnRuntime::view)
     }
 
     /// `true` if the root returned PAUSED on the last tick.
@@ -366,4 +407,12 @@ impl Executor<()> {
     pub fn tick_kb(&mut self, kb: &mut KnowledgeBase) -> Status {
         self.tick(kb, &mut ())
     }
+}
+
+/// Ordering memory for the largest of `dsns` (one per executor: a Held–Karp table for 16
+/// children is about 9 MB).
+fn order_search_for(dsns: &[dynamic::DsnRuntime]) -> crate::dsn::search::OrderSearch {
+    let units = dsns.iter().map(|dsn| dsn.model.units().len()).max().unwrap_or(0);
+    let words = dsns.iter().map(|dsn| dsn.model.words()).max().unwrap_or(1);
+    crate::dsn::search::OrderSearch::new(units, words)
 }

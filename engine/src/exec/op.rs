@@ -7,6 +7,8 @@ use crate::tree::{FallbackMode, SequenceMode};
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum PlanOp {
     Sequence(SequenceMode),
+    /// A Dynamic Sequence Node (index into the executor's DSNs, [`super::dynamic`]).
+    DynamicSequence(u32),
     Fallback(FallbackMode),
     Parallel(u32),
     Inverter,

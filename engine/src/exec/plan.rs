@@ -14,7 +14,7 @@ use crate::kb::KnowledgeBase;
 use crate::limits::{Expansion, Limit, Limits};
 use crate::logic::{CompiledFormula, parse_formula};
 use crate::model::ActionModel;
-use crate::tree::{LeafCall, NodeClass, NodeId, NodeKind, SequenceMode, Tree, TreeDocument};
+use crate::tree::{LeafCall, NodeClass, NodeId, NodeKind, Tree, TreeDocument};
 
 /// Index of a node in the compiled plan (an "instance": a tree referenced twice by SubTree
 /// nodes has two instances of each of its nodes).
@@ -166,6 +166,7 @@ pub(crate) fn compile<W: 'static>(
         stack: Vec::new(),
         deltas: Vec::new(),
         max_depth: limits.max_tree_depth,
+        dsn_count: 0,
     };
     match compiler.find_tree(tree_name) {
         Some(tree) => match tree.root() {
@@ -206,6 +207,8 @@ struct Compiler<'a, W> {
     /// [`Limits::max_tree_depth`]: the recursion below never goes deeper (a backstop for
     /// recursive SubTrees, which the expansion counts only once).
     max_depth: usize,
+    /// DSNs compiled so far.
+    dsn_count: u32,
 }
 
 impl<'a, W: 'static> Compiler<'a, W> {
@@ -356,9 +359,11 @@ impl<'a, W: 'static> Compiler<'a, W> {
     fn op(&mut self, tree_name: &str, id: NodeId, node: &crate::tree::Node, index: PlanIndex) -> PlanOp {
         match &node.kind {
             NodeKind::Sequence { mode } => PlanOp::Sequence(*mode),
-            // A DSN ticks like a memory sequence over its current child order; reordering (thesis
-            // §6.2.4) permutes the children between ticks.
-            NodeKind::DynamicSequence => PlanOp::Sequence(SequenceMode::Memory),
+            // Reordered at run time (thesis §6.2.4, `super::dynamic`).
+            NodeKind::DynamicSequence => {
+                self.dsn_count += 1;
+                PlanOp::DynamicSequence(self.dsn_count - 1)
+            }
             NodeKind::Fallback { mode } => PlanOp::Fallback(*mode),
             NodeKind::Parallel { success_threshold } => {
                 let n = node.children().len() as u32;

@@ -9,6 +9,7 @@ use std::rc::Rc;
 
 use super::catalogue::BehaviourKind;
 use crate::blackboard::{Blackboard, ScopeId, Value, port_entry};
+use crate::dsn::weigh::MotionModel;
 use crate::kb::KnowledgeBase;
 use crate::model::ActionModel;
 use crate::status::Status;
@@ -134,6 +135,8 @@ pub struct BehaviorRegistry<W> {
     pub(crate) shared_control: BTreeMap<String, Factory<Box<dyn SharedControlFunction<W>>>>,
     pub(crate) default_action: Option<Factory<Box<dyn ActionBehavior<W>>>>,
     pub(crate) default_condition: Option<Factory<Box<dyn ConditionBehavior<W>>>>,
+    /// Where the robot's end-effector is and how far it travels, for ordering DSNs.
+    pub(crate) motion: Option<Rc<dyn MotionModel<W>>>,
 }
 
 impl<W> Default for BehaviorRegistry<W> {
@@ -146,6 +149,7 @@ impl<W> Default for BehaviorRegistry<W> {
             shared_control: BTreeMap::new(),
             default_action: None,
             default_condition: None,
+            motion: None,
         }
     }
 }
@@ -215,6 +219,13 @@ impl<W: 'static> BehaviorRegistry<W> {
     /// The factory used for named conditions with no registered behaviour.
     pub fn set_default_condition(&mut self, factory: impl Fn(&LeafCall) -> Result<Box<dyn ConditionBehavior<W>>, String> + 'static) {
         self.default_condition = Some(Rc::new(factory));
+    }
+
+    /// Tells Dynamic Sequence Nodes where the end-effector is and how long its paths are
+    /// (detours included) when they weigh their children (thesis eq 6.2); without one the
+    /// end-effector is the KB pose `(pose ee)` and paths are straight.
+    pub fn set_motion_model(&mut self, motion: impl MotionModel<W> + 'static) {
+        self.motion = Some(Rc::new(motion));
     }
 
     /// Names of registered actions (for palettes and error messages).

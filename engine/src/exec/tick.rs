@@ -80,6 +80,10 @@ pub(crate) struct Ticker<'a, W> {
     /// children in between.
     pub wake_up: bool,
     pub trace: Option<&'a mut Vec<TraceEvent>>,
+    /// The DSNs' run-time state and the shared ordering memory ([`super::dynamic`]).
+    pub dsns: &'a mut [super::dynamic::DsnRuntime],
+    pub order_search: &'a mut crate::dsn::search::OrderSearch,
+    pub motion: &'a dyn crate::dsn::weigh::MotionModel<W>,
 }
 
 /// Whether BT.CPP still holds a node RUNNING that returned SKIPPED after its tick ran
@@ -126,6 +130,7 @@ impl<W> Ticker<'_, W> {
     fn tick_op(&mut self, index: PlanIndex, node: PlanNode, previous: NodeState) -> Status {
         match node.op {
             PlanOp::Sequence(mode) => self.sequence(index, node, mode, mode == SequenceMode::MemoryAcrossFailure, previous),
+            PlanOp::DynamicSequence(dsn) => self.dynamic_sequence(index, node, dsn, previous),
             PlanOp::Fallback(mode) => self.fallback(index, node, mode, false, previous),
             PlanOp::AsyncSequence => self.sequence(index, node, SequenceMode::Memory, true, previous),
             PlanOp::AsyncFallback => self.fallback(index, node, FallbackMode::Memory, true, previous),
