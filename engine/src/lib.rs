@@ -12,6 +12,7 @@
 
 pub mod analysis;
 pub mod blackboard;
+pub mod dispatch;
 pub mod dsn;
 pub mod exec;
 pub mod format;

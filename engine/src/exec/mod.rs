@@ -282,6 +282,35 @@ impl<W> Executor<W> {
         self.dsns.iter().map(dynamic::DsnRuntime::view)
     }
 
+    /// The Human Action Node instances, in plan order: instance, call and designer-given model.
+    pub fn human_actions(&self) -> impl Iterator<Item = (PlanIndex, &crate::tree::LeafCall, Option<&crate::ActionModel>)> {
+        self.plan.nodes.iter().enumerate().filter_map(|(index, node)| match node.op {
+            PlanOp::Leaf(leaf) if matches!(self.leaves[leaf as usize], LeafRuntime::Human(_) | LeafRuntime::HumanExpectation(_)) => {
+                let info = &self.plan.leaf_info[leaf as usize];
+                Some((index as PlanIndex, &info.call, info.model.as_ref()))
+            }
+            _ => None,
+        })
+    }
+
+    /// Whether the node at `index` returned PAUSED and was not resumed since.
+    pub fn is_node_paused(&self, index: PlanIndex) -> bool {
+        self.state.get(index as usize).is_some_and(|state| state.paused && state.status == Some(Status::Paused))
+    }
+
+    /// Stops waiting for the Human Action Node at `index`: its next tick halts it and returns
+    /// FAILURE, so a human-first fallback goes on to the robot's branch (thesis §6.3: the
+    /// failure criterion of a HAN). Every PAUSED flag is cleared, as [`Executor::resume`] does.
+    /// `false` if `index` is not a HAN.
+    pub fn give_up_human_action(&mut self, index: PlanIndex) -> bool {
+        if !self.human_actions().any(|(han, _, _)| han == index) {
+            return false;
+        }
+        self.state[index as usize].given_up = true;
+        self.resume();
+        true
+    }
+
     /// `true` if the root returned PAUSED on the last tick.
     pub fn is_paused(&self) -> bool {
         self.state.first().is_some_and(|state| state.status == Some(Status::Paused))

@@ -43,6 +43,9 @@ pub(crate) struct NodeState {
     pub parallel_done: bool,
     /// `Sleep`, `Delay`, `Timeout`: when the node's time is up, on the executor's clock.
     pub deadline_msec: u64,
+    /// A Human Action Node the dispatcher gave up waiting for: its next tick halts it and
+    /// returns FAILURE ([`super::Executor::give_up_human_action`]).
+    pub given_up: bool,
 }
 
 impl NodeState {
@@ -168,6 +171,11 @@ impl<W> Ticker<'_, W> {
                 } else {
                     Status::Failure
                 }
+            }
+            PlanOp::Leaf(_) if self.state[index as usize].given_up => {
+                self.halt(index);
+                self.state[index as usize].given_up = false;
+                Status::Failure
             }
             PlanOp::Leaf(leaf) => self.leaf(node, leaf),
             PlanOp::IfThenElse => self.if_then_else(index, node, previous),

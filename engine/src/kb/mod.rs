@@ -64,6 +64,28 @@ pub struct Versioned<T> {
     pub version: u64,
 }
 
+/// How many atom changes the KB remembers for [`KnowledgeBase::atom_changes_since`].
+pub const ATOM_LOG_CAPACITY: usize = 1 << 16;
+
+/// An atom's truth, when it last changed and its number in the change log.
+#[derive(Clone, Copy, Debug)]
+struct AtomEntry {
+    value: bool,
+    version: u64,
+    id: u32,
+}
+
+/// The change log no longer holds every change after the version asked for: the caller
+/// must re-read the atoms it watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Error)]
+#[error("the knowledge base's change log starts after version {asked} (changes through {dropped_through} were dropped)")]
+pub struct ChangesDropped {
+    /// The version asked for.
+    pub asked: u64,
+    /// The newest version no longer in the log.
+    pub dropped_through: u64,
+}
+
 /// The knowledge base. See the module documentation.
 #[derive(Clone, Debug)]
 pub struct KnowledgeBase {
@@ -79,7 +101,14 @@ pub struct KnowledgeBase {
     objects: Vec<(Symbol, Symbol)>,
     object_type_of: FxHashMap<Symbol, Symbol>,
     /// Atoms keyed by `[predicate, args…]`; `value == false` keeps the version of a retraction.
-    atoms: FxHashMap<Box<[Symbol]>, Versioned<bool>>,
+    atoms: FxHashMap<Box<[Symbol]>, AtomEntry>,
+    /// The key of each atom by its number ([`AtomEntry::id`]).
+    atom_keys: Vec<Box<[Symbol]>>,
+    /// The latest atom changes, oldest first, as `(version, atom number)`; at most
+    /// [`ATOM_LOG_CAPACITY`] ([`KnowledgeBase::atom_changes_since`]).
+    atom_log: std::collections::VecDeque<(u64, u32)>,
+    /// The version of the newest change dropped from `atom_log` (0: none dropped).
+    atom_log_dropped_through: u64,
     /// Fluents keyed by `[function, args…]`.
     fluents: FxHashMap<Box<[Symbol]>, Versioned<f64>>,
     /// Poses keyed by `[function, args…]`.
@@ -111,6 +140,9 @@ impl KnowledgeBase {
             objects: Vec::new(),
             object_type_of: FxHashMap::default(),
             atoms: FxHashMap::default(),
+            atom_keys: Vec::new(),
+            atom_log: std::collections::VecDeque::new(),
+            atom_log_dropped_through: 0,
             fluents: FxHashMap::default(),
             poses: FxHashMap::default(),
             version: 0,
@@ -292,12 +324,22 @@ impl KnowledgeBase {
             return;
         }
         let version = self.bump();
-        match self.atoms.get_mut(key) {
-            Some(entry) => *entry = Versioned { value, version },
-            None => {
-                self.atoms.insert(key.into(), Versioned { value, version });
-            }
+        let id = if let Some(entry) = self.atoms.get_mut(key) {
+            entry.value = value;
+            entry.version = version;
+            entry.id
+        } else {
+            let id = self.atom_keys.len() as u32;
+            self.atom_keys.push(key.into());
+            self.atoms.insert(key.into(), AtomEntry { value, version, id });
+            id
+        };
+        if self.atom_log.len() == ATOM_LOG_CAPACITY
+            && let Some((dropped, _)) = self.atom_log.pop_front()
+        {
+            self.atom_log_dropped_through = dropped;
         }
+        self.atom_log.push_back((version, id));
     }
 
     /// `true` iff `(predicate args…)` was asserted (closed world).
@@ -314,6 +356,21 @@ impl KnowledgeBase {
     /// The version at which the atom last changed (0 if never).
     pub fn atom_version_ids(&self, key: &[Symbol]) -> u64 {
         self.atoms.get(key).map_or(0, |entry| entry.version)
+    }
+
+    /// The atoms that changed after `version`, oldest change first, as `(key, true now)` (an
+    /// atom changed twice appears twice) — what an incremental rule matcher reads instead of
+    /// re-evaluating its rules. Costs O(changes), not O(atoms). Fails when the log no longer
+    /// reaches back to `version` (more than [`ATOM_LOG_CAPACITY`] changes since).
+    pub fn atom_changes_since(&self, version: u64) -> Result<impl Iterator<Item = (&[Symbol], bool)> + '_, ChangesDropped> {
+        if version < self.atom_log_dropped_through {
+            return Err(ChangesDropped { asked: version, dropped_through: self.atom_log_dropped_through });
+        }
+        let start = self.atom_log.partition_point(|&(changed, _)| changed <= version);
+        Ok(self.atom_log.range(start..).map(|&(_, id)| {
+            let key = &*self.atom_keys[id as usize];
+            (key, self.atoms.get(key).is_some_and(|entry| entry.value))
+        }))
     }
 
     /// All true atoms as `(predicate, args)` name lists, sorted.
