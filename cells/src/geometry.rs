@@ -39,6 +39,19 @@ impl Route {
         Self::new(waypoints)
     }
 
+    /// The length of [`Route::via_transit_height`] from `from` to `to`, without building it.
+    pub fn transit_length(from: Point3<f64>, to: Point3<f64>, transit_z: f64) -> f64 {
+        let up = (from.z < transit_z - 1e-9).then(|| Point3::new(from.x, from.y, transit_z));
+        let across = (to.z < transit_z - 1e-9).then(|| Point3::new(to.x, to.y, transit_z));
+        let mut length = 0.0;
+        let mut at = from;
+        for point in [up, across, Some(to)].into_iter().flatten() {
+            length += (point - at).norm();
+            at = point;
+        }
+        length
+    }
+
     /// The remaining waypoints.
     pub fn remaining(&self) -> &[Point3<f64>] {
         &self.waypoints[self.next.min(self.waypoints.len())..]
@@ -179,6 +192,19 @@ pub fn translation_pose(position: Point3<f64>) -> Isometry3<f64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn transit_length_is_the_routes_length() {
+        use nalgebra::Point3;
+        for (from, to) in [
+            (Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.5, 0.1)),
+            (Point3::new(0.2, 0.1, 0.3), Point3::new(-0.4, 0.0, 0.0)),
+            (Point3::new(0.2, 0.1, 0.5), Point3::new(-0.4, 0.0, 0.4)),
+        ] {
+            let route = super::Route::via_transit_height(from, to, 0.3);
+            assert!((super::Route::transit_length(from, to, 0.3) - route.remaining_length(from)).abs() < 1e-12);
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -16,7 +16,8 @@
 //! steps, seeded random streams) plus its behaviours; the engine's [`KnowledgeBase`] is the
 //! robot's belief, updated by the cell's perception. [`Simulation`] ticks a tree against it and
 //! produces a [`SimulationReport`] with a digest of the tick trace: the same seed gives the same
-//! digest. Safety nodes come from the [`safety::BarrierLibrary`]. The `umbra_rerun` crate
+//! digest. [`hrc::run_dispatched`] runs several trees on one robot through the engine's
+//! dispatcher (thesis §6.3). Safety nodes come from the [`safety::BarrierLibrary`]. The `umbra_rerun` crate
 //! streams a run to the rerun viewer through an [`Observer`].
 //!
 //! [`KnowledgeBase`]: umbra_engine::KnowledgeBase
@@ -24,6 +25,7 @@
 mod cell;
 pub mod cells;
 pub mod geometry;
+pub mod hrc;
 pub mod random;
 mod registry;
 pub mod remote;

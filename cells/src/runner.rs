@@ -438,7 +438,7 @@ pub(crate) fn expectation_formula(model: &ActionModel) -> Option<String> {
 /// Simulated seconds as whole milliseconds (0 before the start; saturating).
 // The value is finite and not negative here, and `as` saturates at `u64::MAX`.
 #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-fn milliseconds(secs: f64) -> u64 {
+pub(crate) fn milliseconds(secs: f64) -> u64 {
     if secs.is_finite() && secs > 0.0 { (secs * 1000.0).round() as u64 } else { 0 }
 }
 

@@ -3,10 +3,12 @@
 
 mod check_cmd;
 mod demos;
+mod eval_cmd;
 mod files;
 mod learn_cmd;
 mod limits_args;
 mod pddl_cmd;
+mod plots;
 mod publish;
 mod serve_cmd;
 mod sim_cmd;
@@ -42,6 +44,9 @@ enum Command {
     Pddl(pddl_cmd::PddlCommand),
     /// Learn a node library (MSTs with PDDL models) from demonstrations, or generate synthetic ones.
     Learn(learn_cmd::LearnArgs),
+    /// Evaluate thesis ch. 6 seeded: `dsn` (Dynamic Sequence Node vs fixed orders, lamp cell) or
+    /// `han` (Human Action Nodes and the dispatcher, screwing cell); writes report.md and plots.
+    Eval(eval_cmd::EvalArgs),
     /// Run a tree in a simulated work cell; stream it to the rerun viewer (--save/--connect/--spawn).
     Sim(sim_cmd::SimArgs),
     /// The studio, the World Wide Lab store and simulation runs in rerun's web viewer, at one URL.
@@ -89,6 +94,7 @@ fn run(command: Command, limits: &Limits) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check_cmd::run(&args, limits),
         Command::Learn(args) => learn_cmd::run(&args, limits),
         Command::Sim(args) => sim_cmd::run(&args, limits),
+        Command::Eval(args) => eval_cmd::run(&args),
         Command::Serve(args) => serve_cmd::run(&args, limits),
         Command::Store(command) => store_cmd::run(command, limits),
     }

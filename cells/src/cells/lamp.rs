@@ -11,6 +11,14 @@
 //! configuration): a part is moved together with its location (its tray), so the symbolic
 //! state stays and the geometry — the travel costs a dynamic sequence would optimise — changes.
 //! A pick that is travelling to a part that moves re-targets on the next tick.
+//!
+//! For evaluations the layout can be random (`random_layout`: l1–l4 uniform over the tray
+//! area, seeded) and parts can be moved by a seeded disturbance (`random_moves` moves at
+//! uniform times in `random_move_window_secs` to uniform positions of the tray area; a part in
+//! the gripper or on the fixture is not moved). Dynamic Sequence Nodes see the robot through
+//! [`LampMotion`]: the end-effector is the tool centre point and paths go over the transit
+//! height, as the robot moves. Perception also keeps `(nearer a b)` — part `a` is nearer the
+//! robot's home than part `b` — for condition-guarded designs like the thesis's Fig 6.4.
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -62,7 +70,19 @@ pub struct LampConfig {
     /// How far (seeded, uniform per axis) the worker who filled the trays put each part off its
     /// location's centre.
     pub placement_jitter_m: f64,
+    /// Put l1–l4 at seeded uniform positions of the tray area instead of `locations_m`.
+    pub random_layout: bool,
+    /// How many seeded run-time moves of parts (to uniform positions of the tray area).
+    pub random_moves: u32,
+    /// When the seeded moves happen (uniform), seconds.
+    pub random_move_window_secs: [f64; 2],
 }
+
+/// The tray area parts lie in when the layout or the moves are random: `[x_min, x_max]`,
+/// `[y_min, y_max]` in metres.
+pub const TRAY_AREA_M: [[f64; 2]; 2] = [[0.25, 0.95], [-0.65, -0.1]];
+/// Where the robot's tool waits before the first pick (metres).
+pub const HOME_M: [f64; 2] = [0.5, 0.0];
 
 impl Default for LampConfig {
     fn default() -> Self {
@@ -76,6 +96,9 @@ impl Default for LampConfig {
             fixture_m: [0.6, 0.3, 0.0],
             moves: vec![PartMove { at_secs: 8.0, part: "p3".to_owned(), to_m: [0.9, -0.1, 0.0] }],
             placement_jitter_m: 0.01,
+            random_layout: false,
+            random_moves: 0,
+            random_move_window_secs: [2.0, 20.0],
         }
     }
 }
@@ -138,12 +161,59 @@ impl LampCell {
     }
 
     fn perceive(&mut self, kb: &mut KnowledgeBase) {
+        let moved = !self.pending_kb_updates.is_empty();
         for index in std::mem::take(&mut self.pending_kb_updates) {
             kb.set_pose("pose", &[PARTS[index]], translation_pose(self.parts[index]));
             for (l, location) in self.locations.iter().enumerate() {
                 kb.set_pose("pose", &[&format!("l{}", l + 1)], translation_pose(*location));
             }
         }
+        if moved {
+            set_nearer(kb, &self.parts);
+        }
+    }
+
+    /// The tool centre point (ground truth).
+    pub fn tcp(&self) -> Point3<f64> {
+        self.tcp
+    }
+}
+
+/// `(nearer a b)` for every pair of parts, by horizontal distance from [`HOME_M`].
+fn set_nearer(kb: &mut KnowledgeBase, parts: &[Point3<f64>; 4]) {
+    let home = nalgebra::Point2::from(HOME_M);
+    for (a, first) in parts.iter().enumerate() {
+        for (b, second) in parts.iter().enumerate() {
+            if a != b {
+                kb.set_atom("nearer", &[PARTS[a], PARTS[b]], (first.xy() - home).norm() < (second.xy() - home).norm());
+            }
+        }
+    }
+}
+
+/// Dynamic Sequence Nodes' view of the lamp robot: the tool centre point, and paths over the
+/// transit height ([`Route::via_transit_height`]).
+pub struct LampMotion;
+
+impl umbra_engine::dsn::weigh::MotionModel<LampCell> for LampMotion {
+    fn end_effector_m(&self, world: &LampCell, _kb: &KnowledgeBase) -> Option<Point3<f64>> {
+        Some(world.tcp)
+    }
+
+    fn path_length_m(&self, world: &LampCell, from: Point3<f64>, to: Point3<f64>) -> f64 {
+        Route::transit_length(from, to, world.config.transit_z_m)
+    }
+
+    /// Where `pick` and `place` really go: above the part as perceived, above its fixture slot.
+    fn target_m(&self, world: &LampCell, kb: &KnowledgeBase, call: &umbra_engine::tree::LeafCall) -> Option<Point3<f64>> {
+        let [part, location] = call.args.as_slice() else { return None };
+        let index = PARTS.iter().position(|p| p.eq_ignore_ascii_case(part))?;
+        let point = match call.name.as_str() {
+            "pick" => Point3::from(kb.pose("pose", &[PARTS[index]])?.translation.vector),
+            "place" => world.location_point(location, index)?,
+            _ => return None,
+        };
+        Some(Point3::new(point.x, point.y, point.z + PART_HALF[index].z))
     }
 }
 
@@ -169,8 +239,14 @@ impl Cell for LampCell {
         kb.add_type("location", None)?;
         let mut rng = crate::random::SimRng::new(seed, "lamp/placement");
         let jitter = config.placement_jitter_m.abs();
-        let locations =
-            config.locations_m.map(|l| Point3::new(l[0] + rng.uniform(-jitter, jitter), l[1] + rng.uniform(-jitter, jitter), l[2]));
+        let [[x_min, x_max], [y_min, y_max]] = TRAY_AREA_M;
+        let mut layout = crate::random::SimRng::new(seed, "lamp/layout");
+        let centres = if config.random_layout {
+            std::array::from_fn(|_| [layout.uniform(x_min, x_max), layout.uniform(y_min, y_max), 0.0])
+        } else {
+            config.locations_m
+        };
+        let locations = centres.map(|l| Point3::new(l[0] + rng.uniform(-jitter, jitter), l[1] + rng.uniform(-jitter, jitter), l[2]));
         let parts: [Point3<f64>; 4] = std::array::from_fn(|i| Point3::new(locations[i].x, locations[i].y, PART_HALF[i].z));
         for (i, part) in PARTS.iter().enumerate() {
             let location = format!("l{}", i + 1);
@@ -183,9 +259,18 @@ impl Cell for LampCell {
         kb.add_object("fixture", Some("location"))?;
         kb.set_pose("pose", &["fixture"], translation_pose(Point3::from(config.fixture_m)));
         kb.assert_atom("free", &[]);
+        set_nearer(&mut kb, &parts);
+        let mut moves = config.moves.clone();
+        let mut disturbance = crate::random::SimRng::new(seed, "lamp/disturbance");
+        for _ in 0..config.random_moves {
+            let at_secs = disturbance.in_range(config.random_move_window_secs);
+            let part = PARTS[disturbance.index(PARTS.len())].to_owned();
+            let to_m = [disturbance.uniform(x_min, x_max), disturbance.uniform(y_min, y_max), 0.0];
+            moves.push(PartMove { at_secs, part, to_m });
+        }
         let world = Self {
-            config: config.clone(),
-            tcp: Point3::new(0.5, 0.0, config.transit_z_m),
+            config: LampConfig { moves, ..config.clone() },
+            tcp: Point3::new(HOME_M[0], HOME_M[1], config.transit_z_m),
             parts,
             locations,
             fixture: Point3::from(config.fixture_m),
@@ -206,6 +291,7 @@ impl Cell for LampCell {
 
     fn registry() -> BehaviorRegistry<Self> {
         let mut registry = BehaviorRegistry::new();
+        registry.set_motion_model(LampMotion);
         for (name, picking) in [("pick", true), ("place", false)] {
             registry.register_action(name, move |call| {
                 let [part, location] = call.args.as_slice() else { return Err(format!("{name}(o, l) takes a part and a location")) };

@@ -3,6 +3,8 @@
 pub mod conveyor;
 pub mod forging;
 pub mod lamp;
+pub mod lamp_designs;
 pub mod nut_bolt;
 pub mod pouring;
 pub mod screwing;
+pub mod screwing_designs;

@@ -54,6 +54,21 @@ pub struct ScrewingConfig {
     pub perception_latency_secs: f64,
 }
 
+impl ScrewingConfig {
+    /// This configuration with a human `factor` times as slow (placing, removing and the delay
+    /// before starting; 1.5 = slow, 0.6 = fast).
+    #[must_use]
+    pub fn with_human_pace(&self, factor: f64) -> Self {
+        let scale = |range: [f64; 2]| range.map(|secs| secs * factor);
+        Self {
+            place_screws_secs: scale(self.place_screws_secs),
+            remove_lamp_secs: scale(self.remove_lamp_secs),
+            human_start_delay_secs: scale(self.human_start_delay_secs),
+            ..self.clone()
+        }
+    }
+}
+
 impl Default for ScrewingConfig {
     fn default() -> Self {
         Self {

@@ -3,22 +3,18 @@
 
 use std::path::Path;
 
-use anyhow::{Result, anyhow};
-use plotters::coord::Shift;
+use anyhow::Result;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{FontStyle, register_font};
 use umbra_library::report::{DomainReport, LearnReport, ModelSummary, SimilarityMatrix, Timeline};
 
-const FONT: &str = "sans-serif";
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
+use crate::plots::{BLUE, FONT, grouped_bars, plot_error, register_plot_font, rows_height};
+
 const RED_LINE: RGBColor = RGBColor(214, 39, 40);
 const GREEN_LINE: RGBColor = RGBColor(44, 160, 44);
 
 /// Draws every plot the report has data for into `directory`; returns (domain, kind, file).
 pub fn write_all(report: &LearnReport, directory: &Path) -> Result<Vec<(String, String, String)>> {
-    register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT).map_err(|_| anyhow!("the bundled plot font is invalid"))?;
+    register_plot_font()?;
     let mut written = Vec::new();
     for domain in &report.domains {
         let mut emit = |kind: &str, draw: &dyn Fn(&Path) -> Result<()>| -> Result<()> {
@@ -41,10 +37,6 @@ pub fn write_all(report: &LearnReport, directory: &Path) -> Result<Vec<(String, 
         }
     }
     Ok(written)
-}
-
-fn plot_error(error: impl std::fmt::Display) -> anyhow::Error {
-    anyhow!("cannot draw the plot: {error}")
 }
 
 /// Fig 5.5: per axis θ̂ (red), θ̄ (blue), ±h and ±l, and the labels scaled to the panel.
@@ -159,71 +151,6 @@ fn similarity_matrix(matrix: &SimilarityMatrix, path: &Path) -> Result<()> {
     }
     root.present().map_err(plot_error)?;
     Ok(())
-}
-
-/// Horizontal grouped bars, one row per model: `values[i]` = (first, second) bar.
-fn grouped_bars(
-    area: &DrawingArea<BitMapBackend<'_>, Shift>,
-    title: &str,
-    x_desc: &str,
-    names: &[String],
-    values: &[(Option<f64>, Option<f64>)],
-    legend: [&str; 2],
-    x_range: (f64, f64),
-) -> Result<()> {
-    area.fill(&WHITE).map_err(plot_error)?;
-    let n = names.len().max(1) as f64;
-    let mut chart = ChartBuilder::on(area)
-        .margin(20)
-        .margin_left(260)
-        .x_label_area_size(45)
-        .caption(title, (FONT, 22))
-        .build_cartesian_2d(x_range.0..x_range.1, n..0.0)
-        .map_err(plot_error)?;
-    chart
-        .configure_mesh()
-        .disable_y_mesh()
-        .disable_y_axis()
-        .x_desc(x_desc)
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 16))
-        .draw()
-        .map_err(plot_error)?;
-    let clamp = |v: f64| v.clamp(x_range.0, x_range.1);
-    // A bar beyond the axis is cut at its end and labelled with its true value.
-    let clipped_style = TextStyle::from((FONT, 13).into_font()).color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
-    for (i, (first, second)) in values.iter().enumerate() {
-        let y = i as f64;
-        for (value, (top, bottom), colour) in [(first, (0.1, 0.45), BLUE), (second, (0.5, 0.85), ORANGE)] {
-            let Some(v) = value else { continue };
-            chart
-                .draw_series(std::iter::once(Rectangle::new([(clamp(0.0), y + top), (clamp(*v), y + bottom)], colour.filled())))
-                .map_err(plot_error)?;
-            if *v < x_range.0 || *v > x_range.1 {
-                let (px, py) = chart.backend_coord(&(clamp(*v), y + f64::midpoint(top, bottom)));
-                let offset = if *v < x_range.0 { 4 } else { -70 };
-                area.draw(&Text::new(format!("cut: {v:.2}"), (px + offset, py), clipped_style.clone())).map_err(plot_error)?;
-            }
-        }
-    }
-    let style = TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
-    for (i, name) in names.iter().enumerate() {
-        let (px, py) = chart.backend_coord(&(x_range.0, i as f64 + 0.5));
-        area.draw(&Text::new(name.clone(), (px - 8, py), style.clone())).map_err(plot_error)?;
-    }
-    // The legend sits in the bottom-left corner, clear of the caption and the axis title.
-    let legend_style = TextStyle::from((FONT, 16).into_font());
-    let bottom = i32::try_from(area.dim_in_pixel().1).unwrap_or(i32::MAX) - 26;
-    for (k, (label, colour)) in (0i32..).zip(legend.iter().zip([BLUE, ORANGE])) {
-        let x = 20 + 230 * k;
-        area.draw(&Rectangle::new([(x, bottom + 2), (x + 18, bottom + 18)], colour.filled())).map_err(plot_error)?;
-        area.draw(&Text::new((*label).to_owned(), (x + 24, bottom + 1), legend_style.clone())).map_err(plot_error)?;
-    }
-    Ok(())
-}
-
-fn rows_height(count: usize) -> u32 {
-    (140 + 26 * count) as u32
 }
 
 /// Fig 5.19: mean and median R² of the effect regressions per action.

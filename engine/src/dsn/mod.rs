@@ -53,6 +53,8 @@ pub enum CostNode {
     /// An action leaf: eq 6.2 from the previous target to this one's. `targets` are the KB
     /// pose keys it may move to, in preference order (the first with a pose is used).
     Action {
+        /// The leaf's call (for [`weigh::MotionModel::target_m`]).
+        call: crate::tree::LeafCall,
         /// Candidate pose keys (`[pose, object]`).
         targets: Vec<Box<[Symbol]>>,
         /// The leaf's STRIPS model, if known (for `I(a)` and `Q(a)`).

@@ -12,15 +12,17 @@
 //!
 //! Composite children add up their leaves (sequence, eq 6.5), take their cheapest child
 //! (fallback, eq 6.6) or `T · mean` (parallel, eq 6.7); a repeat-n costs `n ·` its child, other
-//! decorators their child, conditions nothing (see [`super`] for why). A leaf's target is the
-//! KB pose `(pose o)` of the object its metadata [`super::POSE_OF_KEY`] names, else of the last
-//! argument that has one; a leaf without a target does not move the end-effector.
+//! decorators their child, conditions nothing (see [`super`] for why). A leaf's target is where
+//! the cell's [`MotionModel::target_m`] says, else the KB pose `(pose o)` of the object its
+//! metadata [`super::POSE_OF_KEY`] names, else of the last argument that has one; a leaf
+//! without a target does not move the end-effector.
 
 use nalgebra::Point3;
 
 use super::{AtomSet, CostNode, DsnModel, POSE_FUNCTION};
 use crate::kb::KnowledgeBase;
 use crate::order::CostMatrix;
+use crate::tree::LeafCall;
 
 /// What a cell tells a DSN about its robot's motion.
 pub trait MotionModel<W> {
@@ -33,6 +35,21 @@ pub trait MotionModel<W> {
         let _ = world;
         (to - from).norm()
     }
+
+    /// Where the action `call` takes the end-effector, if the cell knows better than the KB
+    /// pose of its object (a grasp point above a part, a slot of a fixture). `None` by default.
+    fn target_m(&self, world: &W, kb: &KnowledgeBase, call: &LeafCall) -> Option<Point3<f64>> {
+        let _ = (world, kb, call);
+        None
+    }
+}
+
+/// What weighing asks of the robot's geometry ([`MotionModel`] bound to a world).
+pub struct Geometry<'a> {
+    /// Path length from one point to another, metres.
+    pub path_length_m: &'a dyn Fn(Point3<f64>, Point3<f64>) -> f64,
+    /// An action's target, when the cell gives one.
+    pub target_m: &'a dyn Fn(&LeafCall) -> Option<Point3<f64>>,
 }
 
 /// The motion model used when the cell gives none: the end-effector is the KB pose
@@ -75,21 +92,22 @@ impl DsnModel {
 
     /// Fills `matrix` (node 0 the end-effector at `end_effector`, node `k + 1` the unit
     /// `remaining[k]`) with the cost of doing each unit after each other one, or `None` where
-    /// the feasibility graph has no edge. `path` gives path lengths; `scratch.now` is read from
-    /// `kb` first. Does not allocate once `matrix` has held this many units.
+    /// the feasibility graph has no edge. `geometry` gives path lengths and targets;
+    /// `scratch.now` is read from `kb` first. Does not allocate once `matrix` has held this
+    /// many units.
     pub fn weigh(
         &self,
         remaining: &[usize],
         kb: &KnowledgeBase,
         end_effector: Option<Point3<f64>>,
-        path: &dyn Fn(Point3<f64>, Point3<f64>) -> f64,
+        geometry: &Geometry<'_>,
         scratch: &mut WeighScratch,
         matrix: &mut CostMatrix,
     ) {
         matrix.reset(remaining.len());
         self.read_state(kb, &mut scratch.now);
         let WeighScratch { now, after, exits, state, pool, empty } = scratch;
-        let eval = Evaluator { model: self, kb, path, empty };
+        let eval = Evaluator { model: self, kb, geometry, empty };
         for (k, &unit) in remaining.iter().enumerate() {
             state.copy_from(now);
             let mut at = end_effector;
@@ -116,7 +134,7 @@ impl DsnModel {
 struct Evaluator<'a> {
     model: &'a DsnModel,
     kb: &'a KnowledgeBase,
-    path: &'a dyn Fn(Point3<f64>, Point3<f64>) -> f64,
+    geometry: &'a Geometry<'a>,
     empty: &'a AtomSet,
 }
 
@@ -126,10 +144,11 @@ impl Evaluator<'_> {
     fn cost(&self, node: &CostNode, at: &mut Option<Point3<f64>>, state: &mut AtomSet, pool: &mut [AtomSet]) -> f64 {
         match node {
             CostNode::Free => 0.0,
-            CostNode::Action { targets, model } => {
-                let target = targets.iter().find_map(|key| self.kb.pose_ids(key)).map(|pose| Point3::from(pose.translation.vector));
+            CostNode::Action { call, targets, model } => {
+                let target = (self.geometry.target_m)(call)
+                    .or_else(|| targets.iter().find_map(|key| self.kb.pose_ids(key)).map(|pose| Point3::from(pose.translation.vector)));
                 let distance = match (*at, target) {
-                    (Some(from), Some(to)) => (self.path)(from, to),
+                    (Some(from), Some(to)) => (self.geometry.path_length_m)(from, to),
                     _ => 0.0,
                 };
                 *at = target.or(*at);

@@ -214,7 +214,7 @@ impl Builder<'_> {
                     leaf_models.push(model);
                     leaf_models.len() - 1
                 });
-                CostNode::Action { targets, model }
+                CostNode::Action { call: info.call.clone(), targets, model }
             }
             PlanOp::Fallback(_) | PlanOp::AsyncFallback => CostNode::Fallback(each(self)),
             PlanOp::Parallel(threshold) => CostNode::Parallel { threshold, children: each(self) },
@@ -296,8 +296,10 @@ impl<W> super::tick::Ticker<'_, W> {
         let runtime = &mut self.dsns[dsn];
         let end_effector = motion.end_effector_m(world, kb);
         let path = |from, to| motion.path_length_m(world, from, to);
+        let target = |call: &crate::tree::LeafCall| motion.target_m(world, kb, call);
+        let geometry = crate::dsn::weigh::Geometry { path_length_m: &path, target_m: &target };
         let DsnRuntime { model, scratch, matrix, remaining, .. } = runtime;
-        model.weigh(remaining, kb, end_effector, &path, scratch, matrix);
+        model.weigh(remaining, kb, end_effector, &geometry, scratch, matrix);
         runtime.choices += 1;
         match self.order_search.order(&runtime.model, &runtime.remaining, &runtime.matrix, &runtime.scratch.now, kb, &mut runtime.order) {
             Ok((cost, method)) => {

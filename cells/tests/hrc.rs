@@ -1,0 +1,39 @@
+//! The screwing task through the engine's dispatcher (thesis §6.3.5): the sequential tree of
+//! Fig 6.9, the two HAN trees of Fig 6.10a and the parallel tree of Fig 6.10b all finish, and
+//! dispatching the two trees keeps the robot busier than the sequential tree.
+
+#![allow(clippy::unwrap_used)]
+
+use umbra_cells::cells::screwing::{ScrewingCell, ScrewingConfig};
+use umbra_cells::cells::screwing_designs::{han_trees, parallel, sequential};
+use umbra_cells::hrc::{DispatchedTree, run_dispatched};
+
+fn single(name: &str, document: umbra_engine::TreeDocument) -> Vec<DispatchedTree> {
+    vec![DispatchedTree { name: name.to_owned(), document, priority: 0 }]
+}
+
+#[test]
+fn the_three_designs_finish_and_dispatching_two_trees_idles_the_robot_less() {
+    let config = ScrewingConfig::default();
+    for seed in [1, 2, 3] {
+        let sequential = run_dispatched::<ScrewingCell>(&config, seed, &single("sequential", sequential().unwrap()), 20_000).unwrap();
+        let dispatched = run_dispatched::<ScrewingCell>(&config, seed, &han_trees(), 20_000).unwrap();
+        let parallel = run_dispatched::<ScrewingCell>(&config, seed, &single("parallel", parallel().unwrap()), 20_000).unwrap();
+        for run in [&sequential, &dispatched, &parallel] {
+            assert!(run.done, "seed {seed}: {run:?}");
+            assert_eq!(run.metric("screws_fastened"), Some(6.0));
+        }
+        assert!(dispatched.resumes >= 3, "each HAN resumed its tree: {dispatched:?}");
+        let idle = |run: &umbra_cells::hrc::DispatchedRun| run.metric("robot_idle_s").unwrap();
+        assert!(idle(&dispatched) < idle(&sequential), "seed {seed}: {} vs {}", idle(&dispatched), idle(&sequential));
+        assert!(dispatched.makespan_secs < sequential.makespan_secs);
+    }
+}
+
+#[test]
+fn a_dispatched_run_is_deterministic() {
+    let config = ScrewingConfig::default().with_human_pace(1.5);
+    let first = run_dispatched::<ScrewingCell>(&config, 7, &han_trees(), 20_000).unwrap();
+    let second = run_dispatched::<ScrewingCell>(&config, 7, &han_trees(), 20_000).unwrap();
+    assert_eq!(first, second);
+}

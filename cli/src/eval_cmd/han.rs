@@ -1,0 +1,90 @@
+//! `umbra eval han`: robot idle time, human idle time and makespan of the screwing task
+//! (thesis §6.3.5) for the sequential tree, the dispatched HAN trees and the parallel tree, over
+//! seeds and three human paces.
+
+use anyhow::{Result, bail};
+use umbra_cells::cells::screwing::{ScrewingCell, ScrewingConfig};
+use umbra_cells::cells::screwing_designs::{han_trees, parallel, sequential};
+use umbra_cells::hrc::{DispatchedTree, run_dispatched};
+
+/// The human paces: name and the factor on the human's task times.
+pub const PACES: [(&str, f64); 3] = [("slow", 1.5), ("nominal", 1.0), ("fast", 0.6)];
+/// The designs, in report order.
+pub const DESIGNS: [&str; 3] = ["sequential (Fig 6.9)", "HAN trees, dispatched (Fig 6.10a)", "parallel (Fig 6.10b)"];
+/// The designs' short names, for plot labels.
+pub const SHORT_NAMES: [&str; 3] = ["sequential", "dispatched", "parallel"];
+
+/// One run's numbers.
+#[derive(Clone, Copy, Debug)]
+pub struct HanRun {
+    pub seed: u64,
+    pub done: bool,
+    pub makespan_secs: f64,
+    pub robot_idle_secs: f64,
+    pub human_idle_secs: f64,
+}
+
+/// Every run of `umbra eval han`.
+pub struct HanEvaluation {
+    pub seeds: usize,
+    /// `(pace, design, run)`.
+    pub runs: Vec<(&'static str, &'static str, HanRun)>,
+}
+
+impl HanEvaluation {
+    /// The runs of one pace and design, by seed.
+    pub fn runs(&self, pace: &str, design: &str) -> Vec<HanRun> {
+        self.runs.iter().filter(|(p, d, _)| *p == pace && *d == design).map(|(_, _, run)| *run).collect()
+    }
+
+    /// Per seed, the design's makespan over the sequential tree's.
+    pub fn ratio_to_sequential(&self, pace: &str, design: &str) -> Vec<f64> {
+        let baseline = self.runs(pace, DESIGNS[0]);
+        self.runs(pace, design)
+            .iter()
+            .filter_map(|run| baseline.iter().find(|b| b.seed == run.seed).map(|b| run.makespan_secs / b.makespan_secs))
+            .collect()
+    }
+
+    /// Runs that did not finish the task.
+    pub fn failures(&self) -> usize {
+        self.runs.iter().filter(|(_, _, run)| !run.done).count()
+    }
+}
+
+/// Runs every design at every pace on `seeds`.
+pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<HanEvaluation> {
+    let designs: [Vec<DispatchedTree>; 3] = [
+        vec![DispatchedTree { name: "sequential".to_owned(), document: sequential()?, priority: 0 }],
+        han_trees(),
+        vec![DispatchedTree { name: "parallel".to_owned(), document: parallel()?, priority: 0 }],
+    ];
+    let mut runs = Vec::new();
+    for &seed in seeds {
+        for (pace, factor) in PACES {
+            let config = ScrewingConfig::default().with_human_pace(factor);
+            for (design, trees) in DESIGNS.into_iter().zip(&designs) {
+                let run = run_dispatched::<ScrewingCell>(&config, seed, trees, 40_000)?;
+                let metric = |name: &str| run.metric(name).unwrap_or(f64::NAN);
+                if !run.done {
+                    bail!("seed {seed}, {pace} human, {design}: the task was not finished in {:.0} s", run.makespan_secs);
+                }
+                let makespan = run.makespan_secs;
+                let human_idle = (makespan - metric("human_busy_s")).max(0.0);
+                runs.push((
+                    pace,
+                    design,
+                    HanRun {
+                        seed,
+                        done: run.done,
+                        makespan_secs: makespan,
+                        robot_idle_secs: metric("robot_idle_s"),
+                        human_idle_secs: human_idle,
+                    },
+                ));
+            }
+        }
+        progress(seed);
+    }
+    Ok(HanEvaluation { seeds: seeds.len(), runs })
+}

@@ -1,0 +1,80 @@
+//! `umbra eval dsn|han`: the first quantitative evaluations of thesis ch. 6 (which reports no
+//! numbers), seeded and reproducible, written as `DIR/report.md` with PNG plots.
+//!
+//! ```text
+//! umbra eval dsn --seeds 100 --out docs/eval/dsn
+//! umbra eval han --seeds 100 --out docs/eval/han
+//! ```
+
+mod dsn;
+mod han;
+mod report;
+mod stats;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context as _, Result};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::files::write_atomically;
+
+/// Which evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Evaluation {
+    /// The Dynamic Sequence Node against 24 fixed orders and the guarded tree (lamp cell), and
+    /// the ordering solver against brute force.
+    Dsn,
+    /// Human Action Nodes and the dispatcher against the sequential tree (screwing cell).
+    Han,
+}
+
+/// Arguments of `umbra eval`.
+#[derive(Args)]
+pub struct EvalArgs {
+    /// The evaluation to run.
+    pub evaluation: Evaluation,
+    /// How many seeds (1, 2, …, N).
+    #[arg(long, default_value_t = 100)]
+    pub seeds: u64,
+    /// Write `report.md` and the plots into this directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `umbra eval`.
+pub fn run(args: &EvalArgs) -> Result<ExitCode> {
+    let seeds: Vec<u64> = (1..=args.seeds.max(1)).collect();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let bar = ProgressBar::new(seeds.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} seeds, {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let progress = |_seed: u64| bar.inc(1);
+    let name = match args.evaluation {
+        Evaluation::Dsn => "dsn",
+        Evaluation::Han => "han",
+    };
+    bar.set_message(format!("eval {name}"));
+    let command = format!("umbra eval {name} --seeds {} --out {}", args.seeds, args.out.display());
+    let (markdown, plots) = match args.evaluation {
+        Evaluation::Dsn => {
+            let evaluation = dsn::evaluate(&seeds, &progress)?;
+            (report::dsn_markdown(&evaluation, &command), report::dsn_plots(&evaluation, &args.out)?)
+        }
+        Evaluation::Han => {
+            let evaluation = han::evaluate(&seeds, &progress)?;
+            (report::han_markdown(&evaluation, &command), report::han_plots(&evaluation, &args.out)?)
+        }
+    };
+    bar.finish_and_clear();
+    let path = args.out.join("report.md");
+    write_atomically(&path, markdown.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+    #[allow(clippy::print_stdout)] // the command's output
+    {
+        print!("{markdown}");
+        println!("\nwrote {} and {}", path.display(), plots.join(", "));
+    }
+    Ok(ExitCode::SUCCESS)
+}
