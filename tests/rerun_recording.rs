@@ -6,8 +6,12 @@ use umbra_cells::{RunOptions, find_cell};
 use umbra_rerun::{RecordingSummary, RerunStreamer, Sink, open, open_memory};
 
 fn record(cell: &str, ticks: u64) -> (RecordingSummary, usize, u64) {
+    record_tree(cell, None, ticks)
+}
+
+fn record_tree(cell: &str, tree: Option<umbra_engine::TreeDocument>, ticks: u64) -> (RecordingSummary, usize, u64) {
     let entry = find_cell(cell).unwrap();
-    let mut simulation = entry.build(None, None, RunOptions { seed: 1, max_ticks: Some(ticks), ..RunOptions::default() }).unwrap();
+    let mut simulation = entry.build(None, tree, RunOptions { seed: 1, max_ticks: Some(ticks), ..RunOptions::default() }).unwrap();
     let nodes = simulation.view().nodes().len();
     let (stream, storage) = open_memory(cell, 1).unwrap();
     let mut streamer = RerunStreamer::new(stream);
@@ -48,6 +52,17 @@ fn a_conveyor_recording_has_the_scene_the_tree_and_the_plots() {
     assert_eq!(summary.entities["/metrics/cubes_placed"].rows, ticks as usize);
     assert!(summary.has_archetype("/metrics/cubes_placed", "Scalars"));
     assert!(summary.has_archetype("/signals/tcp_speed_m_per_s", "Scalars"));
+}
+
+#[test]
+fn a_lamp_recording_logs_the_dynamic_sequences_order_when_it_changes() {
+    let tree = umbra_cells::cells::lamp_designs::dynamic();
+    let (summary, _, _) = record_tree("lamp", Some(tree), 2_000);
+    assert!(summary.has_archetype("/log/dsn/00", "TextLog"));
+    // Chosen on entry and after each of the first three parts (the last has nothing to order),
+    // and once more when the fourth finishes and the order empties.
+    let rows = summary.entities["/log/dsn/00"].rows;
+    assert!((4..=5).contains(&rows), "{rows} order changes logged");
 }
 
 #[test]

@@ -86,6 +86,23 @@ impl SimulationReport {
     }
 }
 
+/// A Dynamic Sequence Node's order as viewers show it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DsnOrder {
+    /// The DSN's instance.
+    pub index: PlanIndex,
+    /// The units finished in this run of the DSN, in the order they ran (their last child's name).
+    pub done: Vec<String>,
+    /// The chosen order of the rest; the first is running.
+    pub planned: Vec<String>,
+    /// The chosen order's cost (eq 6.2–6.7; may be negative).
+    pub cost: f64,
+    /// How the order was found.
+    pub method: Option<&'static str>,
+    /// Why the DSN failed without ticking a child.
+    pub failure: Option<String>,
+}
+
 /// A node instance of the running tree, for viewers.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct NodeView {
@@ -125,6 +142,10 @@ pub trait SimulationView {
     fn barrier_value(&self, index: PlanIndex) -> Option<f64>;
     /// The cell's metrics now.
     fn metrics(&self) -> Vec<Metric>;
+    /// Every Dynamic Sequence Node's current order (thesis §6.2.4), in plan order.
+    fn dsn_orders(&self) -> Vec<DsnOrder> {
+        Vec::new()
+    }
     /// The world's events of the last tick.
     fn events(&self) -> &[CellEvent];
     /// The unchanging part of the scene.
@@ -367,6 +388,23 @@ impl<C: Cell> SimulationView for Simulation<C> {
 
     fn metrics(&self) -> Vec<Metric> {
         self.world.metrics()
+    }
+
+    fn dsn_orders(&self) -> Vec<DsnOrder> {
+        self.executor
+            .dsn_states()
+            .map(|state| {
+                let name = |&unit: &usize| state.model.units()[unit].name.clone();
+                DsnOrder {
+                    index: state.index,
+                    done: state.done.iter().map(name).collect(),
+                    planned: state.planned.iter().map(name).collect(),
+                    cost: state.cost,
+                    method: state.method.map(umbra_engine::dsn::search::OrderMethod::name),
+                    failure: state.failure.map(str::to_owned),
+                }
+            })
+            .collect()
     }
 
     fn events(&self) -> &[CellEvent] {

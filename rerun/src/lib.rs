@@ -14,6 +14,8 @@
 //! - `tree/status/NN_name`: one `StateChange` lane per node instance (SUCCESS, FAILURE, RUNNING,
 //!   PAUSED, IDLE), logged when the status changes;
 //! - `log/events`: a `TextLog` of status changes, knowledge-base changes and world events;
+//! - `log/dsn/NN`: a `TextLog` of Dynamic Sequence Node `NN`'s order (done, running, planned,
+//!   cost, method) or its failure's reason, logged when it changes;
 //! - `safety/NAME/h` and `safety/NAME/boundary`: `Scalars` of each CBF's h(x) and its 0 boundary;
 //! - `signals/NAME`: the cell's extra signals; `metrics/NAME`: its metrics (`Scalars`).
 //!
@@ -175,6 +177,8 @@ pub struct RerunStreamer {
     statuses: Vec<(Option<Status>, bool)>,
     cbf: Vec<(u32, String)>,
     kb_version: u64,
+    /// The last logged text of each DSN's order.
+    dsn_orders: BTreeMap<u32, String>,
     trail: Vec<[f32; 3]>,
     dynamic_paths: BTreeSet<String>,
     scene: Scene,
@@ -192,6 +196,7 @@ impl RerunStreamer {
             statuses: Vec::new(),
             cbf: Vec::new(),
             kb_version: 0,
+            dsn_orders: BTreeMap::new(),
             trail: Vec::new(),
             dynamic_paths: BTreeSet::new(),
             scene: Scene::default(),
@@ -331,6 +336,16 @@ impl Observer for RerunStreamer {
                 log(self.stream.log(format!("{path}/boundary"), &rerun::Scalars::single(0.0)))?;
             }
         }
+        for order in view.dsn_orders() {
+            let (text, level) = match &order.failure {
+                Some(failure) => (failure.clone(), rerun::TextLogLevel::WARN),
+                None => (dsn_order_text(&order), rerun::TextLogLevel::INFO),
+            };
+            if self.dsn_orders.get(&order.index) != Some(&text) {
+                log(self.stream.log(format!("log/dsn/{:02}", order.index), &rerun::TextLog::new(text.clone()).with_level(level)))?;
+                self.dsn_orders.insert(order.index, text);
+            }
+        }
         // Knowledge-base events.
         let kb = view.kb();
         if kb.version() != self.kb_version {
@@ -404,6 +419,25 @@ impl Observer for RerunStreamer {
         }
         flushed.map_err(|e| observer_error("flushing the recording (is the viewer still running?)", e))
     }
+}
+
+/// `done: a, b · running: c · then: d, e · cost 1.234 (exact (Held–Karp))`.
+fn dsn_order_text(order: &umbra_cells::DsnOrder) -> String {
+    let (running, then) = order.planned.split_first().map_or((None, &[][..]), |(first, rest)| (Some(first), rest));
+    let mut parts = Vec::new();
+    if !order.done.is_empty() {
+        parts.push(format!("done: {}", order.done.join(", ")));
+    }
+    if let Some(running) = running {
+        parts.push(format!("running: {running}"));
+    }
+    if !then.is_empty() {
+        parts.push(format!("then: {}", then.join(", ")));
+    }
+    if let Some(method) = order.method {
+        parts.push(format!("cost {:.3} ({method})", order.cost));
+    }
+    parts.join(" · ")
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! Snapshot PNGs of the studio's main states, rendered offscreen with wgpu (lavapipe in CI):
 //! empty, example tree loaded (dark and light theme), diagnostics shown, running with statuses
-//! (scripted leaves, and the simulated conveyor cell), palette search, and a 10,000-node tree. Regenerate with
+//! (scripted leaves, the simulated conveyor cell, and the lamp cell's Dynamic Sequence Node with
+//! its live order), palette search, and a 10,000-node tree. Regenerate with
 //! `UPDATE_SNAPSHOTS=1 cargo test -p umbra_studio --test snapshots`, then look at every PNG.
 
 #![allow(clippy::unwrap_used)]
@@ -153,4 +154,30 @@ fn ten_thousand_nodes() {
     assert!((1..200).contains(&canvas.painted_last_frame), "culled to the view: {} painted", canvas.painted_last_frame);
     harness.remove_cursor();
     common::snapshot(&mut harness, "large_tree_zoomed");
+}
+
+#[test]
+fn a_dynamic_sequence_shows_its_live_order() {
+    let document = umbra_engine::format::json::from_json(include_str!("../../assets/trees/cells/lamp_dsn.json")).unwrap();
+    let mut app = StudioApp::with_document(document);
+    app.run.set_cell("lamp", 1).unwrap();
+    let mut harness = common::harness(app);
+    common::settle(&mut harness);
+    harness.get_by_label("▶ Run & knowledge base").click();
+    harness.run_ok();
+    // 12 simulated seconds (0.02 s per tick): two parts brought, the third on its way.
+    let ctx = egui::Context::default();
+    for _ in 0..600 {
+        harness.state_mut().perform(Action::Step, &ctx);
+    }
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    let orders = harness.state().run.cell().unwrap().dsn_orders();
+    assert_eq!(orders.len(), 1);
+    assert_eq!(orders[0].done.len() + orders[0].planned.len(), 4);
+    assert!(!orders[0].done.is_empty() && !orders[0].planned.is_empty(), "{orders:?}");
+    harness.get_by_label("Dynamic sequence:");
+    harness.get_by_label(&format!("1. {}", orders[0].done[0]));
+    common::snapshot(&mut harness, "running_dsn");
 }

@@ -226,7 +226,34 @@ fn world_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
         if !metrics.is_empty() {
             ui.weak(metrics.join(" · "));
         }
+        for order in app.run.cell().map(crate::run::cell::CellRun::dsn_orders).unwrap_or_default() {
+            dsn_order(ui, &order);
+        }
     }
+}
+
+/// A Dynamic Sequence Node's live order: what ran, what runs, what comes, its cost and method,
+/// or why no order was feasible.
+fn dsn_order(ui: &mut Ui, order: &umbra_cells::DsnOrder) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label(RichText::new("Dynamic sequence:").small().strong());
+        if let Some(failure) = &order.failure {
+            ui.label(RichText::new(failure).small().color(visuals::ERROR_COLOR));
+            return;
+        }
+        for (position, name) in order.done.iter().enumerate() {
+            ui.label(
+                RichText::new(format!("{}. {name}", position + 1)).small().color(visuals::status_color(umbra_engine::Status::Success)),
+            );
+        }
+        for (offset, name) in order.planned.iter().enumerate() {
+            let text = RichText::new(format!("{}. {name}", order.done.len() + offset + 1)).small();
+            ui.label(if offset == 0 { text.strong() } else { text.weak() });
+        }
+        if let Some(method) = order.method {
+            ui.weak(format!("· cost {:.3} · {method}", order.cost));
+        }
+    });
 }
 
 /// A strip with one coloured cell per recorded tick (the root status); click to replay it.

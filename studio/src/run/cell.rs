@@ -105,6 +105,11 @@ impl CellRun {
             .unwrap_or_default()
     }
 
+    /// Every Dynamic Sequence Node's current order (empty before the first tick).
+    pub fn dsn_orders(&self) -> Vec<umbra_cells::DsnOrder> {
+        self.simulation.as_ref().map(|simulation| simulation.view().dsn_orders()).unwrap_or_default()
+    }
+
     /// The last h(x) of CBF instance `index`.
     pub fn barrier_value(&self, index: PlanIndex) -> Option<f64> {
         self.simulation.as_ref()?.view().barrier_value(index)
