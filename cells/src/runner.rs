@@ -2,16 +2,17 @@
 //! incremental trace digest and the [`SimulationReport`].
 //!
 //! Each tick: the world advances one period ([`Cell::step`]: belts, humans, faults,
-//! perception → KB); Human Action Nodes paused at the previous tick whose expected effects now
-//! hold re-activate the tree ([`Executor::resume`], the dispatcher's `activate(t)` of thesis
-//! eq 6.8); then the root is ticked once against the KB and the world. A tree that finishes is ticked again from its
+//! perception → KB); Human Action Nodes paused at the previous tick whose eq 6.8 rule now fires
+//! re-activate the tree ([`Executor::resume`], the dispatcher's `activate(t)`; the rules and
+//! their incremental matcher are the engine's, [`umbra_engine::dispatch::rules`]); then the root
+//! is ticked once against the KB and the world. A tree that finishes is ticked again from its
 //! root while the cell's task is not done ("as long as the tree is ticked, the robot will keep
 //! performing these tasks", §2.3.1), unless [`RunOptions::restart_on_finish`] is off.
 
 use serde::Serialize;
+use umbra_engine::dispatch::rules::{RuleId, RuleMatcher, rule_literals};
 use umbra_engine::exec::{Executor, PlanIndex, TraceHasher};
 use umbra_engine::kb::KnowledgeBase;
-use umbra_engine::logic::{CompiledFormula, parse_formula};
 use umbra_engine::{ActionModel, Limits, NodeKind, Status, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric};
@@ -190,7 +191,9 @@ pub struct Simulation<C: Cell> {
     document: TreeDocument,
     tree_name: String,
     nodes: Vec<NodeView>,
-    human_actions: Vec<(PlanIndex, CompiledFormula)>,
+    /// Each Human Action Node instance with effects and its eq 6.8 rule.
+    human_actions: Vec<(PlanIndex, RuleId)>,
+    rules: RuleMatcher,
     options: RunOptions,
     max_ticks: u64,
     events: Vec<CellEvent>,
@@ -216,7 +219,8 @@ impl<C: Cell> Simulation<C> {
         executor.record_trace();
         let tree_name = document.main_tree_name().unwrap_or_default().to_owned();
         let nodes = node_views(&executor, &document);
-        let human_actions = human_action_watches(&world, &executor, &document, &mut kb)?;
+        let mut rules = RuleMatcher::new();
+        let human_actions = human_action_rules(&world, &executor, &document, &mut kb, &mut rules);
         let max_ticks = options.max_ticks.unwrap_or(C::info().default_max_ticks);
         Ok(Self {
             world,
@@ -226,6 +230,7 @@ impl<C: Cell> Simulation<C> {
             tree_name,
             nodes,
             human_actions,
+            rules,
             options,
             max_ticks,
             events: Vec::new(),
@@ -282,6 +287,12 @@ impl<C: Cell> Simulation<C> {
             self.trace_events += 1;
         }
         self.last_status = Some(status);
+        // Rules are armed when their HAN pauses (and fire, at the earliest, after the next step).
+        for &(index, rule) in &self.human_actions {
+            if self.executor.is_node_paused(index) && !self.rules.is_armed(rule) {
+                self.rules.arm(rule, &self.kb);
+            }
+        }
         if status.is_finished() {
             self.tree_runs += 1;
         }
@@ -328,16 +339,11 @@ impl<C: Cell> Simulation<C> {
         }
     }
 
-    /// Eq 6.8: when a Human Action Node that was PAUSED at the last tick sees its expected
-    /// effects hold (all add effects true, no delete effect true), the tree is re-activated.
+    /// Eq 6.8: when the rule of a Human Action Node that was PAUSED at the last tick fires (all
+    /// its add effects true, no delete effect true), the tree is re-activated.
     fn dispatch_human_actions(&mut self) {
-        let mut activate = false;
-        for (index, expectation) in &mut self.human_actions {
-            let paused = self.executor.instance(*index).is_some_and(|instance| instance.status == Some(Status::Paused));
-            if paused && expectation.evaluate(&self.kb) {
-                activate = true;
-            }
-        }
+        let fired = self.rules.update(&self.kb);
+        let activate = self.human_actions.iter().any(|&(index, rule)| fired.contains(&rule) && self.executor.is_node_paused(index));
         if activate {
             self.executor.resume();
             self.resumes += 1;
@@ -436,31 +442,26 @@ fn node_views<C: Cell>(executor: &Executor<C>, document: &TreeDocument) -> Vec<N
     views
 }
 
-/// The expected effects of every Human Action Node instance, compiled against the KB.
-fn human_action_watches<C: Cell>(
+/// The eq 6.8 rule of every Human Action Node instance whose model (the node's, else the cell's)
+/// has effects, added to `rules` disarmed.
+fn human_action_rules<C: Cell>(
     world: &C,
     executor: &Executor<C>,
     document: &TreeDocument,
     kb: &mut KnowledgeBase,
-) -> Result<Vec<(PlanIndex, CompiledFormula)>, CellError> {
-    let mut watches = Vec::new();
+    rules: &mut RuleMatcher,
+) -> Vec<(PlanIndex, RuleId)> {
+    let mut watched = Vec::new();
     for instance in executor.instances() {
         let Some(node) = document.tree(instance.tree).and_then(|tree| tree.get(instance.node)) else { continue };
         let NodeKind::HumanAction(call) = &node.kind else { continue };
         let Some(model) = node.model.clone().or_else(|| world.human_action_model(call)) else { continue };
-        let Some(text) = expectation_formula(&model) else { continue };
-        let compiled = parse_formula(&text).and_then(|formula| CompiledFormula::compile(&formula, &text, kb)).map_err(|error| {
-            CellError::Compile(umbra_engine::exec::CompileError {
-                problems: vec![umbra_engine::exec::CompileProblem {
-                    tree: instance.tree.to_owned(),
-                    node: Some(instance.node),
-                    message: format!("human action `{}`: its effects cannot be checked: {error}", call.name),
-                }],
-            })
-        })?;
-        watches.push((instance.index, compiled));
+        if model.add.is_empty() && model.del.is_empty() {
+            continue;
+        }
+        watched.push((instance.index, rules.add_rule(rule_literals(&model, kb))));
     }
-    Ok(watches)
+    watched
 }
 
 /// `(and add… (not del…))` of a model, `None` if it has no effects.

@@ -462,7 +462,16 @@ fn a_running_btcpp_process_is_watched_through_the_server() {
     let unlock = json!({ "uid": main, "status": "skipped", "remove": true });
     assert_eq!(server.call("POST", &format!("/api/monitors/{id}/unlock"), Some(&server.token), Some(&unlock)).status, 204);
     expect(&mut robot_out, "ticked");
-    let released = updates(received.len() as u64);
+    // The monitor learns of the removed hook when it next polls the process (not before the
+    // unlock's answer): wait for it, keeping the transitions that arrive meanwhile.
+    let mut released = updates(received.len() as u64);
+    for _ in 0..40 {
+        if released.waiting_at.is_none() && released.hooks.is_empty() {
+            break;
+        }
+        received.extend(released.decoded_transitions());
+        released = updates(received.len() as u64);
+    }
     assert!(released.waiting_at.is_none() && released.hooks.is_empty(), "{released:?}");
     received.extend(released.decoded_transitions());
 
