@@ -1,5 +1,6 @@
 //! Steady-state ticking does not allocate: a counting global allocator watches 100 ticks of the
-//! reference tree (named and FOL leaves, with a running leaf so state is kept between ticks).
+//! reference tree (named and FOL leaves, with a running leaf so state is kept between ticks), and
+//! seven runs of a Dynamic Sequence Node that reorders its children after each success.
 
 // A global allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
 #![allow(unsafe_code, clippy::unwrap_used)]
@@ -92,4 +93,39 @@ fn steady_state_ticking_does_not_allocate() {
     // succeeds through its inverted condition and halts the running durative action each time,
     // so halting is part of the steady state measured above.
     assert_eq!(statuses, [100, 0, 0, 0], "root statuses over 100 ticks");
+}
+
+#[test]
+fn reordering_a_dynamic_sequence_does_not_allocate() {
+    // Eight inspection points; each visit takes three ticks and the next starts in the tick the
+    // last one finished, so a run of the DSN takes 3 + 7 × 2 = 17 ticks and orders its remaining
+    // children (weighing, Held–Karp, the STRIPS check) 8 times; it starts over when it succeeds.
+    let mut registry = BehaviorRegistry::new();
+    let mut ticks = 0_u32;
+    registry.register_action_fn("visit", move |_| {
+        ticks += 1;
+        if ticks.is_multiple_of(3) { Status::Success } else { Status::Running }
+    });
+    let points: Vec<String> = (0..8).map(|i| format!("l{i}")).collect();
+    let children: Vec<NodeSpec> = points.iter().map(|point| action("visit", &[point])).collect();
+    let tree = NodeSpec::new(umbra_engine::NodeKind::DynamicSequence).with_children(children);
+    let document = TreeDocument::single("Main", tree.build());
+    let mut kb = KnowledgeBase::new();
+    kb.set_pose("pose", &["ee"], nalgebra::Isometry3::identity());
+    for (i, point) in points.iter().enumerate() {
+        let angle = i as f64 * 0.7;
+        kb.set_pose("pose", &[point], nalgebra::Isometry3::translation(angle.cos(), angle.sin(), 0.0));
+    }
+    let mut executor = Executor::new(&document, &registry, &mut kb).unwrap();
+    for _ in 0..34 {
+        executor.tick_kb(&mut kb);
+    }
+    let before = executor.dsn_states().next().unwrap().choices;
+    COUNTING.store(true, Ordering::SeqCst);
+    for _ in 0..7 * 17 {
+        executor.tick_kb(&mut kb);
+    }
+    COUNTING.store(false, Ordering::SeqCst);
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "reordering allocated");
+    assert_eq!(executor.dsn_states().next().unwrap().choices - before, 7 * 8, "seven runs of eight choices");
 }

@@ -58,7 +58,9 @@ pub struct KbMotion;
 
 impl<W> MotionModel<W> for KbMotion {
     fn end_effector_m(&self, _world: &W, kb: &KnowledgeBase) -> Option<Point3<f64>> {
-        kb.pose(POSE_FUNCTION, &[super::END_EFFECTOR_OBJECT]).map(|pose| Point3::from(pose.translation.vector))
+        // Looked up by symbol: no key is built (weighing does not allocate).
+        let key = [kb.symbols().lookup(POSE_FUNCTION)?, kb.symbols().lookup(super::END_EFFECTOR_OBJECT)?];
+        kb.pose_ids(&key).map(|pose| Point3::from(pose.translation.vector))
     }
 }
 
