@@ -42,9 +42,14 @@ fn the_han_evaluation_reports_every_pace_and_design() {
     let output = umbra(&["eval", "han", "--seeds", "2", "--out", out.to_str().unwrap()]);
     assert!(output.status.success(), "{}", both(&output));
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for needle in
-        ["## slow human", "## nominal human", "## fast human", "| HAN trees, dispatched (Fig 6.10a) |", "Runs that did not finish: 0."]
-    {
+    for needle in [
+        "## slow human",
+        "## nominal human",
+        "## fast human",
+        "| HAN trees, dispatched (Fig 6.10a) |",
+        "| DSN waiting for the human (Fig 6.14) |",
+        "Runs that did not finish: 0.",
+    ] {
         assert!(report.contains(needle), "`{needle}` missing from\n{report}");
     }
     assert!(std::fs::read(out.join("han_makespan.png")).unwrap().starts_with(b"\x89PNG"));

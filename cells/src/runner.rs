@@ -100,8 +100,10 @@ pub struct DsnOrder {
     pub cost: f64,
     /// How the order was found.
     pub method: Option<&'static str>,
-    /// Why the DSN failed without ticking a child.
+    /// Why the DSN failed without ticking a child (or, if it waits for the world, why it waits).
     pub failure: Option<String>,
+    /// The DSN waits for the world instead of failing.
+    pub waits_for_world: bool,
 }
 
 /// A node instance of the running tree, for viewers.
@@ -408,6 +410,7 @@ impl<C: Cell> SimulationView for Simulation<C> {
                     cost: state.cost,
                     method: state.method.map(umbra_engine::dsn::search::OrderMethod::name),
                     failure: state.failure.map(str::to_owned),
+                    waits_for_world: state.waits_for_world,
                 }
             })
             .collect()

@@ -37,3 +37,29 @@ fn a_dispatched_run_is_deterministic() {
     let second = run_dispatched::<ScrewingCell>(&config, 7, &han_trees(), 20_000).unwrap();
     assert_eq!(first, second);
 }
+
+#[test]
+fn a_dsn_fastens_the_screws_a_human_places_in_any_order() {
+    use umbra_cells::cells::screwing_designs::{any_order_dsn, any_order_fixed};
+    use umbra_cells::{NoObserver, Outcome, RunOptions, Simulation};
+    let config = ScrewingConfig { human_in_any_order: true, ..ScrewingConfig::default() };
+    for seed in [1, 2, 3] {
+        let options = RunOptions { seed, max_ticks: Some(20_000), ..RunOptions::default() };
+        let mut dsn = Simulation::<ScrewingCell>::new(&config, Some(any_order_dsn()), options.clone()).unwrap();
+        let mut waited = false;
+        while dsn.step().is_none() {
+            assert_ne!(dsn.executor().root_status(), Some(umbra_engine::Status::Failure), "seed {seed}: the DSN waits, it does not fail");
+            let state = dsn.executor().dsn_states().next().unwrap();
+            waited |= state.failure.is_some_and(|reason| reason.contains("needs (in-place"));
+        }
+        assert!(waited, "seed {seed}: the DSN waited for the human's screws");
+        let report = dsn.report();
+        assert_eq!(report.outcome, Outcome::TaskComplete, "seed {seed}: {report:?}");
+        assert_eq!(report.metric("screws_fastened"), Some(6.0));
+        let mut fixed = Simulation::<ScrewingCell>::new(&config, Some(any_order_fixed()), options).unwrap();
+        let baseline = fixed.run(&mut NoObserver).unwrap();
+        assert_eq!(baseline.outcome, Outcome::TaskComplete, "seed {seed}: {baseline:?}");
+        let makespan = |report: &umbra_cells::SimulationReport| report.metric("makespan_s").unwrap();
+        assert!(makespan(&report) <= makespan(&baseline) + 1e-9, "seed {seed}: {} vs {}", makespan(&report), makespan(&baseline));
+    }
+}

@@ -338,6 +338,7 @@ impl Observer for RerunStreamer {
         }
         for order in view.dsn_orders() {
             let (text, level) = match &order.failure {
+                Some(failure) if order.waits_for_world => (format!("waiting for the world: {failure}"), rerun::TextLogLevel::INFO),
                 Some(failure) => (failure.clone(), rerun::TextLogLevel::WARN),
                 None => (dsn_order_text(&order), rerun::TextLogLevel::INFO),
             };

@@ -52,6 +52,16 @@ pub struct ScrewingConfig {
     pub human_start_delay_secs: [f64; 2],
     /// How long after the human's change the KB shows it.
     pub perception_latency_secs: f64,
+    /// The human works on their own, without being asked (thesis Fig 6.14): they place the six
+    /// screws one at a time in a seeded random order (each taking a third of `place_screws_secs`)
+    /// and remove the lamp once its three screws are fastened; HAN requests are ignored.
+    pub human_in_any_order: bool,
+    /// Dynamic Sequence Nodes see paths that end within this distance of the human's hand as
+    /// longer (the robot keeps clear of the human, Fig 6.14), metres.
+    pub human_clearance_m: f64,
+    /// How much longer such a path looks at the hand itself (falling linearly to 0 at the
+    /// clearance), metres.
+    pub human_clearance_penalty_m: f64,
 }
 
 impl ScrewingConfig {
@@ -79,6 +89,9 @@ impl Default for ScrewingConfig {
             remove_lamp_secs: [3.0, 6.0],
             human_start_delay_secs: [0.0, 2.0],
             perception_latency_secs: 0.3,
+            human_in_any_order: false,
+            human_clearance_m: 0.25,
+            human_clearance_penalty_m: 1.0,
         }
     }
 }
@@ -158,7 +171,7 @@ impl ScrewingCell {
 
     /// Asks the human to do `task` (once: repeated requests are ignored).
     fn request(&mut self, task: HumanTask) {
-        if !self.requested.contains(&task) {
+        if !self.config.human_in_any_order && !self.requested.contains(&task) {
             self.requested.push(task.clone());
             self.queue.push(task);
         }
@@ -166,11 +179,15 @@ impl ScrewingCell {
 
     fn human_step(&mut self, dt: f64) {
         let now = self.now();
+        if self.config.human_in_any_order && self.fastened[..3].iter().all(|&f| f) && !self.requested.contains(&HumanTask::RemoveLamp) {
+            self.requested.push(HumanTask::RemoveLamp);
+            self.queue.push(HumanTask::RemoveLamp);
+        }
         if self.working.is_none() && !self.queue.is_empty() {
             let task = self.queue.remove(0);
             let delay = self.rng.in_range(self.config.human_start_delay_secs);
-            let duration = match task {
-                HumanTask::PlaceScrews(_) => self.rng.in_range(self.config.place_screws_secs),
+            let duration = match &task {
+                HumanTask::PlaceScrews(screws) => self.rng.in_range(self.config.place_screws_secs) * screws.len() as f64 / 3.0,
                 HumanTask::RemoveLamp => self.rng.in_range(self.config.remove_lamp_secs),
             };
             self.event(format!("human starts {task:?} ({duration:.1} s)"));
@@ -242,7 +259,7 @@ impl Cell for ScrewingCell {
             let (x, y) = if i < 3 { (0.45, -0.25) } else { (0.45, 0.25) };
             Point3::new(x + 0.05 * (i % 3) as f64, y, 0.08)
         });
-        let world = Self {
+        let mut world = Self {
             config: config.clone(),
             domain,
             rng: SimRng::new(seed, "screwing/human"),
@@ -261,6 +278,16 @@ impl Cell for ScrewingCell {
             human_busy_secs: 0.0,
             clock: SimClock::new(config.tick_period_secs),
         };
+        if config.human_in_any_order {
+            // The human's own order: a seeded shuffle (Fisher–Yates) of the six screws.
+            let mut order: Vec<usize> = (0..SCREWS.len()).collect();
+            let mut shuffle = SimRng::new(seed, "screwing/human-order");
+            for last in (1..order.len()).rev() {
+                order.swap(last, shuffle.index(last + 1));
+            }
+            world.queue = order.into_iter().map(|screw| HumanTask::PlaceScrews(vec![screw])).collect();
+            world.requested.clone_from(&world.queue);
+        }
         Ok((world, kb))
     }
 
@@ -273,6 +300,7 @@ impl Cell for ScrewingCell {
 
     fn registry() -> BehaviorRegistry<Self> {
         let mut registry = BehaviorRegistry::new();
+        registry.set_motion_model(ScrewingMotion);
         registry.register_action("fasten", |call| {
             let [screw] = call.args.as_slice() else { return Err("fasten(?s) takes one screw".to_owned()) };
             let index = screw_index(screw).ok_or_else(|| format!("unknown screw `{screw}`; expected one of {}", SCREWS.join(", ")))?;
@@ -374,6 +402,29 @@ impl Cell for ScrewingCell {
 
     fn human_action_model(&self, call: &LeafCall) -> Option<ActionModel> {
         ground_model(&self.domain, call).ok()
+    }
+}
+
+/// Dynamic Sequence Nodes' view of the screwdriver: the tool centre point, transit paths at
+/// 0.2 m, the screw holes as `fasten` targets, and paths ending near the human's hand made
+/// longer (`human_clearance_m`, `human_clearance_penalty_m`) so the robot works away from the
+/// human first (thesis Fig 6.14).
+pub struct ScrewingMotion;
+
+impl umbra_engine::dsn::weigh::MotionModel<ScrewingCell> for ScrewingMotion {
+    fn end_effector_m(&self, world: &ScrewingCell, _kb: &KnowledgeBase) -> Option<Point3<f64>> {
+        Some(world.tcp)
+    }
+
+    fn path_length_m(&self, world: &ScrewingCell, from: Point3<f64>, to: Point3<f64>) -> f64 {
+        let clearance = world.config.human_clearance_m;
+        let near_human = if clearance > 0.0 { (1.0 - (to - world.hand).norm() / clearance).max(0.0) } else { 0.0 };
+        Route::transit_length(from, to, 0.2) + near_human * world.config.human_clearance_penalty_m
+    }
+
+    fn target_m(&self, world: &ScrewingCell, _kb: &KnowledgeBase, call: &LeafCall) -> Option<Point3<f64>> {
+        let [screw] = call.args.as_slice() else { return None };
+        (call.name == "fasten").then(|| screw_index(screw).map(|index| world.holes[index])).flatten()
     }
 }
 

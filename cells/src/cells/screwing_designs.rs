@@ -4,10 +4,17 @@
 //!   only switch tasks when the tree ends;
 //! - [`han_trees`] (Fig 6.10a): a lamp tree and a gearbox tree, each pausing at its HANs, for
 //!   the dispatcher — the robot fastens one product while the human prepares the other;
-//! - [`parallel`] (Fig 6.10b): one tree whose parallel node runs both products' branches.
+//! - [`parallel`] (Fig 6.10b): one tree whose parallel node runs both products' branches;
+//! - with a human who works in any order without being asked (`human_in_any_order`, Fig 6.14):
+//!   [`any_order_dsn`], a Dynamic Sequence Node that waits for the world and fastens whichever
+//!   placed screw is cheapest to reach and farthest from the human's hand, against
+//!   [`any_order_fixed`], the screws fastened in a fixed order as each is placed.
 
-use umbra_engine::TreeDocument;
-use umbra_engine::tree::build::{NodeSpec, action, human_action, sequence};
+use umbra_engine::tree::NodeKind;
+use umbra_engine::tree::build::{NodeSpec, action, condition, fallback, human_action, sequence};
+use umbra_engine::{ActionModel, TreeDocument};
+
+use super::screwing::SCREWS;
 
 use crate::cell::{CellError, load_reference_tree};
 use crate::hrc::DispatchedTree;
@@ -40,4 +47,43 @@ pub fn han_trees() -> Vec<DispatchedTree> {
         DispatchedTree { name: name.to_lowercase(), document, priority }
     };
     vec![tree("Lamp", product(["s1", "s2", "s3"], true), 1), tree("Gearbox", product(["g1", "g2", "g3"], false), 0)]
+}
+
+/// `fasten(screw)` with its model from Table 6.2 (so a DSN can check and order it).
+fn fasten(screw: &str) -> NodeSpec {
+    let mut node = action("fasten", &[screw]).label(format!("fasten({screw})"));
+    node.node.model =
+        ActionModel::parse(&[&format!("(screw {screw})"), &format!("(in-place {screw})")], &[&format!("(fastened {screw})")], &[]).ok();
+    node
+}
+
+fn any_order_document(name: &str, root: NodeSpec, source: &str) -> TreeDocument {
+    let mut document = TreeDocument::single(name, root.build());
+    document.metadata.insert("source".to_owned(), source.to_owned());
+    document.metadata.insert("umbra:cell".to_owned(), "screwing".to_owned());
+    document
+}
+
+/// Fig 6.14: one DSN over the six fastenings that waits for the human's screws
+/// ([`umbra_engine::dsn::WAIT_KEY`]).
+pub fn any_order_dsn() -> TreeDocument {
+    let mut root = NodeSpec::new(NodeKind::DynamicSequence).with_children(SCREWS.map(fasten)).label("fasten all (DSN)");
+    root.node.metadata.insert(umbra_engine::dsn::WAIT_KEY.to_owned(), "true".to_owned());
+    any_order_document(
+        "FastenAnyOrder",
+        root,
+        "thesis Fig 6.14: a DSN orders the robot's fastenings while the human places screws in any order",
+    )
+}
+
+/// The baseline for Fig 6.14: the screws in a fixed order, each fastened once it is in place
+/// (the tree fails while the next screw is missing and is ticked again).
+pub fn any_order_fixed() -> TreeDocument {
+    let step = |screw: &str| {
+        fallback([
+            condition(&format!("(fastened {screw})")).label(format!("{screw} fastened?")),
+            sequence([condition(&format!("(in-place {screw})")).label(format!("{screw} in place?")), fasten(screw)]),
+        ])
+    };
+    any_order_document("FastenFixedOrder", sequence(SCREWS.map(step)).label("fasten s1 … g3"), "the fixed-order baseline of Fig 6.14")
 }

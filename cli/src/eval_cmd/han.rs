@@ -4,8 +4,9 @@
 
 use anyhow::{Result, bail};
 use umbra_cells::cells::screwing::{ScrewingCell, ScrewingConfig};
-use umbra_cells::cells::screwing_designs::{han_trees, parallel, sequential};
+use umbra_cells::cells::screwing_designs::{any_order_dsn, any_order_fixed, han_trees, parallel, sequential};
 use umbra_cells::hrc::{DispatchedTree, run_dispatched};
+use umbra_cells::{NoObserver, Outcome, RunOptions, Simulation};
 
 /// The human paces: name and the factor on the human's task times.
 pub const PACES: [(&str, f64); 3] = [("slow", 1.5), ("nominal", 1.0), ("fast", 0.6)];
@@ -13,6 +14,9 @@ pub const PACES: [(&str, f64); 3] = [("slow", 1.5), ("nominal", 1.0), ("fast", 0
 pub const DESIGNS: [&str; 3] = ["sequential (Fig 6.9)", "HAN trees, dispatched (Fig 6.10a)", "parallel (Fig 6.10b)"];
 /// The designs' short names, for plot labels.
 pub const SHORT_NAMES: [&str; 3] = ["sequential", "dispatched", "parallel"];
+/// The designs with a human who works in any order, unasked (Fig 6.14); the second is the
+/// baseline.
+pub const ANY_ORDER_DESIGNS: [&str; 2] = ["DSN waiting for the human (Fig 6.14)", "fixed order s1 … g3"];
 
 /// One run's numbers.
 #[derive(Clone, Copy, Debug)]
@@ -37,9 +41,9 @@ impl HanEvaluation {
         self.runs.iter().filter(|(p, d, _)| *p == pace && *d == design).map(|(_, _, run)| *run).collect()
     }
 
-    /// Per seed, the design's makespan over the sequential tree's.
-    pub fn ratio_to_sequential(&self, pace: &str, design: &str) -> Vec<f64> {
-        let baseline = self.runs(pace, DESIGNS[0]);
+    /// Per seed, the design's makespan over the `baseline` design's.
+    pub fn ratio_to(&self, pace: &str, design: &str, baseline: &str) -> Vec<f64> {
+        let baseline = self.runs(pace, baseline);
         self.runs(pace, design)
             .iter()
             .filter_map(|run| baseline.iter().find(|b| b.seed == run.seed).map(|b| run.makespan_secs / b.makespan_secs))
@@ -82,6 +86,24 @@ pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<HanEvaluation> 
                         human_idle_secs: human_idle,
                     },
                 ));
+            }
+            let any_order = ScrewingConfig { human_in_any_order: true, ..config.clone() };
+            for (design, tree) in ANY_ORDER_DESIGNS.into_iter().zip([any_order_dsn(), any_order_fixed()]) {
+                let options = RunOptions { seed, max_ticks: Some(40_000), ..RunOptions::default() };
+                let report = Simulation::<ScrewingCell>::new(&any_order, Some(tree), options)?.run(&mut NoObserver)?;
+                if report.outcome != Outcome::TaskComplete {
+                    bail!("seed {seed}, {pace} human, {design}: the task was not finished ({:?})", report.outcome);
+                }
+                let metric = |name: &str| report.metric(name).unwrap_or(f64::NAN);
+                let makespan = metric("makespan_s");
+                let run = HanRun {
+                    seed,
+                    done: true,
+                    makespan_secs: makespan,
+                    robot_idle_secs: metric("robot_idle_s"),
+                    human_idle_secs: (makespan - metric("human_busy_s")).max(0.0),
+                };
+                runs.push((pace, design, run));
             }
         }
         progress(seed);

@@ -7,7 +7,7 @@ use anyhow::Result;
 use plotters::prelude::*;
 
 use super::dsn::{DsnEvaluation, LampSeed, Run};
-use super::han::{DESIGNS, HanEvaluation, PACES, SHORT_NAMES};
+use super::han::{ANY_ORDER_DESIGNS, DESIGNS, HanEvaluation, PACES, SHORT_NAMES};
 use super::stats::Summary;
 use crate::plots::{grouped_bars, plot_error, register_plot_font, rows_height};
 
@@ -161,30 +161,33 @@ pub fn han_markdown(evaluation: &HanEvaluation, command: &str) -> String {
     let _ = writeln!(out, "# Human Action Nodes and the dispatcher: HRC screwing (thesis §6.3.5)\n");
     let _ = writeln!(
         out,
-        "Produced by `{command}`. {} seeds per human pace. The human's task times are seeded uniform draws (placing three screws 6–12 s, removing the lamp 3–6 s, 0–2 s before starting, all scaled by the pace); perception shows their work 0.3 s later. Every design runs through the engine's dispatcher: the sequential tree (Fig 6.9 with HANs, one tree), the lamp and gearbox HAN trees (Fig 6.10a, two trees) and the parallel tree (Fig 6.10b, one tree). Idle = makespan − busy time.\n",
+        "Produced by `{command}`. {} seeds per human pace. The human's task times are seeded uniform draws (placing three screws 6–12 s, removing the lamp 3–6 s, 0–2 s before starting, all scaled by the pace); perception shows their work 0.3 s later. The first three designs run through the engine's dispatcher, the human working on the robot's requests: the sequential tree (Fig 6.9 with HANs, one tree), the lamp and gearbox HAN trees (Fig 6.10a, two trees) and the parallel tree (Fig 6.10b, one tree); ratios are to the sequential tree. The last two have a human who places the six screws one at a time (a third of the three-screw time each) in their own seeded order, unasked (Fig 6.14): a DSN that waits for the human and keeps clear of their hand, against fastening in a fixed order; ratios are to the fixed order. Idle = makespan − busy time.\n",
         evaluation.seeds
     );
     for (pace, factor) in PACES {
         let _ = writeln!(out, "## {pace} human (task times × {factor})\n");
         let _ = writeln!(
             out,
-            "| design | makespan (s): mean | median | p95 | robot idle (s): mean | median | p95 | human idle (s): mean | median | p95 | makespan / sequential: mean | p95 |"
+            "| design | makespan (s): mean | median | p95 | robot idle (s): mean | median | p95 | human idle (s): mean | median | p95 | makespan / baseline: mean | p95 |"
         );
         let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|");
-        for design in DESIGNS {
-            let runs = evaluation.runs(pace, design);
-            let makespan: Vec<f64> = runs.iter().map(|r| r.makespan_secs).collect();
-            let robot: Vec<f64> = runs.iter().map(|r| r.robot_idle_secs).collect();
-            let human: Vec<f64> = runs.iter().map(|r| r.human_idle_secs).collect();
-            let ratio = evaluation.ratio_to_sequential(pace, design);
-            let ratio_cell = Summary::of(&ratio).map_or_else(|| "–".to_owned(), |s| format!("{:.3} | {:.3}", s.mean, s.p95));
-            let _ = writeln!(
-                out,
-                "| {design} | {} | {} | {} | {ratio_cell} |",
-                cell(Summary::of(&makespan), 1),
-                cell(Summary::of(&robot), 1),
-                cell(Summary::of(&human), 1)
-            );
+        let groups: [(&[&str], &str); 2] = [(&DESIGNS, DESIGNS[0]), (&ANY_ORDER_DESIGNS, ANY_ORDER_DESIGNS[1])];
+        for (designs, baseline) in groups {
+            for &design in designs {
+                let runs = evaluation.runs(pace, design);
+                let makespan: Vec<f64> = runs.iter().map(|r| r.makespan_secs).collect();
+                let robot: Vec<f64> = runs.iter().map(|r| r.robot_idle_secs).collect();
+                let human: Vec<f64> = runs.iter().map(|r| r.human_idle_secs).collect();
+                let ratio = evaluation.ratio_to(pace, design, baseline);
+                let ratio_cell = Summary::of(&ratio).map_or_else(|| "–".to_owned(), |s| format!("{:.3} | {:.3}", s.mean, s.p95));
+                let _ = writeln!(
+                    out,
+                    "| {design} | {} | {} | {} | {ratio_cell} |",
+                    cell(Summary::of(&makespan), 1),
+                    cell(Summary::of(&robot), 1),
+                    cell(Summary::of(&human), 1)
+                );
+            }
         }
         let _ = writeln!(out);
     }
@@ -200,7 +203,8 @@ pub fn han_plots(evaluation: &HanEvaluation, directory: &Path) -> Result<Vec<Str
     let mut names = Vec::new();
     let mut values = Vec::new();
     for (pace, _) in PACES {
-        for (design, short) in DESIGNS.into_iter().zip(SHORT_NAMES) {
+        let any_order = ANY_ORDER_DESIGNS.into_iter().zip(["any order: DSN", "any order: fixed"]);
+        for (design, short) in DESIGNS.into_iter().zip(SHORT_NAMES).chain(any_order) {
             let runs = evaluation.runs(pace, design);
             let mean = |value: fn(&super::han::HanRun) -> f64| Summary::of(&runs.iter().map(value).collect::<Vec<_>>()).map(|s| s.mean);
             names.push(format!("{pace} human: {short}"));

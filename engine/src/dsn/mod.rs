@@ -42,6 +42,11 @@ pub const POSE_FUNCTION: &str = "pose";
 pub const END_EFFECTOR_OBJECT: &str = "ee";
 /// DSN metadata: the robot's reach `R` of eq 6.2, in metres (default 1).
 pub const REACH_KEY: &str = "umbra:reach_m";
+/// DSN metadata: `true` makes the DSN wait (RUNNING, re-weighing every tick) instead of failing
+/// while no order is feasible only because the world has not yet made true what no child of the
+/// DSN makes true — a human's or another machine's work (thesis Fig 6.14). Such *exogenous*
+/// atoms are then assumed to come true in time for every child but the first.
+pub const WAIT_KEY: &str = "umbra:wait_for_world";
 /// Leaf metadata: the object whose pose the leaf moves the end-effector to (default: the last
 /// argument of the call that has a pose in the KB).
 pub const POSE_OF_KEY: &str = "umbra:pose_of";
@@ -156,6 +161,9 @@ pub struct DsnModel {
     /// `feasible[from * n + to]` with `from`, `to` unit indices (the end-effector reaches all).
     pub(crate) feasible: Vec<bool>,
     pub(crate) reach_m: f64,
+    /// [`WAIT_KEY`]: the exogenous atoms (preconditions no unit establishes), or `None` when the
+    /// DSN fails instead of waiting.
+    pub(crate) exogenous: Option<AtomSet>,
 }
 
 impl DsnModel {
@@ -192,7 +200,32 @@ impl DsnModel {
             }
         }
         let reach_m = if reach_m.is_finite() && reach_m > 0.0 { reach_m } else { 1.0 };
-        Self { units, masks, leaf_masks, actions, universe, graph, feasible, reach_m }
+        Self { units, masks, leaf_masks, actions, universe, graph, feasible, reach_m, exogenous: None }
+    }
+
+    /// Makes the DSN wait for the world ([`WAIT_KEY`]) instead of failing when only exogenous
+    /// preconditions block it.
+    #[must_use]
+    pub fn waiting_for_world(mut self) -> Self {
+        let mut established = AtomSet::with_words(self.universe.words());
+        for masks in &self.masks {
+            established.insert_all(&masks.add);
+            established.insert_all(&masks.del);
+            established.insert_all(&masks.uncertain);
+        }
+        let mut exogenous = AtomSet::with_words(self.universe.words());
+        for masks in &self.masks {
+            exogenous.insert_all(&masks.pre_true);
+            exogenous.insert_all(&masks.pre_false);
+        }
+        exogenous.remove_all(&established);
+        self.exogenous = Some(exogenous);
+        self
+    }
+
+    /// Whether the DSN waits for the world instead of failing ([`WAIT_KEY`]).
+    pub fn waits_for_world(&self) -> bool {
+        self.exogenous.is_some()
     }
 
     /// The units, in the DSN's child order.

@@ -120,10 +120,10 @@ impl OrderSearch {
         let (state, unknown) = (&mut self.states[0], &mut self.unknowns[0]);
         state.copy_from(now);
         unknown.clear();
-        self.candidate.iter().all(|&node| {
+        self.candidate.iter().enumerate().all(|(step, &node)| {
             let masks = &model.masks[remaining[node - 1]];
             let applicable = masks.applicable(state, unknown);
-            masks.apply(state, unknown);
+            apply(model, masks, step, state, unknown);
             applicable
         })
     }
@@ -197,13 +197,24 @@ impl OrderSearch {
             }
             after[0].copy_from(&before[depth]);
             unknown_after[0].copy_from(&unknown_before[depth]);
-            masks.apply(&mut after[0], &mut unknown_after[0]);
+            apply(model, masks, depth, &mut after[0], &mut unknown_after[0]);
             self.used[to] = true;
             self.prefix.push(to);
             self.extend(model, remaining, matrix, to, cost + step, rest_bound - self.min_in[to], bound);
             self.prefix.pop();
             self.used[to] = false;
         }
+    }
+}
+
+/// Applies the unit at position `step` of an order; after the first unit, a DSN that waits for
+/// the world treats its exogenous atoms as unknown (they may come true meanwhile).
+fn apply(model: &DsnModel, masks: &super::UnitMasks, step: usize, state: &mut AtomSet, unknown: &mut AtomSet) {
+    masks.apply(state, unknown);
+    if step == 0
+        && let Some(exogenous) = &model.exogenous
+    {
+        unknown.insert_all(exogenous);
     }
 }
 

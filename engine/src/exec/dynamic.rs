@@ -5,7 +5,8 @@
 //! unit of the cheapest STRIPS-feasible order of the units still to do, weighed from the
 //! current KB — so a part moved while the robot works changes the next choice. A unit that
 //! fails fails the DSN; when no order is feasible the DSN fails without ticking a child and
-//! [`DsnState::failure`] says why.
+//! [`DsnState::failure`] says why — or, if it waits for the world ([`crate::dsn::WAIT_KEY`]),
+//! returns RUNNING and weighs again at the next tick.
 
 use super::plan::{LeafRuntime, Plan, PlanIndex, PlanOp};
 use super::tick::children;
@@ -13,7 +14,7 @@ use crate::analysis::models::{ModelOrigin, infer_node_model, sequence_model};
 use crate::analysis::{NoCatalog, NodeModel};
 use crate::dsn::search::OrderMethod;
 use crate::dsn::weigh::WeighScratch;
-use crate::dsn::{CostNode, DsnModel, POSE_FUNCTION, POSE_OF_KEY, REACH_KEY, UnitSpec, distinct_models};
+use crate::dsn::{CostNode, DsnModel, POSE_FUNCTION, POSE_OF_KEY, REACH_KEY, UnitSpec, WAIT_KEY, distinct_models};
 use crate::kb::KnowledgeBase;
 use crate::model::ActionModel;
 use crate::order::CostMatrix;
@@ -88,9 +89,12 @@ pub struct DsnState<'a> {
     pub cost: f64,
     /// How the order was found, once one was.
     pub method: Option<OrderMethod>,
-    /// Why the DSN failed without ticking a child: no order of its remaining children is
-    /// feasible.
+    /// Why the DSN failed without ticking a child — no order of its remaining children is
+    /// feasible — or, for a DSN that waits for the world ([`crate::dsn::WAIT_KEY`]), why it
+    /// waits.
     pub failure: Option<&'a str>,
+    /// The DSN waits for the world instead of failing.
+    pub waits_for_world: bool,
     /// How often an order was chosen so far.
     pub choices: u64,
     /// How often the cheapest pairwise-feasible order failed the STRIPS simulation, so that
@@ -108,6 +112,7 @@ impl DsnRuntime {
             cost: self.cost,
             method: self.method,
             failure: self.failure.as_deref(),
+            waits_for_world: self.model.waits_for_world(),
             choices: self.choices,
             strips_rejections: self.strips_rejections,
         }
@@ -143,7 +148,9 @@ pub(crate) fn compile_dsns<W>(
             let units = builder.units(index, kb, &mut leaf_models);
             let reach_m =
                 builder.node(index).and_then(|node| node.metadata.get(REACH_KEY)).and_then(|text| text.parse().ok()).unwrap_or(1.0);
-            DsnRuntime::new(index, DsnModel::new(units, &leaf_models, actions, reach_m, kb))
+            let model = DsnModel::new(units, &leaf_models, actions, reach_m, kb);
+            let waits = builder.node(index).and_then(|node| node.metadata.get(WAIT_KEY)).is_some_and(|text| text == "true");
+            DsnRuntime::new(index, if waits { model.waiting_for_world() } else { model })
         })
         .collect()
 }
@@ -256,6 +263,10 @@ impl<W> super::tick::Ticker<'_, W> {
                     return Status::Success;
                 }
                 let Some(unit) = self.choose_unit(dsn) else {
+                    if self.dsns[dsn].model.waits_for_world() {
+                        // Nothing can start until the world changes: look again next tick.
+                        return Status::Running;
+                    }
                     self.halt_all(kids);
                     return Status::Failure;
                 };

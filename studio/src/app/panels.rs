@@ -238,7 +238,11 @@ fn dsn_order(ui: &mut Ui, order: &umbra_cells::DsnOrder) {
     ui.horizontal_wrapped(|ui| {
         ui.label(RichText::new("Dynamic sequence:").small().strong());
         if let Some(failure) = &order.failure {
-            ui.label(RichText::new(failure).small().color(visuals::ERROR_COLOR));
+            if order.waits_for_world {
+                ui.label(RichText::new(format!("waiting for the world: {failure}")).small().weak());
+            } else {
+                ui.label(RichText::new(failure).small().color(visuals::ERROR_COLOR));
+            }
             return;
         }
         for (position, name) in order.done.iter().enumerate() {
