@@ -57,18 +57,8 @@ fn lamp_registry() -> BehaviorRegistry<()> {
     let mut registry = BehaviorRegistry::new();
     for name in ["pick", "place"] {
         registry.register_action_fn(name, |ctx: &mut LeafContext<'_, ()>| {
-            let model = ctx.model.cloned().unwrap();
-            for literal in &model.pre {
-                let args: Vec<&str> = literal.atom.args.iter().map(String::as_str).collect();
-                if ctx.kb.holds(&literal.atom.predicate, &args) != literal.positive {
-                    return Status::Failure;
-                }
-            }
-            for atom in &model.del {
-                ctx.kb.retract_atom(&atom.predicate, &atom.args.iter().map(String::as_str).collect::<Vec<_>>());
-            }
-            for atom in &model.add {
-                ctx.kb.assert_atom(&atom.predicate, &atom.args.iter().map(String::as_str).collect::<Vec<_>>());
+            if apply_model(ctx) == Status::Failure {
+                return Status::Failure;
             }
             let target = ctx.call.args[1].clone();
             if let Some(pose) = ctx.kb.pose("pose", &[&target]) {
@@ -234,19 +224,24 @@ struct ApplyModel;
 
 impl umbra_engine::exec::ActionBehavior<()> for ApplyModel {
     fn tick(&mut self, ctx: &mut LeafContext<'_, ()>) -> Status {
-        let model = ctx.model.cloned().unwrap_or_default();
-        for literal in &model.pre {
-            let args: Vec<&str> = literal.atom.args.iter().map(String::as_str).collect();
-            if ctx.kb.holds(&literal.atom.predicate, &args) != literal.positive {
-                return Status::Failure;
-            }
-        }
-        for atom in &model.del {
-            ctx.kb.retract_atom(&atom.predicate, &atom.args.iter().map(String::as_str).collect::<Vec<_>>());
-        }
-        for atom in &model.add {
-            ctx.kb.assert_atom(&atom.predicate, &atom.args.iter().map(String::as_str).collect::<Vec<_>>());
-        }
-        Status::Success
+        apply_model(ctx)
     }
+}
+
+/// FAILURE unless the node's model's preconditions hold; else applies its effects: SUCCESS.
+fn apply_model(ctx: &mut LeafContext<'_, ()>) -> Status {
+    let model = ctx.model.cloned().unwrap_or_default();
+    for literal in &model.pre {
+        let args: Vec<&str> = literal.atom.args.iter().map(String::as_str).collect();
+        if ctx.kb.holds(&literal.atom.predicate, &args) != literal.positive {
+            return Status::Failure;
+        }
+    }
+    for atom in &model.del {
+        ctx.kb.retract_atom(&atom.predicate, &atom.args.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    for atom in &model.add {
+        ctx.kb.assert_atom(&atom.predicate, &atom.args.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    Status::Success
 }

@@ -34,10 +34,7 @@ fn bring(part: usize) -> NodeSpec {
 }
 
 fn document(name: &str, root: NodeSpec, source: &str) -> TreeDocument {
-    let mut document = TreeDocument::single(name, root.build());
-    document.metadata.insert("source".to_owned(), source.to_owned());
-    document.metadata.insert("umbra:cell".to_owned(), "lamp".to_owned());
-    document
+    super::design_document(name, root, source, "lamp")
 }
 
 /// Fig 6.6: the DSN tree.

@@ -42,8 +42,8 @@ fn product(screws: [&str; 3], remove: bool) -> NodeSpec {
 /// ×3), the lamp first when both are ready.
 pub fn han_trees() -> Vec<DispatchedTree> {
     let tree = |name: &str, root: NodeSpec, priority| {
-        let mut document = TreeDocument::single(name, root.label(name.to_lowercase()).build());
-        document.metadata.insert("source".to_owned(), "thesis Fig 6.10a: one HAN tree per product, dispatched".to_owned());
+        let source = "thesis Fig 6.10a: one HAN tree per product, dispatched";
+        let document = super::design_document(name, root.label(name.to_lowercase()), source, "screwing");
         DispatchedTree { name: name.to_lowercase(), document, priority }
     };
     vec![tree("Lamp", product(["s1", "s2", "s3"], true), 1), tree("Gearbox", product(["g1", "g2", "g3"], false), 0)]
@@ -58,10 +58,7 @@ fn fasten(screw: &str) -> NodeSpec {
 }
 
 fn any_order_document(name: &str, root: NodeSpec, source: &str) -> TreeDocument {
-    let mut document = TreeDocument::single(name, root.build());
-    document.metadata.insert("source".to_owned(), source.to_owned());
-    document.metadata.insert("umbra:cell".to_owned(), "screwing".to_owned());
-    document
+    super::design_document(name, root, source, "screwing")
 }
 
 /// Fig 6.14: one DSN over the six fastenings that waits for the human's screws
