@@ -66,6 +66,13 @@ fn a_lamp_recording_logs_the_dynamic_sequences_order_when_it_changes() {
 }
 
 #[test]
+fn a_screwing_recording_logs_what_the_tree_waits_for_from_the_human() {
+    let (summary, _, _) = record("screwing", 600);
+    assert!(summary.has_archetype("/log/humans", "TextLog"));
+    assert!(summary.entities["/log/humans"].rows >= 2, "a wait and its end are logged");
+}
+
+#[test]
 fn a_nut_bolt_recording_plots_each_cbf_with_its_boundary() {
     let (summary, _, ticks) = record("nut_bolt", 400);
     let h: Vec<_> = summary.under("/safety/").filter(|(path, _)| path.ends_with("/h")).collect();

@@ -35,4 +35,4 @@ pub mod scene;
 
 pub use cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, SimClock, parse_config};
 pub use registry::{AnySimulation, CellEntry, cell_entries, find_cell};
-pub use runner::{DsnOrder, NoObserver, NodeView, Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};
+pub use runner::{DsnOrder, HumanWait, NoObserver, NodeView, Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};

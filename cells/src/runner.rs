@@ -87,6 +87,17 @@ impl SimulationReport {
     }
 }
 
+/// A paused Human Action Node and what its tree waits for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct HumanWait {
+    /// The HAN's instance.
+    pub index: PlanIndex,
+    /// Its call, e.g. `place-screws(s1, s2, s3)`.
+    pub task: String,
+    /// Its rule's literals that do not hold, e.g. `(in-place s3)`.
+    pub unmet: Vec<String>,
+}
+
 /// A Dynamic Sequence Node's order as viewers show it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DsnOrder {
@@ -147,6 +158,11 @@ pub trait SimulationView {
     fn metrics(&self) -> Vec<Metric>;
     /// Every Dynamic Sequence Node's current order (thesis §6.2.4), in plan order.
     fn dsn_orders(&self) -> Vec<DsnOrder> {
+        Vec::new()
+    }
+    /// The Human Action Nodes the tree waits for, each with the literals of its eq 6.8 rule
+    /// that do not hold yet.
+    fn waiting_for_humans(&self) -> Vec<HumanWait> {
         Vec::new()
     }
     /// The world's events of the last tick.
@@ -396,6 +412,18 @@ impl<C: Cell> SimulationView for Simulation<C> {
 
     fn metrics(&self) -> Vec<Metric> {
         self.world.metrics()
+    }
+
+    fn waiting_for_humans(&self) -> Vec<HumanWait> {
+        self.human_actions
+            .iter()
+            .filter(|&&(_, rule)| self.rules.is_armed(rule))
+            .map(|&(index, rule)| HumanWait {
+                index,
+                task: self.nodes.get(index as usize).map_or_else(String::new, |node| node.name.clone()),
+                unmet: self.rules.unmet(rule).map(|literal| literal.text.clone()).collect(),
+            })
+            .collect()
     }
 
     fn dsn_orders(&self) -> Vec<DsnOrder> {

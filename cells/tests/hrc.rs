@@ -63,3 +63,21 @@ fn a_dsn_fastens_the_screws_a_human_places_in_any_order() {
         assert!(makespan(&report) <= makespan(&baseline) + 1e-9, "seed {seed}: {} vs {}", makespan(&report), makespan(&baseline));
     }
 }
+
+#[test]
+fn a_paused_reference_run_says_which_literals_it_waits_for() {
+    use umbra_cells::{RunOptions, Simulation, SimulationView as _};
+    let mut simulation = Simulation::<ScrewingCell>::new(&ScrewingConfig::default(), None, RunOptions::default()).unwrap();
+    let mut seen = Vec::new();
+    for _ in 0..200 {
+        simulation.step();
+        for wait in simulation.waiting_for_humans() {
+            if !seen.contains(&wait.unmet) {
+                seen.push(wait.unmet.clone());
+            }
+        }
+    }
+    let lamp = ["(in-place s1)", "(in-place s2)", "(in-place s3)"].map(str::to_owned).to_vec();
+    assert!(seen.contains(&lamp), "the lamp's screws are awaited: {seen:?}");
+    assert!(seen.iter().any(|unmet| unmet.len() < 3 && !unmet.is_empty()), "the list shrinks as screws are placed: {seen:?}");
+}

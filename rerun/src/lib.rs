@@ -16,6 +16,8 @@
 //! - `log/events`: a `TextLog` of status changes, knowledge-base changes and world events;
 //! - `log/dsn/NN`: a `TextLog` of Dynamic Sequence Node `NN`'s order (done, running, planned,
 //!   cost, method) or its failure's reason, logged when it changes;
+//! - `log/humans`: a `TextLog` of what the tree waits for from the human (each paused HAN and
+//!   the literals of its eq 6.8 rule that do not hold), logged when it changes;
 //! - `safety/NAME/h` and `safety/NAME/boundary`: `Scalars` of each CBF's h(x) and its 0 boundary;
 //! - `signals/NAME`: the cell's extra signals; `metrics/NAME`: its metrics (`Scalars`).
 //!
@@ -179,6 +181,8 @@ pub struct RerunStreamer {
     kb_version: u64,
     /// The last logged text of each DSN's order.
     dsn_orders: BTreeMap<u32, String>,
+    /// The last logged text of what the tree waits for from the human.
+    human_waits: String,
     trail: Vec<[f32; 3]>,
     dynamic_paths: BTreeSet<String>,
     scene: Scene,
@@ -197,6 +201,7 @@ impl RerunStreamer {
             cbf: Vec::new(),
             kb_version: 0,
             dsn_orders: BTreeMap::new(),
+            human_waits: String::new(),
             trail: Vec::new(),
             dynamic_paths: BTreeSet::new(),
             scene: Scene::default(),
@@ -347,6 +352,13 @@ impl Observer for RerunStreamer {
                 self.dsn_orders.insert(order.index, text);
             }
         }
+        let waits: Vec<String> =
+            view.waiting_for_humans().iter().map(|wait| format!("{} needs {}", wait.task, wait.unmet.join(" "))).collect();
+        let waits = if waits.is_empty() { "waiting for nothing".to_owned() } else { waits.join("; ") };
+        if waits != self.human_waits && !(self.human_waits.is_empty() && waits == "waiting for nothing") {
+            log(self.stream.log("log/humans", &rerun::TextLog::new(waits.clone()).with_level(rerun::TextLogLevel::INFO)))?;
+        }
+        self.human_waits = waits;
         // Knowledge-base events.
         let kb = view.kb();
         if kb.version() != self.kb_version {

@@ -110,6 +110,11 @@ impl CellRun {
         self.simulation.as_ref().map(|simulation| simulation.view().dsn_orders()).unwrap_or_default()
     }
 
+    /// The Human Action Nodes the tree waits for, with what is missing.
+    pub fn waiting_for_humans(&self) -> Vec<umbra_cells::HumanWait> {
+        self.simulation.as_ref().map(|simulation| simulation.view().waiting_for_humans()).unwrap_or_default()
+    }
+
     /// The last h(x) of CBF instance `index`.
     pub fn barrier_value(&self, index: PlanIndex) -> Option<f64> {
         self.simulation.as_ref()?.view().barrier_value(index)
