@@ -107,6 +107,9 @@ pub struct DsnOrder {
     pub done: Vec<String>,
     /// The chosen order of the rest; the first is running.
     pub planned: Vec<String>,
+    /// The instance of each unit's last child, in the order of `done` then `planned` (for
+    /// numbering the DSN's children on a canvas).
+    pub children: Vec<PlanIndex>,
     /// The chosen order's cost (eq 6.2–6.7; may be negative).
     pub cost: f64,
     /// How the order was found.
@@ -431,10 +434,18 @@ impl<C: Cell> SimulationView for Simulation<C> {
             .dsn_states()
             .map(|state| {
                 let name = |&unit: &usize| state.model.units()[unit].name.clone();
+                let kids: Vec<PlanIndex> = self
+                    .executor
+                    .instances()
+                    .filter(|instance| instance.parent == Some(state.index))
+                    .map(|instance| instance.index)
+                    .collect();
+                let child = |&unit: &usize| state.model.units()[unit].children.end.checked_sub(1).and_then(|last| kids.get(last).copied());
                 DsnOrder {
                     index: state.index,
                     done: state.done.iter().map(name).collect(),
                     planned: state.planned.iter().map(name).collect(),
+                    children: state.done.iter().chain(state.planned).filter_map(child).collect(),
                     cost: state.cost,
                     method: state.method.map(umbra_engine::dsn::search::OrderMethod::name),
                     failure: state.failure.map(str::to_owned),

@@ -177,6 +177,11 @@ fn a_dynamic_sequence_shows_its_live_order() {
     assert_eq!(orders.len(), 1);
     assert_eq!(orders[0].done.len() + orders[0].planned.len(), 4);
     assert!(!orders[0].done.is_empty() && !orders[0].planned.is_empty(), "{orders:?}");
+    let positions = harness.state().run.dsn_positions("LampDsn");
+    assert_eq!(positions.len(), 4, "each child of the DSN is numbered on the canvas");
+    let mut numbers: Vec<usize> = positions.values().copied().collect();
+    numbers.sort_unstable();
+    assert_eq!(numbers, [1, 2, 3, 4]);
     harness.get_by_label("Dynamic sequence:");
     harness.get_by_label(&format!("1. {}", orders[0].done[0]));
     common::snapshot(&mut harness, "running_dsn");

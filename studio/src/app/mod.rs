@@ -510,7 +510,9 @@ impl StudioApp {
                 None => self.run.shown_statuses(self.editor.current_tree_name()),
             };
             let marks = self.marks();
-            let overlay = Overlay { statuses: &statuses, marks: &marks, dark: self.view.dark_mode };
+            let dsn_positions =
+                if self.monitor.is_some() { HashMap::new() } else { self.run.dsn_positions(self.editor.current_tree_name()) };
+            let overlay = Overlay { statuses: &statuses, marks: &marks, dsn_positions: &dsn_positions, dark: self.view.dark_mode };
             actions.extend(self.canvas.show(ui, &self.editor, &overlay));
         });
         self.open_legibly();

@@ -41,6 +41,8 @@ pub struct Overlay<'a> {
     pub statuses: &'a HashMap<NodeId, ShownStatus>,
     /// The worst diagnostic of each node.
     pub marks: &'a HashMap<NodeId, Severity>,
+    /// Each child's place in its Dynamic Sequence Node's current order (a running cell).
+    pub dsn_positions: &'a HashMap<NodeId, usize>,
     /// Dark theme.
     pub dark: bool,
 }
@@ -291,6 +293,7 @@ impl Canvas {
                 status: overlay.statuses.get(&placed.id).copied(),
                 mark: overlay.marks.get(&placed.id).copied(),
                 hidden_descendants: placed.hidden_descendants,
+                dsn_position: overlay.dsn_positions.get(&placed.id).copied(),
                 dark: overlay.dark,
             };
             if detailed {

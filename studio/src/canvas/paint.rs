@@ -79,6 +79,8 @@ pub struct NodeLook {
     pub mark: Option<Severity>,
     /// Descendants hidden by collapsing.
     pub hidden_descendants: u32,
+    /// Its place in its Dynamic Sequence Node's current order, while a cell runs.
+    pub dsn_position: Option<usize>,
     /// Dark theme.
     pub dark: bool,
 }
@@ -228,6 +230,15 @@ pub fn paint_node(painter: &Painter, rect: Rect, scale: f32, node: &Node, text: 
         if !look.selected {
             stroke_shape(painter, rect.expand(1.0 * s), style.shape, s, Stroke::new(width(1.8, s), color));
         }
+    }
+    if let Some(position) = look.dsn_position {
+        // The DSN's live order: a numbered tab on the card's bottom-left corner.
+        let galley = painter.layout_no_wrap(format!("#{position}"), FontId::proportional(font_size(11.0, s)), Color32::WHITE);
+        let size = galley.size() + vec2(8.0, 2.0) * s;
+        let tab = Rect::from_min_size(pos2(rect.left() - 2.0 * s, rect.bottom() - size.y / 2.0), size);
+        let dsn_color = visuals::kind_style(&umbra_engine::NodeKind::DynamicSequence).color;
+        painter.rect_filled(tab, CornerRadius::same(corner(5.0 * s)), dsn_color);
+        painter.galley(tab.center() - galley.size() / 2.0, galley, Color32::WHITE);
     }
     if look.hidden_descendants > 0 {
         let label = format!("+{}", look.hidden_descendants);

@@ -359,6 +359,23 @@ impl RunSession {
         statuses
     }
 
+    /// Where each child of a running Dynamic Sequence Node of tree `tree` stands in its current
+    /// order (1 = first; finished children first), live.
+    pub fn dsn_positions(&self, tree: &str) -> HashMap<NodeId, usize> {
+        let mut positions = HashMap::new();
+        let Some(cell) = &self.cell else { return positions };
+        for order in cell.dsn_orders() {
+            for (position, &child) in order.children.iter().enumerate() {
+                if let Some((instance_tree, node)) = self.instance_nodes.get(child as usize)
+                    && instance_tree == tree
+                {
+                    positions.entry(*node).or_insert(position + 1);
+                }
+            }
+        }
+        positions
+    }
+
     /// The last h(x) of the first CBF instance of `node` (NaN before its first tick).
     pub fn barrier_value(&self, tree: &str, node: NodeId) -> Option<f64> {
         let index = self.instance_nodes.iter().position(|(t, n)| t == tree && *n == node)? as PlanIndex;
