@@ -98,6 +98,12 @@ fn dsn_sizes_and_solver(out: &mut String, evaluation: &DsnEvaluation) {
     for size in &evaluation.sizes {
         let _ = writeln!(out, "| {} | {} | {:.2} ms | {} |", size.name, size.nodes, size.check_msec, size.diagnostics);
     }
+    if evaluation.sizes.iter().any(|size| size.diagnostics > 0) {
+        let _ = writeln!(
+            out,
+            "\nThe guarded tree's diagnostics are warnings that `nearer`, which the cell's perception keeps, is not a predicate of the lamp's PDDL domain. Check times are of the binary that produced this report (a debug build runs several times slower than a release build)."
+        );
+    }
     let _ = writeln!(out, "\n## Ordering solver\n");
     let _ = writeln!(
         out,
