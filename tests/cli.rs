@@ -2,7 +2,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use umbra_tests::{stderr, stdout, umbra, workspace};
+use umbra_tests::{both, stderr, stdout, umbra, workspace};
 
 #[test]
 fn tree_run_prints_per_tick_statuses() {
@@ -243,4 +243,27 @@ del logger
     let output = umbra(&["tree", "log", log.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2), "a bad file is a usage error");
     assert!(stderr(&output).contains("byte 0: expected `BTCPP4-FileLogger2`"), "{}", stderr(&output));
+}
+
+#[test]
+fn sim_with_two_trees_dispatches_them_on_one_robot() {
+    let output = umbra(&[
+        "sim",
+        "screwing",
+        "--tree",
+        "assets/trees/cells/screwing_lamp_han.json",
+        "--tree",
+        "assets/trees/cells/screwing_gearbox_han.json",
+        "--format",
+        "json",
+    ]);
+    assert!(output.status.success(), "{}", both(&output));
+    let report: serde_json::Value = serde_json::from_str(&stdout(&output)).unwrap();
+    assert_eq!(report["done"], true);
+    assert_eq!(report["trees"], serde_json::json!(["screwing_lamp_han", "screwing_gearbox_han"]));
+    assert!(report["resumes"].as_u64().unwrap() >= 3, "{report}");
+    assert_eq!(report["metrics"]["screws_fastened"], 6.0);
+    let text = umbra(&["sim", "screwing", "--tree", "assets/trees/cells/screwing_lamp_han.json", "--tree", "missing.json"]);
+    assert!(!text.status.success());
+    assert!(both(&text).contains("missing.json"), "{}", both(&text));
 }

@@ -56,7 +56,7 @@ fn a_conveyor_recording_has_the_scene_the_tree_and_the_plots() {
 
 #[test]
 fn a_lamp_recording_logs_the_dynamic_sequences_order_when_it_changes() {
-    let tree = umbra_cells::cells::lamp_designs::dynamic();
+    let tree = umbra_cells::cells::lamp_designs::dynamic().unwrap();
     let (summary, _, _) = record_tree("lamp", Some(tree), 2_000);
     assert!(summary.has_archetype("/log/dsn/00", "TextLog"));
     // Chosen on entry and after each of the first three parts (the last has nothing to order),
@@ -70,6 +70,25 @@ fn a_screwing_recording_logs_what_the_tree_waits_for_from_the_human() {
     let (summary, _, _) = record("screwing", 600);
     assert!(summary.has_archetype("/log/humans", "TextLog"));
     assert!(summary.entities["/log/humans"].rows >= 2, "a wait and its end are logged");
+}
+
+#[test]
+fn a_dispatched_recording_has_a_lane_per_tree_and_the_dispatchers_log() {
+    let entry = find_cell("screwing").unwrap();
+    let trees = umbra_cells::cells::screwing_designs::han_trees().unwrap();
+    let (stream, storage) = open_memory("screwing", 1).unwrap();
+    let mut streamer = umbra_rerun::dispatch::DispatchStreamer::new(stream);
+    let run = entry.dispatch(None, 1, &trees, None, &mut |view| streamer.observe(view)).unwrap();
+    drop(streamer);
+    assert!(run.done);
+    let summary = RecordingSummary::from_messages(&storage.take());
+    assert_eq!(summary.undecodable, 0);
+    for lane in ["/dispatcher/trees/lamp", "/dispatcher/trees/gearbox"] {
+        assert!(summary.has_archetype(lane, "StateConfiguration"), "{lane}");
+        assert!(summary.entities[lane].rows >= 4, "{lane}: running, paused, ready again, finished");
+    }
+    assert!(summary.entities["/log/dispatcher"].rows >= 6, "pauses, resumes, waits and finishes are logged");
+    assert!(summary.has_archetype("/world/robot/tcp", "Transform3D"), "the cell's scene");
 }
 
 #[test]

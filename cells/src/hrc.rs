@@ -4,10 +4,93 @@
 //! thesis's two-tree designs (Fig 6.10a).
 
 use umbra_engine::TreeDocument;
-use umbra_engine::dispatch::{DispatchEvent, Dispatcher, Policy};
+use umbra_engine::dispatch::{DispatchEvent, Dispatcher, Policy, TreeList};
 use umbra_engine::exec::Executor;
 
 use crate::cell::{Cell, CellError, Metric};
+use crate::scene::Scene;
+
+/// A dispatched tree as a viewer shows it after a tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TreeRow {
+    /// Its name.
+    pub name: String,
+    /// Ready, paused or finished.
+    pub list: TreeList,
+    /// The robot works on it.
+    pub current: bool,
+    /// Each HAN it waits for (its call) with the literals of its rule that do not hold.
+    pub waiting: Vec<(String, Vec<String>)>,
+}
+
+/// What an observer of a dispatched run sees after each tick (the rerun streamer, tests).
+pub trait DispatchView {
+    /// Ticks so far (1 after the first).
+    fn tick(&self) -> u64;
+    /// Simulated seconds.
+    fn sim_time_secs(&self) -> f64;
+    /// Every tree, in the order they were given.
+    fn trees(&self) -> Vec<TreeRow>;
+    /// The dispatcher's events of this tick.
+    fn events(&self) -> &[DispatchEvent];
+    /// The cell's metrics now.
+    fn metrics(&self) -> Vec<Metric>;
+    /// The unchanging part of the scene.
+    fn static_scene(&self, scene: &mut Scene);
+    /// The scene now.
+    fn scene(&self, scene: &mut Scene);
+}
+
+struct Frame<'a, C: Cell> {
+    tick: u64,
+    world: &'a C,
+    dispatcher: &'a Dispatcher<C>,
+    events: &'a [DispatchEvent],
+}
+
+impl<C: Cell> DispatchView for Frame<'_, C> {
+    fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    fn sim_time_secs(&self) -> f64 {
+        self.world.sim_time_secs()
+    }
+
+    fn trees(&self) -> Vec<TreeRow> {
+        self.dispatcher
+            .lists()
+            .enumerate()
+            .map(|(tree, (name, list))| TreeRow {
+                name: name.to_owned(),
+                list,
+                current: self.dispatcher.current() == Some(tree),
+                waiting: self
+                    .dispatcher
+                    .waiting(tree)
+                    .into_iter()
+                    .map(|wait| (wait.task.to_owned(), wait.unmet.iter().map(|literal| literal.text.clone()).collect()))
+                    .collect(),
+            })
+            .collect()
+    }
+
+    fn events(&self) -> &[DispatchEvent] {
+        self.events
+    }
+
+    fn metrics(&self) -> Vec<Metric> {
+        self.world.metrics()
+    }
+
+    fn static_scene(&self, scene: &mut Scene) {
+        self.world.static_scene(scene);
+    }
+
+    fn scene(&self, scene: &mut Scene) {
+        self.world.scene(scene);
+    }
+}
 
 /// One tree given to the dispatcher.
 #[derive(Clone, Debug)]
@@ -52,6 +135,17 @@ pub fn run_dispatched<C: Cell>(
     trees: &[DispatchedTree],
     max_ticks: u64,
 ) -> Result<DispatchedRun, CellError> {
+    run_dispatched_observed::<C>(config, seed, trees, max_ticks, &mut |_| Ok(()))
+}
+
+/// [`run_dispatched`], calling `observe` after every tick.
+pub fn run_dispatched_observed<C: Cell>(
+    config: &C::Config,
+    seed: u64,
+    trees: &[DispatchedTree],
+    max_ticks: u64,
+    observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
+) -> Result<DispatchedRun, CellError> {
     let (mut world, mut kb) = C::new(config, seed)?;
     let registry = C::registry();
     let mut dispatcher = Dispatcher::new(Policy::PriorityThenRoundRobin);
@@ -66,13 +160,15 @@ pub fn run_dispatched<C: Cell>(
     }
     let (mut waiting_ticks, mut resumes, mut takeovers) = (0, 0, 0);
     let mut done = false;
-    for _ in 0..max_ticks {
+    for tick in 1..=max_ticks {
         world.step(&mut kb);
         let now_msec = crate::runner::milliseconds(world.sim_time_secs());
         if dispatcher.tick(&mut kb, &mut world, now_msec).is_none() {
             waiting_ticks += 1;
         }
-        for event in dispatcher.take_events() {
+        let events = dispatcher.take_events();
+        observe(&Frame { tick, world: &world, dispatcher: &dispatcher, events: &events })?;
+        for event in events {
             match event {
                 DispatchEvent::Resumed { .. } => resumes += 1,
                 DispatchEvent::RobotTakesOver { .. } => takeovers += 1,

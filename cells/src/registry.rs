@@ -7,6 +7,7 @@ use crate::cell::{Cell, CellError, CellInfo, parse_config};
 use crate::cells::{
     conveyor::ConveyorCell, forging::ForgingCell, lamp::LampCell, nut_bolt::NutBoltCell, pouring::PouringCell, screwing::ScrewingCell,
 };
+use crate::hrc::{DispatchView, DispatchedRun, DispatchedTree};
 use crate::runner::{Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};
 
 /// A simulation of any cell, behind a trait object.
@@ -47,6 +48,13 @@ impl<C: Cell> AnySimulation for Simulation<C> {
 }
 
 type BuildFn = fn(Option<&str>, Option<TreeDocument>, RunOptions) -> Result<Box<dyn AnySimulation>, CellError>;
+type DispatchFn = fn(
+    Option<&str>,
+    u64,
+    &[DispatchedTree],
+    u64,
+    &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
+) -> Result<DispatchedRun, CellError>;
 
 /// One cell of the list: its facts and how to build it.
 #[derive(Clone, Copy)]
@@ -54,6 +62,7 @@ pub struct CellEntry {
     info: fn() -> CellInfo,
     behaviours: fn() -> BehaviourCatalogue,
     build: BuildFn,
+    dispatch: DispatchFn,
     reference_tree: fn() -> Result<TreeDocument, CellError>,
     default_config: fn() -> String,
 }
@@ -70,6 +79,7 @@ impl CellEntry {
             info: C::info,
             behaviours: C::behaviours,
             build: build::<C>,
+            dispatch: dispatch::<C>,
             reference_tree: C::reference_tree,
             default_config: default_config::<C>,
         }
@@ -103,6 +113,19 @@ impl CellEntry {
         (self.build)(config_json, tree, options)
     }
 
+    /// Runs several trees on the cell's robot through the engine's dispatcher
+    /// ([`crate::hrc::run_dispatched_observed`]); `config_json` as for [`CellEntry::build`].
+    pub fn dispatch(
+        &self,
+        config_json: Option<&str>,
+        seed: u64,
+        trees: &[DispatchedTree],
+        max_ticks: Option<u64>,
+        observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
+    ) -> Result<DispatchedRun, CellError> {
+        (self.dispatch)(config_json, seed, trees, max_ticks.unwrap_or(self.info().default_max_ticks), observe)
+    }
+
     /// The cell's reference tree.
     pub fn reference_tree(&self) -> Result<TreeDocument, CellError> {
         (self.reference_tree)()
@@ -120,6 +143,20 @@ fn build<C: Cell>(config_json: Option<&str>, tree: Option<TreeDocument>, options
         None => C::Config::default(),
     };
     Ok(Box::new(Simulation::<C>::new(&config, tree, options)?))
+}
+
+fn dispatch<C: Cell>(
+    config_json: Option<&str>,
+    seed: u64,
+    trees: &[DispatchedTree],
+    max_ticks: u64,
+    observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
+) -> Result<DispatchedRun, CellError> {
+    let config = match config_json {
+        Some(text) => parse_config::<C>(text)?,
+        None => C::Config::default(),
+    };
+    crate::hrc::run_dispatched_observed::<C>(&config, seed, trees, max_ticks, observe)
 }
 
 fn default_config<C: Cell>() -> String {

@@ -12,6 +12,7 @@ mod plots;
 mod publish;
 mod serve_cmd;
 mod sim_cmd;
+mod sim_dispatch;
 mod store_client;
 mod store_cmd;
 mod store_push;

@@ -6,6 +6,7 @@
 //! umbra sim nut_bolt --tree assets/trees/cells/nut_bolt_naive.json --spawn
 //! umbra sim pouring --connect                     # a viewer started with `rerun`
 //! umbra sim forging --demos 5 --out demos/forging # demonstration CSVs for `umbra learn`
+//! umbra sim screwing --tree lamp.json --tree gearbox.json --spawn   # two trees, one robot
 //! ```
 //! Without `--tree` a cell runs its reference tree (`assets/trees/cells/`). The report (ticks,
 //! outcome, metrics, trace digest) goes to stdout; a progress bar to stderr when it is a terminal.
@@ -39,8 +40,11 @@ pub struct SimArgs {
     #[arg(long)]
     pub list: bool,
     /// The tree to run (Umbra JSON or BehaviorTree.CPP XML); default: the cell's reference tree.
+    /// Given more than once, the trees share the cell's robot through the HRC dispatcher
+    /// (thesis §6.3): a tree paused at a human action waits while the robot works on the next
+    /// (the first given goes first when several are ready).
     #[arg(long)]
-    pub tree: Option<PathBuf>,
+    pub tree: Vec<PathBuf>,
     /// The cell's configuration as JSON (missing fields keep their defaults; see `--print-config`).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -115,7 +119,10 @@ pub fn run(args: &SimArgs, limits: &Limits) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let tree = match &args.tree {
+    if args.tree.len() > 1 {
+        return crate::sim_dispatch::run(args, entry, config_text.as_deref(), limits, &sinks(args)?);
+    }
+    let tree = match args.tree.first() {
         Some(path) => Some(read_tree(path, limits)?.document),
         None => None,
     };
@@ -142,7 +149,7 @@ pub fn run(args: &SimArgs, limits: &Limits) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn sinks(args: &SimArgs) -> Result<Vec<Sink>> {
+pub(crate) fn sinks(args: &SimArgs) -> Result<Vec<Sink>> {
     let mut sinks = Vec::new();
     if let Some(path) = &args.save {
         if path.extension().and_then(|e| e.to_str()) != Some("rrd") {

@@ -21,14 +21,17 @@
 //! - `safety/NAME/h` and `safety/NAME/boundary`: `Scalars` of each CBF's h(x) and its 0 boundary;
 //! - `signals/NAME`: the cell's extra signals; `metrics/NAME`: its metrics (`Scalars`).
 //!
-//! The blueprint ([`blueprint`]) arranges the 3D view, the tree graph, the status lanes, the
+//! [`dispatch::DispatchStreamer`] streams a run of several trees through the HRC dispatcher
+//! (`umbra sim CELL --tree A --tree B`). The blueprint ([`blueprint`]) arranges the 3D view, the tree graph, the status lanes, the
 //! plots and the log. Sinks: [`Sink`].
 
+pub mod dispatch;
 mod inspect;
 mod layout;
+mod scene_log;
 mod served;
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use rerun::blueprint::{Blueprint, GraphView, Horizontal, Spatial3DView, StateTimelineView, Tabs, TextLogView, TimeSeriesView, Vertical};
@@ -39,7 +42,7 @@ pub use inspect::{EntitySummary, RecordingSummary};
 pub use layout::{slug, status_color, status_name, tree_positions};
 pub use served::{ServedRecording, open_served};
 
-use umbra_cells::scene::{Scene, SceneItem, Shape};
+use scene_log::{SceneLog, rgba};
 use umbra_cells::{CellError, EventLevel, Observer, SimulationReport, SimulationView};
 
 /// Where a recording goes.
@@ -143,8 +146,8 @@ fn require_viewer(path: Option<&std::ffi::OsStr>) -> Result<(), CellError> {
     }
 }
 
-/// The viewer layout: 3D view and tree graph side by side, status lanes below; plots and log
-/// on the right.
+/// The viewer layout: 3D view and tree graph side by side, status lanes below (node statuses,
+/// or the dispatched trees' lists); plots and log on the right.
 pub fn blueprint() -> Blueprint {
     Blueprint::new(Horizontal::new([
         Vertical::new([
@@ -153,7 +156,11 @@ pub fn blueprint() -> Blueprint {
                 GraphView::new("tree").with_origin("/tree/graph").into(),
             ])
             .into(),
-            StateTimelineView::new("node status").with_origin("/tree/status").into(),
+            Tabs::new([
+                StateTimelineView::new("node status").with_origin("/tree/status").into(),
+                StateTimelineView::new("dispatched trees").with_origin("/dispatcher").into(),
+            ])
+            .into(),
         ])
         .with_row_shares([0.65, 0.35])
         .into(),
@@ -183,9 +190,7 @@ pub struct RerunStreamer {
     dsn_orders: BTreeMap<u32, String>,
     /// The last logged text of what the tree waits for from the human.
     human_waits: String,
-    trail: Vec<[f32; 3]>,
-    dynamic_paths: BTreeSet<String>,
-    scene: Scene,
+    scene: SceneLog,
 }
 
 impl RerunStreamer {
@@ -202,48 +207,13 @@ impl RerunStreamer {
             kb_version: 0,
             dsn_orders: BTreeMap::new(),
             human_waits: String::new(),
-            trail: Vec::new(),
-            dynamic_paths: BTreeSet::new(),
-            scene: Scene::default(),
+            scene: SceneLog::default(),
         }
     }
 
     /// The recording stream.
     pub fn stream(&self) -> &RecordingStream {
         &self.stream
-    }
-
-    fn log_items(&self, items: &[SceneItem], is_static: bool) -> Result<(), CellError> {
-        for item in items {
-            let path = format!("world/{}", item.path);
-            let color = rerun::Color::from_unmultiplied_rgba(item.color[0], item.color[1], item.color[2], item.color[3]);
-            let labels: Vec<String> = item.label.iter().cloned().collect();
-            let result = match &item.shape {
-                Shape::Box { center, half_size, rotation } => {
-                    let q = rotation.quaternion();
-                    let archetype = rerun::Boxes3D::from_centers_and_half_sizes([f32x3(center.coords)], [f32x3(*half_size)])
-                        .with_quaternions([rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])])
-                        .with_colors([color])
-                        .with_fill_mode(rerun::FillMode::Solid)
-                        .with_labels(labels);
-                    if is_static { self.stream.log_static(path, &archetype) } else { self.stream.log(path, &archetype) }
-                }
-                Shape::Point { position, radius_m } => {
-                    let archetype = rerun::Points3D::new([f32x3(position.coords)])
-                        .with_radii([*radius_m as f32])
-                        .with_colors([color])
-                        .with_labels(labels);
-                    if is_static { self.stream.log_static(path, &archetype) } else { self.stream.log(path, &archetype) }
-                }
-                Shape::Line { points, radius_m } => {
-                    let strip: Vec<[f32; 3]> = points.iter().map(|p| f32x3(p.coords)).collect();
-                    let archetype = rerun::LineStrips3D::new([strip]).with_radii([*radius_m as f32]).with_colors([color]);
-                    if is_static { self.stream.log_static(path, &archetype) } else { self.stream.log(path, &archetype) }
-                }
-            };
-            result.map_err(|e| observer_error("log", e))?;
-        }
-        Ok(())
     }
 
     fn log_graph(&self, view: &dyn SimulationView) -> Result<(), CellError> {
@@ -257,14 +227,6 @@ impl RerunStreamer {
             .with_radii([18.0_f32]);
         self.stream.log("tree/graph", &nodes).map_err(|e| observer_error("log", e))
     }
-}
-
-fn f32x3(v: nalgebra::Vector3<f64>) -> [f32; 3] {
-    [v.x as f32, v.y as f32, v.z as f32]
-}
-
-fn rgba(c: [u8; 4]) -> rerun::Color {
-    rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
 }
 
 impl Observer for RerunStreamer {
@@ -303,9 +265,7 @@ impl Observer for RerunStreamer {
             &rerun::TextLog::new(format!("{} ({}): tree `{}`", info.title, info.thesis, view.tree_name()))
                 .with_level(rerun::TextLogLevel::INFO),
         ))?;
-        let mut scene = Scene::default();
-        view.static_scene(&mut scene);
-        self.log_items(&scene.items, true)?;
+        SceneLog::log_static(&self.stream, |scene| view.static_scene(scene))?;
         self.stream.set_time_sequence("tick", 0);
         self.stream.set_duration_secs("sim_time", 0.0);
         self.log_graph(view)
@@ -374,40 +334,7 @@ impl Observer for RerunStreamer {
             log(self.stream.log("log/events", &rerun::TextLog::new(event.message.clone()).with_level(level)))?;
         }
         // The scene.
-        let mut scene = std::mem::take(&mut self.scene);
-        scene.clear();
-        view.scene(&mut scene);
-        if let Some(pose) = scene.world_from_tcp {
-            let t = pose.translation.vector;
-            let q = pose.rotation.quaternion();
-            let transform = rerun::Transform3D::from_translation_rotation(
-                [t.x as f32, t.y as f32, t.z as f32],
-                rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
-            );
-            log(self.stream.log("world/robot/tcp", &transform))?;
-            log(self.stream.log("world/robot/tcp", &rerun::TransformAxes3D::new(0.08)))?;
-            let point = [t.x as f32, t.y as f32, t.z as f32];
-            if self.trail.last().is_none_or(|last| (0..3).map(|i| (last[i] - point[i]).powi(2)).sum::<f32>() > 1e-6) {
-                self.trail.push(point);
-                if self.trail.len() > 4000 {
-                    self.trail.drain(..1000);
-                }
-                log(self.stream.log(
-                    "world/robot/trail",
-                    &rerun::LineStrips3D::new([self.trail.clone()]).with_radii([0.003_f32]).with_colors([rgba([255, 200, 0, 255])]),
-                ))?;
-            }
-        }
-        self.log_items(&scene.items, false)?;
-        let paths: BTreeSet<String> = scene.items.iter().map(|item| format!("world/{}", item.path)).collect();
-        for gone in self.dynamic_paths.difference(&paths) {
-            log(self.stream.log(gone.as_str(), &rerun::Clear::flat()))?;
-        }
-        self.dynamic_paths = paths;
-        for (name, value) in &scene.signals {
-            log(self.stream.log(format!("signals/{name}"), &rerun::Scalars::single(*value)))?;
-        }
-        self.scene = scene;
+        self.scene.log_tick(&self.stream, |scene| view.scene(scene))?;
         let metrics: BTreeMap<&str, f64> = view.metrics().into_iter().map(|metric| (metric.name, metric.value)).collect();
         for (name, value) in metrics {
             log(self.stream.log(format!("metrics/{name}"), &rerun::Scalars::single(value)))?;

@@ -1,15 +1,14 @@
-//! The three ways of writing the desk-lamp task that thesis §6.2.5 compares, generated:
-//! - [`dynamic`] (Fig 6.6): one Dynamic Sequence Node over the four "bring pᵢ" sequences,
-//!   ordered at run time;
-//! - [`fixed_order`] (Fig 6.3): a memory sequence bringing the parts in one given order — one
+//! The three ways of writing the desk-lamp task that thesis §6.2.5 compares:
+//! - [`dynamic`] (Fig 6.6, the shipped `lamp_dsn.json`): one Dynamic Sequence Node over the
+//!   four "bring pᵢ" sequences, ordered at run time;
+//! - [`fixed_order`] (Fig 6.3, generated): a memory sequence bringing the parts in one given order — one
 //!   of 24 trees;
-//! - [`guarded`] (Fig 6.4): a fallback over all 24 orders, each guarded by conditions that it
+//! - [`guarded`] (Fig 6.4, generated): a fallback over all 24 orders, each guarded by conditions that it
 //!   is the nearest-first order (`(nearer a b)` for each pair, which the lamp cell's
 //!   perception keeps), so the tree picks an order from the world state when it starts.
 //!
 //! Every "bring" is `pick(pᵢ, lᵢ)` then `place(pᵢ, fixture)` with the models of Table 6.1.
 
-use umbra_engine::tree::NodeKind;
 use umbra_engine::tree::build::{NodeSpec, action, condition, fallback, sequence};
 use umbra_engine::{ActionModel, TreeDocument};
 
@@ -37,10 +36,9 @@ fn document(name: &str, root: NodeSpec, source: &str) -> TreeDocument {
     super::design_document(name, root, source, "lamp")
 }
 
-/// Fig 6.6: the DSN tree.
-pub fn dynamic() -> TreeDocument {
-    let root = NodeSpec::new(NodeKind::DynamicSequence).with_children((0..4).map(bring)).label("assemble lamp (DSN)");
-    document("LampDsn", root, "thesis Fig 6.6: a Dynamic Sequence Node orders the four bring sequences at run time")
+/// Fig 6.6: the DSN tree, the shipped `lamp_dsn.json`.
+pub fn dynamic() -> Result<TreeDocument, crate::CellError> {
+    crate::cell::load_reference_tree("lamp", include_str!("../../../assets/trees/cells/lamp_dsn.json"))
 }
 
 /// Fig 6.3: the parts in `order` (indices into [`PARTS`]).
@@ -89,7 +87,7 @@ mod tests {
     fn the_designs_have_the_expected_sizes() {
         assert_eq!(all_orders().len(), 24);
         let count = |document: &TreeDocument| document.trees.values().map(umbra_engine::Tree::len).sum::<usize>();
-        assert_eq!(count(&dynamic()), 13);
+        assert_eq!(count(&dynamic().unwrap_or_default()), 13);
         assert_eq!(count(&fixed_order([3, 2, 1, 0])), 13);
         assert_eq!(count(&guarded()), 1 + 24 * 14);
     }

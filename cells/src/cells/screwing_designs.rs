@@ -11,7 +11,7 @@
 //!   [`any_order_fixed`], the screws fastened in a fixed order as each is placed.
 
 use umbra_engine::tree::NodeKind;
-use umbra_engine::tree::build::{NodeSpec, action, condition, fallback, human_action, sequence};
+use umbra_engine::tree::build::{NodeSpec, action, condition, fallback, sequence};
 use umbra_engine::{ActionModel, TreeDocument};
 
 use super::screwing::SCREWS;
@@ -29,24 +29,22 @@ pub fn parallel() -> Result<TreeDocument, CellError> {
     load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_parallel.json"))
 }
 
-fn product(screws: [&str; 3], remove: bool) -> NodeSpec {
-    let mut children = vec![human_action("place-screws", &screws).label(format!("human places {}", screws.join(", ")))];
-    children.extend(screws.map(|screw| action("fasten", &[screw]).label(format!("fasten({screw})"))));
-    if remove {
-        children.push(human_action("remove-lamp", &[]).label("human removes the lamp"));
-    }
-    sequence(children)
-}
-
 /// Fig 6.10a: the lamp tree (place, fasten ×3, remove) and the gearbox tree (place, fasten
-/// ×3), the lamp first when both are ready.
-pub fn han_trees() -> Vec<DispatchedTree> {
-    let tree = |name: &str, root: NodeSpec, priority| {
-        let source = "thesis Fig 6.10a: one HAN tree per product, dispatched";
-        let document = super::design_document(name, root.label(name.to_lowercase()), source, "screwing");
-        DispatchedTree { name: name.to_lowercase(), document, priority }
-    };
-    vec![tree("Lamp", product(["s1", "s2", "s3"], true), 1), tree("Gearbox", product(["g1", "g2", "g3"], false), 0)]
+/// ×3), the shipped `screwing_lamp_han.json` and `screwing_gearbox_han.json`; the lamp first
+/// when both are ready.
+pub fn han_trees() -> Result<Vec<DispatchedTree>, CellError> {
+    Ok(vec![
+        DispatchedTree {
+            name: "lamp".to_owned(),
+            document: load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_lamp_han.json"))?,
+            priority: 1,
+        },
+        DispatchedTree {
+            name: "gearbox".to_owned(),
+            document: load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_gearbox_han.json"))?,
+            priority: 0,
+        },
+    ])
 }
 
 /// `fasten(screw)` with its model from Table 6.2 (so a DSN can check and order it).

@@ -99,7 +99,7 @@ fn run(document: &TreeDocument, seed: u64, moves: u32) -> Result<(Run, u64, u64)
 
 /// Runs every design on `seeds` and the solver comparison (`problems` per size, at most 20).
 pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<DsnEvaluation> {
-    let (dsn_tree, guarded_tree) = (dynamic(), guarded());
+    let (dsn_tree, guarded_tree) = (dynamic()?, guarded());
     let fixed_trees: Vec<TreeDocument> = all_orders().into_iter().map(fixed_order).collect();
     let mut results = Vec::with_capacity(seeds.len());
     for &seed in seeds {

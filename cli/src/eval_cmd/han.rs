@@ -60,7 +60,7 @@ impl HanEvaluation {
 pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<HanEvaluation> {
     let designs: [Vec<DispatchedTree>; 3] = [
         vec![DispatchedTree { name: "sequential".to_owned(), document: sequential()?, priority: 0 }],
-        han_trees(),
+        han_trees()?,
         vec![DispatchedTree { name: "parallel".to_owned(), document: parallel()?, priority: 0 }],
     ];
     let mut runs = Vec::new();
