@@ -138,10 +138,7 @@ impl CellEntry {
 }
 
 fn build<C: Cell>(config_json: Option<&str>, tree: Option<TreeDocument>, options: RunOptions) -> Result<Box<dyn AnySimulation>, CellError> {
-    let config = match config_json {
-        Some(text) => parse_config::<C>(text)?,
-        None => C::Config::default(),
-    };
+    let config = config_of::<C>(config_json)?;
     Ok(Box::new(Simulation::<C>::new(&config, tree, options)?))
 }
 
@@ -152,11 +149,13 @@ fn dispatch<C: Cell>(
     max_ticks: u64,
     observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
 ) -> Result<DispatchedRun, CellError> {
-    let config = match config_json {
-        Some(text) => parse_config::<C>(text)?,
-        None => C::Config::default(),
-    };
+    let config = config_of::<C>(config_json)?;
     crate::hrc::run_dispatched_observed::<C>(&config, seed, trees, max_ticks, observe)
+}
+
+/// The cell's configuration from JSON (`None`: the defaults).
+fn config_of<C: Cell>(config_json: Option<&str>) -> Result<C::Config, CellError> {
+    config_json.map_or_else(|| Ok(C::Config::default()), parse_config::<C>)
 }
 
 fn default_config<C: Cell>() -> String {

@@ -13,7 +13,7 @@ use serde::Serialize;
 use umbra_engine::dispatch::rules::{RuleId, RuleMatcher, rule_literals};
 use umbra_engine::exec::{Executor, PlanIndex, TraceHasher};
 use umbra_engine::kb::KnowledgeBase;
-use umbra_engine::{ActionModel, Limits, NodeKind, Status, TreeDocument};
+use umbra_engine::{Limits, Status, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric};
 use crate::scene::Scene;
@@ -241,7 +241,7 @@ impl<C: Cell> Simulation<C> {
         let tree_name = document.main_tree_name().unwrap_or_default().to_owned();
         let nodes = node_views(&executor, &document);
         let mut rules = RuleMatcher::new();
-        let human_actions = human_action_rules(&world, &executor, &document, &mut kb, &mut rules);
+        let human_actions = human_action_rules(&world, &executor, &mut kb, &mut rules);
         let max_ticks = options.max_ticks.unwrap_or(C::info().default_max_ticks);
         Ok(Self {
             world,
@@ -489,31 +489,16 @@ fn node_views<C: Cell>(executor: &Executor<C>, document: &TreeDocument) -> Vec<N
 fn human_action_rules<C: Cell>(
     world: &C,
     executor: &Executor<C>,
-    document: &TreeDocument,
     kb: &mut KnowledgeBase,
     rules: &mut RuleMatcher,
 ) -> Vec<(PlanIndex, RuleId)> {
-    let mut watched = Vec::new();
-    for instance in executor.instances() {
-        let Some(node) = document.tree(instance.tree).and_then(|tree| tree.get(instance.node)) else { continue };
-        let NodeKind::HumanAction(call) = &node.kind else { continue };
-        let Some(model) = node.model.clone().or_else(|| world.human_action_model(call)) else { continue };
-        if model.add.is_empty() && model.del.is_empty() {
-            continue;
-        }
-        watched.push((instance.index, rules.add_rule(rule_literals(&model, kb))));
-    }
-    watched
-}
-
-/// `(and add… (not del…))` of a model, `None` if it has no effects.
-pub(crate) fn expectation_formula(model: &ActionModel) -> Option<String> {
-    if model.add.is_empty() && model.del.is_empty() {
-        return None;
-    }
-    let mut parts: Vec<String> = model.add.iter().map(ToString::to_string).collect();
-    parts.extend(model.del.iter().map(|atom| format!("(not {atom})")));
-    Some(format!("(and {})", parts.join(" ")))
+    executor
+        .human_actions()
+        .filter_map(|(index, call, model)| {
+            let model = model.cloned().or_else(|| world.human_action_model(call))?;
+            (!model.add.is_empty() || !model.del.is_empty()).then(|| (index, rules.add_rule(rule_literals(&model, kb))))
+        })
+        .collect()
 }
 
 /// Simulated seconds as whole milliseconds (0 before the start; saturating).
@@ -521,16 +506,4 @@ pub(crate) fn expectation_formula(model: &ActionModel) -> Option<String> {
 #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
 pub(crate) fn milliseconds(secs: f64) -> u64 {
     if secs.is_finite() && secs > 0.0 { (secs * 1000.0).round() as u64 } else { 0 }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn expectations_require_adds_and_forbid_deletes() {
-        let model = ActionModel::parse(&[], &["(in-place s1)"], &["(free)"]).unwrap_or_default();
-        assert_eq!(expectation_formula(&model).as_deref(), Some("(and (in-place s1) (not (free)))"));
-        assert_eq!(expectation_formula(&ActionModel::default()), None);
-    }
 }

@@ -111,6 +111,17 @@ pub struct ActionModel {
 }
 
 impl ActionModel {
+    /// What a Human Action Node waits for (thesis eq 6.8) as a formula: `(and add… (not del…))`;
+    /// `None` if the model has no effects.
+    pub fn expectation_formula(&self) -> Option<String> {
+        if self.add.is_empty() && self.del.is_empty() {
+            return None;
+        }
+        let mut parts: Vec<String> = self.add.iter().map(ToString::to_string).collect();
+        parts.extend(self.del.iter().map(|atom| format!("(not {atom})")));
+        Some(format!("(and {})", parts.join(" ")))
+    }
+
     /// Parses a model from literal and atom texts.
     pub fn parse(pre: &[&str], add: &[&str], del: &[&str]) -> Result<Self, SourceError> {
         Ok(Self {
@@ -163,5 +174,17 @@ impl<'de> Deserialize<'de> for ActionModel {
             model.del.insert(ModelAtom::parse(text).map_err(|e| D::Error::custom(format!("model del[{index}] {text:?}: {e}")))?);
         }
         Ok(model)
+    }
+}
+
+#[cfg(test)]
+mod expectation_tests {
+    use super::ActionModel;
+
+    #[test]
+    fn expectations_require_adds_and_forbid_deletes() {
+        let model = ActionModel::parse(&[], &["(in-place s1)"], &["(free)"]).unwrap_or_default();
+        assert_eq!(model.expectation_formula().as_deref(), Some("(and (in-place s1) (not (free)))"));
+        assert_eq!(ActionModel::default().expectation_formula(), None);
     }
 }

@@ -35,6 +35,11 @@ pub const PARTS: [&str; 4] = ["p1", "p2", "p3", "p4"];
 const PART_HALF: [Vector3<f64>; 4] =
     [Vector3::new(0.06, 0.06, 0.015), Vector3::new(0.015, 0.015, 0.1), Vector3::new(0.015, 0.015, 0.08), Vector3::new(0.05, 0.03, 0.03)];
 
+/// The index of part `name` in [`PARTS`] (case-insensitive).
+fn part_index(name: &str) -> Option<usize> {
+    PARTS.iter().position(|p| p.eq_ignore_ascii_case(name))
+}
+
 /// A scheduled run-time move of a part.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -132,7 +137,7 @@ impl LampCell {
     /// Moves `part` (and the location it sits at) to `to` between ticks; perception updates the
     /// knowledge base at the next step. A held part or one on the fixture cannot be moved.
     pub fn move_part(&mut self, part: &str, to: Point3<f64>) -> Result<(), String> {
-        let Some(index) = PARTS.iter().position(|p| p.eq_ignore_ascii_case(part)) else {
+        let Some(index) = part_index(part) else {
             return Err(format!("unknown part `{part}`; expected p1, p2, p3 or p4"));
         };
         if self.held == Some(index) || self.on_fixture[index] {
@@ -207,7 +212,7 @@ impl umbra_engine::dsn::weigh::MotionModel<LampCell> for LampMotion {
     /// Where `pick` and `place` really go: above the part as perceived, above its fixture slot.
     fn target_m(&self, world: &LampCell, kb: &KnowledgeBase, call: &umbra_engine::tree::LeafCall) -> Option<Point3<f64>> {
         let [part, location] = call.args.as_slice() else { return None };
-        let index = PARTS.iter().position(|p| p.eq_ignore_ascii_case(part))?;
+        let index = part_index(part)?;
         let point = match call.name.as_str() {
             "pick" => Point3::from(kb.pose("pose", &[PARTS[index]])?.translation.vector),
             "place" => world.location_point(location, index)?,
@@ -295,7 +300,7 @@ impl Cell for LampCell {
         for (name, picking) in [("pick", true), ("place", false)] {
             registry.register_action(name, move |call| {
                 let [part, location] = call.args.as_slice() else { return Err(format!("{name}(o, l) takes a part and a location")) };
-                let Some(part) = PARTS.iter().position(|p| p.eq_ignore_ascii_case(part)) else {
+                let Some(part) = part_index(part) else {
                     return Err(format!("unknown part `{part}`; expected p1, p2, p3 or p4"));
                 };
                 if location != "fixture" && LampCell::location_index(location).is_none() {

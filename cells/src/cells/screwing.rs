@@ -26,11 +26,12 @@ use umbra_engine::{ActionModel, Status};
 use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::geometry::Route;
 use crate::random::SimRng;
-use crate::runner::expectation_formula;
 use crate::scene::{Scene, colors};
 
 const DOMAIN: &str = include_str!("../../../assets/domains/screwing.pddl");
 const PROBLEM: &str = include_str!("../../../assets/cells/screwing_problem.pddl");
+/// The height the screwdriver travels at between holes (the DSN's paths assume the same).
+const TRANSIT_Z_M: f64 = 0.2;
 /// The screws: the lamp's, then the gearbox's.
 pub const SCREWS: [&str; 6] = ["s1", "s2", "s3", "g1", "g2", "g3"];
 
@@ -406,7 +407,7 @@ impl Cell for ScrewingCell {
 }
 
 /// Dynamic Sequence Nodes' view of the screwdriver: the tool centre point, transit paths at
-/// 0.2 m, the screw holes as `fasten` targets, and paths ending near the human's hand made
+/// [`TRANSIT_Z_M`], the screw holes as `fasten` targets, and paths ending near the human's hand made
 /// longer (`human_clearance_m`, `human_clearance_penalty_m`) so the robot works away from the
 /// human first (thesis Fig 6.14).
 pub struct ScrewingMotion;
@@ -419,7 +420,7 @@ impl umbra_engine::dsn::weigh::MotionModel<ScrewingCell> for ScrewingMotion {
     fn path_length_m(&self, world: &ScrewingCell, from: Point3<f64>, to: Point3<f64>) -> f64 {
         let clearance = world.config.human_clearance_m;
         let near_human = if clearance > 0.0 { (1.0 - (to - world.hand).norm() / clearance).max(0.0) } else { 0.0 };
-        Route::transit_length(from, to, 0.2) + near_human * world.config.human_clearance_penalty_m
+        Route::transit_length(from, to, TRANSIT_Z_M) + near_human * world.config.human_clearance_penalty_m
     }
 
     fn target_m(&self, world: &ScrewingCell, _kb: &KnowledgeBase, call: &LeafCall) -> Option<Point3<f64>> {
@@ -457,7 +458,7 @@ impl ActionBehavior<ScrewingCell> for Fasten {
         }
         let dt = world.config.tick_period_secs;
         let hole = world.holes[self.screw];
-        let route = self.route.get_or_insert_with(|| Route::via_transit_height(world.tcp, hole, 0.2));
+        let route = self.route.get_or_insert_with(|| Route::via_transit_height(world.tcp, hole, TRANSIT_Z_M));
         let (next, arrived) = route.advance(world.tcp, world.config.tcp_speed_m_per_s, dt);
         world.tcp = next;
         if !arrived {
@@ -497,7 +498,7 @@ struct HumanActionNode {
 impl ActionBehavior<ScrewingCell> for HumanActionNode {
     fn tick(&mut self, ctx: &mut LeafContext<'_, ScrewingCell>) -> Status {
         if self.expectation.is_none() {
-            let text = expectation_formula(&self.model).unwrap_or_else(|| "(and)".to_owned());
+            let text = self.model.expectation_formula().unwrap_or_else(|| "(and)".to_owned());
             self.expectation = parse_formula(&text).and_then(|formula| CompiledFormula::compile(&formula, &text, ctx.kb)).ok();
         }
         let Some(expectation) = self.expectation.as_mut() else { return Status::Failure };

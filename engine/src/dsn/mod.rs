@@ -25,8 +25,6 @@ mod bits;
 pub mod search;
 pub mod weigh;
 
-use std::collections::BTreeSet;
-
 use petgraph::graph::{DiGraph, NodeIndex};
 
 use crate::analysis::NodeModel;
@@ -111,7 +109,7 @@ pub enum Vertex {
 }
 
 /// A unit's STRIPS model over the DSN's atom universe.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct UnitMasks {
     pub pre_true: AtomSet,
     pub pre_false: AtomSet,
@@ -158,7 +156,8 @@ pub struct DsnModel {
     pub(crate) actions: Vec<UnitMasks>,
     pub(crate) universe: AtomUniverse,
     pub(crate) graph: DiGraph<Vertex, ()>,
-    /// `feasible[from * n + to]` with `from`, `to` unit indices (the end-effector reaches all).
+    /// The graph's unit edges as a dense table, `feasible[from * n + to]`, for weighing, which
+    /// asks for every pair (the end-effector reaches all).
     pub(crate) feasible: Vec<bool>,
     pub(crate) reach_m: f64,
     /// [`WAIT_KEY`]: the exogenous atoms (preconditions no unit establishes), or `None` when the
@@ -172,16 +171,15 @@ impl DsnModel {
     /// has no domain). `kb` interns the atoms' symbols.
     pub fn new(units: Vec<UnitSpec>, leaf_models: &[ActionModel], actions: &[ActionModel], reach_m: f64, kb: &mut KnowledgeBase) -> Self {
         let mut universe = AtomUniverse::default();
-        let masks: Vec<UnitMasks> = units.iter().map(|unit| unit_masks(&unit.model, &mut universe, kb)).collect();
-        let leaf_masks: Vec<UnitMasks> = leaf_models.iter().map(|model| model_masks(model, &mut universe, kb)).collect();
-        let actions: Vec<UnitMasks> = actions.iter().map(|model| model_masks(model, &mut universe, kb)).collect();
+        let mut masks: Vec<UnitMasks> = units.iter().map(|unit| unit_masks(&unit.model, &mut universe, kb)).collect();
+        let mut leaf_masks: Vec<UnitMasks> = leaf_models.iter().map(|model| model_masks(model, &mut universe, kb)).collect();
+        let mut actions: Vec<UnitMasks> = actions.iter().map(|model| model_masks(model, &mut universe, kb)).collect();
         let words = universe.words();
         let resize = |set: &mut UnitMasks| {
             for part in [&mut set.pre_true, &mut set.pre_false, &mut set.add, &mut set.del, &mut set.uncertain] {
                 part.resize(words);
             }
         };
-        let (mut masks, mut leaf_masks, mut actions) = (masks, leaf_masks, actions);
         masks.iter_mut().chain(&mut leaf_masks).chain(&mut actions).for_each(resize);
         let n = units.len();
         let mut graph = DiGraph::with_capacity(n + 1, n * n + n);
@@ -284,14 +282,7 @@ fn unit_masks(model: &NodeModel, universe: &mut AtomUniverse, kb: &mut Knowledge
 }
 
 fn model_masks(model: &ActionModel, universe: &mut AtomUniverse, kb: &mut KnowledgeBase) -> UnitMasks {
-    let mut masks = UnitMasks {
-        pre_true: AtomSet::default(),
-        pre_false: AtomSet::default(),
-        add: AtomSet::default(),
-        del: AtomSet::default(),
-        uncertain: AtomSet::default(),
-        opaque: false,
-    };
+    let mut masks = UnitMasks::default();
     for Literal { positive, atom } in &model.pre {
         let index = universe.index(atom, kb);
         if *positive { masks.pre_true.insert(index) } else { masks.pre_false.insert(index) }
@@ -307,10 +298,9 @@ fn model_masks(model: &ActionModel, universe: &mut AtomUniverse, kb: &mut Knowle
 
 /// The distinct action models of `models`, in first-seen order (the default `A` of eq 6.3).
 pub fn distinct_models<'a>(models: impl IntoIterator<Item = &'a ActionModel>) -> Vec<ActionModel> {
-    let mut seen: BTreeSet<String> = BTreeSet::new();
-    let mut distinct = Vec::new();
+    let mut distinct: Vec<ActionModel> = Vec::new();
     for model in models {
-        if seen.insert(format!("{model:?}")) {
+        if !distinct.contains(model) {
             distinct.push(model.clone());
         }
     }

@@ -483,9 +483,7 @@ impl<'a, W: 'static> Compiler<'a, W> {
             );
             return PlanOp::Invalid;
         };
-        let mut parts: Vec<String> = model.add.iter().map(ToString::to_string).collect();
-        parts.extend(model.del.iter().map(|atom| format!("(not {atom})")));
-        let text = format!("(and {})", parts.join(" "));
+        let text = model.expectation_formula().unwrap_or_default();
         match parse_formula(&text).and_then(|formula| CompiledFormula::compile(&formula, &text, self.kb)) {
             Ok(compiled) => {
                 self.formulas.push(compiled);
