@@ -107,7 +107,7 @@ fn the_native_studio_watches_a_running_btcpp_process_through_umbra_serve() {
     }
     let dir = tempfile::tempdir().unwrap();
     let (_served, url, _token) = start_serve(dir.path());
-    let port = umbra_groot2::free_port_pair();
+    let port = umbra_groot2::free_port_pair().unwrap();
     let log_path = dir.path().join("robot.btlog");
     let mut robot = Command::new("python3")
         .args([workspace().join("groot2/tests/btcpp_publisher.py").to_str().unwrap(), &port.to_string(), log_path.to_str().unwrap()])

@@ -59,7 +59,7 @@ async fn main() {
 async fn workload(shape: &str) {
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("bench.btlog");
-    let port = umbra_groot2::free_port_pair();
+    let port = umbra_groot2::free_port_pair().unwrap();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/btcpp_publisher.py");
     let mut process = Command::new("python3")
         .args([script, &port.to_string(), log_path.to_str().unwrap(), &NODES.to_string(), shape])

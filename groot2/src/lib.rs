@@ -21,12 +21,13 @@ pub use publisher::Publisher;
 /// A free port whose successor is free too, for starting a Groot2 publisher (BT.CPP's binds
 /// the port it is given and the next one) in tests and benchmarks. Another process may take
 /// either before the publisher binds them.
-pub fn free_port_pair() -> u16 {
-    loop {
-        let Ok(first) = std::net::TcpListener::bind("127.0.0.1:0") else { continue };
-        let Ok(port) = first.local_addr().map(|address| address.port()) else { continue };
+/// Fails after 64 tries, or when loopback cannot be bound at all.
+pub fn free_port_pair() -> std::io::Result<u16> {
+    for _ in 0..64 {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
         if port < u16::MAX && std::net::TcpListener::bind(("127.0.0.1", port + 1)).is_ok() {
-            return port;
+            return Ok(port);
         }
     }
+    Err(std::io::Error::other("no two free consecutive ports on 127.0.0.1 after 64 tries"))
 }

@@ -80,7 +80,7 @@ async fn attaching_receives_the_tree_and_every_transition_the_process_logs() {
     }
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("run.btlog");
-    let port = umbra_groot2::free_port_pair();
+    let port = umbra_groot2::free_port_pair().unwrap();
     let mut process = Process::start(port, &log_path);
     let address: SocketAddr = ([127, 0, 0, 1], port).into();
     let mut client = Groot2Client::connect(address, ClientOptions::default()).await.unwrap();

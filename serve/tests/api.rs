@@ -354,7 +354,7 @@ fn a_running_btcpp_process_is_watched_through_the_server() {
         return;
     }
     let server = start(false, RunLimits::default());
-    let port = umbra_groot2::free_port_pair();
+    let port = umbra_groot2::free_port_pair().unwrap();
     let log_path = server.dir.path().join("robot.btlog");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../groot2/tests/btcpp_publisher.py");
     let mut robot = std::process::Command::new("python3")

@@ -207,6 +207,16 @@ struct State {
     breakpoints: std::collections::BTreeSet<u16>,
 }
 
+impl State {
+    /// Forgets the breakpoint on `uid`, releasing the node if it waits there.
+    fn release(&mut self, uid: u16) {
+        self.breakpoints.remove(&uid);
+        if self.waiting_at == Some(uid) {
+            self.waiting_at = None;
+        }
+    }
+}
+
 impl Monitors {
     /// No monitors yet.
     pub fn new(limits: MonitorLimits) -> Self {
@@ -339,8 +349,18 @@ impl Monitor {
     }
 
     fn edit(&self, change: impl FnOnce(&mut State)) {
-        change(&mut self.state.lock().unwrap_or_else(PoisonError::into_inner));
-        self.changed.notify_waiters();
+        self.edit_if(|state| {
+            change(state);
+            true
+        });
+    }
+
+    /// Changes the state and wakes the long polls only if `change` says it changed something.
+    fn edit_if(&self, change: impl FnOnce(&mut State) -> bool) {
+        let changed = change(&mut self.state.lock().unwrap_or_else(PoisonError::into_inner));
+        if changed {
+            self.changed.notify_waiters();
+        }
     }
 }
 
@@ -449,10 +469,7 @@ async fn run_command(client: &mut Groot2Client, monitor: &Monitor, command: Comm
                     state.breakpoints.insert(hook.uid);
                 } else {
                     // A breakpoint turned into a status injection releases the waiting node.
-                    state.breakpoints.remove(&hook.uid);
-                    if state.waiting_at == Some(hook.uid) {
-                        state.waiting_at = None;
-                    }
+                    state.release(hook.uid);
                 }
             });
             let mode = if hook.breakpoint { HookMode::Breakpoint } else { HookMode::Replace };
@@ -464,12 +481,7 @@ async fn run_command(client: &mut Groot2Client, monitor: &Monitor, command: Comm
             let done = client.remove_hook(uid).await;
             if done.is_ok() {
                 // Removing a breakpoint releases the node waiting at it.
-                monitor.edit(|state| {
-                    state.breakpoints.remove(&uid);
-                    if state.waiting_at == Some(uid) {
-                        state.waiting_at = None;
-                    }
-                });
+                monitor.edit(|state| state.release(uid));
             }
             done
         }
@@ -505,7 +517,8 @@ async fn run_command(client: &mut Groot2Client, monitor: &Monitor, command: Comm
 /// Listens on the publisher's PUB port for reached breakpoints (a request header of type `N`
 /// and the node's uid in decimal).
 async fn breakpoints_reached(monitor: Arc<Monitor>, options: ClientOptions) {
-    let address = SocketAddr::new(monitor.address.ip(), monitor.address.port().wrapping_add(1));
+    let Some(port) = monitor.address.port().checked_add(1) else { return };
+    let address = SocketAddr::new(monitor.address.ip(), port);
     let connect = Connection::connect(address, SocketType::Sub, options.limits);
     let Ok(Ok(mut connection)) = tokio::time::timeout(options.connect_timeout, connect).await else { return };
     // Subscribe to everything (ZMTP 3.0: a message of 1 and the prefix).
@@ -519,11 +532,15 @@ async fn breakpoints_reached(monitor: Arc<Monitor>, options: ClientOptions) {
             .is_some_and(|header| header.kind == RequestKind::BreakpointReached);
         let uid = frames.get(1).and_then(|uid| String::from_utf8_lossy(uid).trim().parse::<u16>().ok());
         // BT.CPP announces every hook that acts, status injections too: only a breakpoint waits.
+        // Only a change wakes the long polls (an injection acting every tick announces itself
+        // every tick).
         if let (true, Some(uid)) = (reached, uid) {
-            monitor.edit(|state| {
-                if state.breakpoints.contains(&uid) {
+            monitor.edit_if(|state| {
+                let waits = state.breakpoints.contains(&uid) && state.waiting_at != Some(uid);
+                if waits {
                     state.waiting_at = Some(uid);
                 }
+                waits
             });
         }
     }

@@ -83,7 +83,7 @@ async fn updates(
 ) -> Result<Json<MonitorUpdate>, ApiError> {
     crate::runs::require_owner(&served, &headers)?;
     let Query(query) = query.map_err(|rejection| ApiError::bad_request(rejection.body_text()))?;
-    let monitor = served.monitors.get(&id).ok_or_else(|| ApiError::not_found(&format!("monitor `{id}`")))?;
+    let monitor = monitor_of(&served, &id)?;
     let wait = Duration::from_millis(query.wait_msec).min(MAX_WAIT);
     Ok(Json(monitor.update(query.after, wait, query.tree).await))
 }

@@ -54,14 +54,10 @@ pub fn write_monitored_tree(document: &TreeDocument, instances: &[InstanceRef<'_
             (true, _, _) => Some(String::new()),
             (false, _, _) => None,
         };
-        let own_path = match (&new_path, parent) {
-            (Some(path), _) => path.clone(),
-            (None, Some(parent)) => trees[placed[parent].0].1.clone(),
-            (None, None) => String::new(),
-        };
         if let crate::tree::NodeKind::SubTree { tree, .. } = &mut node.kind {
             // Points at the instance tree it opens.
-            *tree = instance_path(&own_path, node.label.as_deref(), tree, uid);
+            let own_path = new_path.as_deref().or_else(|| parent.map(|parent| trees[placed[parent].0].1.as_str())).unwrap_or("");
+            *tree = instance_path(own_path, node.label.as_deref(), tree, uid);
         }
         let (tree_index, id) = match (new_path, parent) {
             (Some(path), _) => {
