@@ -78,7 +78,7 @@ fn a_dispatched_recording_has_a_lane_per_tree_and_the_dispatchers_log() {
     let trees = umbra_cells::cells::screwing_designs::han_trees().unwrap();
     let (stream, storage) = open_memory("screwing", 1).unwrap();
     let mut streamer = umbra_rerun::dispatch::DispatchStreamer::new(stream);
-    let run = entry.dispatch(None, 1, &trees, None, &mut |view| streamer.observe(view)).unwrap();
+    let run = entry.dispatch(None, 1, &trees, None, &umbra_engine::Limits::default(), &mut |view| streamer.observe(view)).unwrap();
     drop(streamer);
     assert!(run.done);
     let summary = RecordingSummary::from_messages(&storage.take());

@@ -3,9 +3,9 @@
 //! Nodes and ticks the robot's current tree — for the HRC evaluation and for running the
 //! thesis's two-tree designs (Fig 6.10a).
 
-use umbra_engine::TreeDocument;
 use umbra_engine::dispatch::{DispatchEvent, Dispatcher, Policy, TreeList};
 use umbra_engine::exec::Executor;
+use umbra_engine::{Limits, TreeDocument};
 
 use crate::cell::{Cell, CellError, Metric};
 use crate::scene::Scene;
@@ -128,14 +128,16 @@ impl DispatchedRun {
 }
 
 /// Runs `trees` on cell `C` (seeded) with the dispatcher's default policy until the cell's task
-/// is done or `max_ticks` passed. Finished trees stay finished (the task is the trees').
+/// is done or `max_ticks` passed, each tree compiled within `limits`. Finished trees stay
+/// finished (the task is the trees').
 pub fn run_dispatched<C: Cell>(
     config: &C::Config,
     seed: u64,
     trees: &[DispatchedTree],
     max_ticks: u64,
+    limits: &Limits,
 ) -> Result<DispatchedRun, CellError> {
-    run_dispatched_observed::<C>(config, seed, trees, max_ticks, &mut |_| Ok(()))
+    run_dispatched_observed::<C>(config, seed, trees, max_ticks, limits, &mut |_| Ok(()))
 }
 
 /// [`run_dispatched`], calling `observe` after every tick.
@@ -144,13 +146,14 @@ pub fn run_dispatched_observed<C: Cell>(
     seed: u64,
     trees: &[DispatchedTree],
     max_ticks: u64,
+    limits: &Limits,
     observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
 ) -> Result<DispatchedRun, CellError> {
     let (mut world, mut kb) = C::new(config, seed)?;
     let registry = C::registry();
     let mut dispatcher = Dispatcher::new(Policy::PriorityThenRoundRobin);
     for tree in trees {
-        let executor = Executor::new(&tree.document, &registry, &mut kb)?;
+        let executor = Executor::with_limits(&tree.document, &registry, &mut kb, limits)?;
         let han_model = |call: &umbra_engine::tree::LeafCall| world.human_action_model(call);
         dispatcher.add_tree(&tree.name, &tree.document, executor, tree.priority, &mut kb, &han_model).map_err(|message| {
             CellError::Compile(umbra_engine::exec::CompileError {

@@ -1,7 +1,7 @@
 //! The list of cells, for callers that pick one by name (the `umbra sim` command).
 
 use umbra_engine::exec::BehaviourCatalogue;
-use umbra_engine::{NodeId, TreeDocument};
+use umbra_engine::{Limits, NodeId, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellInfo, parse_config};
 use crate::cells::{
@@ -53,6 +53,7 @@ type DispatchFn = fn(
     u64,
     &[DispatchedTree],
     u64,
+    &Limits,
     &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
 ) -> Result<DispatchedRun, CellError>;
 
@@ -121,9 +122,10 @@ impl CellEntry {
         seed: u64,
         trees: &[DispatchedTree],
         max_ticks: Option<u64>,
+        limits: &Limits,
         observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
     ) -> Result<DispatchedRun, CellError> {
-        (self.dispatch)(config_json, seed, trees, max_ticks.unwrap_or(self.info().default_max_ticks), observe)
+        (self.dispatch)(config_json, seed, trees, max_ticks.unwrap_or(self.info().default_max_ticks), limits, observe)
     }
 
     /// The cell's reference tree.
@@ -147,10 +149,11 @@ fn dispatch<C: Cell>(
     seed: u64,
     trees: &[DispatchedTree],
     max_ticks: u64,
+    limits: &Limits,
     observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
 ) -> Result<DispatchedRun, CellError> {
     let config = config_of::<C>(config_json)?;
-    crate::hrc::run_dispatched_observed::<C>(&config, seed, trees, max_ticks, observe)
+    crate::hrc::run_dispatched_observed::<C>(&config, seed, trees, max_ticks, limits, observe)
 }
 
 /// The cell's configuration from JSON (`None`: the defaults).

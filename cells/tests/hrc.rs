@@ -16,9 +16,24 @@ fn single(name: &str, document: umbra_engine::TreeDocument) -> Vec<DispatchedTre
 fn the_three_designs_finish_and_dispatching_two_trees_idles_the_robot_less() {
     let config = ScrewingConfig::default();
     for seed in [1, 2, 3] {
-        let sequential = run_dispatched::<ScrewingCell>(&config, seed, &single("sequential", sequential().unwrap()), 20_000).unwrap();
-        let dispatched = run_dispatched::<ScrewingCell>(&config, seed, &han_trees().unwrap(), 20_000).unwrap();
-        let parallel = run_dispatched::<ScrewingCell>(&config, seed, &single("parallel", parallel().unwrap()), 20_000).unwrap();
+        let sequential = run_dispatched::<ScrewingCell>(
+            &config,
+            seed,
+            &single("sequential", sequential().unwrap()),
+            20_000,
+            &umbra_engine::Limits::default(),
+        )
+        .unwrap();
+        let dispatched =
+            run_dispatched::<ScrewingCell>(&config, seed, &han_trees().unwrap(), 20_000, &umbra_engine::Limits::default()).unwrap();
+        let parallel = run_dispatched::<ScrewingCell>(
+            &config,
+            seed,
+            &single("parallel", parallel().unwrap()),
+            20_000,
+            &umbra_engine::Limits::default(),
+        )
+        .unwrap();
         for run in [&sequential, &dispatched, &parallel] {
             assert!(run.done, "seed {seed}: {run:?}");
             assert_eq!(run.metric("screws_fastened"), Some(6.0));
@@ -33,8 +48,8 @@ fn the_three_designs_finish_and_dispatching_two_trees_idles_the_robot_less() {
 #[test]
 fn a_dispatched_run_is_deterministic() {
     let config = ScrewingConfig::default().with_human_pace(1.5);
-    let first = run_dispatched::<ScrewingCell>(&config, 7, &han_trees().unwrap(), 20_000).unwrap();
-    let second = run_dispatched::<ScrewingCell>(&config, 7, &han_trees().unwrap(), 20_000).unwrap();
+    let first = run_dispatched::<ScrewingCell>(&config, 7, &han_trees().unwrap(), 20_000, &umbra_engine::Limits::default()).unwrap();
+    let second = run_dispatched::<ScrewingCell>(&config, 7, &han_trees().unwrap(), 20_000, &umbra_engine::Limits::default()).unwrap();
     assert_eq!(first, second);
 }
 

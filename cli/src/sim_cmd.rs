@@ -230,6 +230,6 @@ fn render_report(report: &SimulationReport, wall_secs: f64) -> String {
     text
 }
 
-fn format_value(value: f64) -> String {
+pub(crate) fn format_value(value: f64) -> String {
     if value.fract() == 0.0 && value.abs() < 1e12 { format!("{value:.0}") } else { format!("{value:.3}") }
 }

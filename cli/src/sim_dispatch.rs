@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use umbra_cells::CellEntry;
 use umbra_cells::hrc::DispatchedTree;
 use umbra_engine::Limits;
@@ -22,13 +22,16 @@ pub fn run(args: &SimArgs, entry: &CellEntry, config: Option<&str>, limits: &Lim
     for (position, path) in args.tree.iter().enumerate() {
         let document = read_tree(path, limits)?.document;
         let name = path.file_stem().map_or_else(|| format!("tree {}", position + 1), |stem| stem.to_string_lossy().into_owned());
+        if trees.iter().any(|tree: &DispatchedTree| tree.name == name) {
+            bail!("{}: two trees would both be named `{name}` (after their files); give files with different names", path.display());
+        }
         // The first given has the highest priority.
         let priority = i32::try_from(count - position).unwrap_or(i32::MAX);
         trees.push(DispatchedTree { name, document, priority });
     }
     let name = entry.info().name;
     let mut streamers = sinks.iter().map(|sink| open(sink, name, args.seed).map(DispatchStreamer::new)).collect::<Result<Vec<_>, _>>()?;
-    let run = entry.dispatch(config, args.seed, &trees, args.ticks, &mut |view| {
+    let run = entry.dispatch(config, args.seed, &trees, args.ticks, limits, &mut |view| {
         streamers.iter_mut().try_for_each(|streamer| streamer.observe(view))
     })?;
     let mut out = std::io::stdout().lock();
@@ -59,7 +62,7 @@ pub fn run(args: &SimArgs, entry: &CellEntry, config: Option<&str>, limits: &Lim
                 run.makespan_secs, run.waiting_ticks, run.resumes, run.takeovers
             );
             for metric in &run.metrics {
-                let _ = writeln!(text, "  {:<28} {}", metric.name, metric.value);
+                let _ = writeln!(text, "  {:<28} {}", metric.name, crate::sim_cmd::format_value(metric.value));
             }
             write!(out, "{text}")?;
         }

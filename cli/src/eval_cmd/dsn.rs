@@ -111,19 +111,19 @@ pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<DsnEvaluation> 
         }
         progress(seed);
     }
+    let domain = Arc::new(parse_domain(include_str!("../../../assets/domains/lamp.pddl"))?);
+    let problem = parse_problem(include_str!("../../../assets/domains/lamp_problem.pddl"))?;
+    let world = CheckWorld::new(umbra_engine::Limits::default()).with_problem(domain, &problem).context("grounding the lamp problem")?;
     let sizes = vec![
-        design_size("DSN (Fig 6.6)", &dsn_tree)?,
-        design_size("one fixed order (Fig 6.3)", &fixed_trees[0])?,
-        design_size("24 guarded orders (Fig 6.4)", &guarded_tree)?,
+        design_size("DSN (Fig 6.6)", &dsn_tree, &world),
+        design_size("one fixed order (Fig 6.3)", &fixed_trees[0], &world),
+        design_size("24 guarded orders (Fig 6.4)", &guarded_tree, &world),
     ];
     Ok(DsnEvaluation { seeds: results, sizes, solver: solver(seeds.len().clamp(1, 20)) })
 }
 
 /// Nodes, and the median of five static checks (`umbra check` with the lamp domain).
-fn design_size(name: &'static str, document: &TreeDocument) -> Result<DesignSize> {
-    let domain = Arc::new(parse_domain(include_str!("../../../assets/domains/lamp.pddl"))?);
-    let problem = parse_problem(include_str!("../../../assets/domains/lamp_problem.pddl"))?;
-    let world = CheckWorld::new(umbra_engine::Limits::default()).with_problem(domain, &problem).context("grounding the lamp problem")?;
+fn design_size(name: &'static str, document: &TreeDocument, world: &CheckWorld) -> DesignSize {
     let mut times = Vec::new();
     let mut diagnostics = 0;
     for _ in 0..5 {
@@ -134,7 +134,7 @@ fn design_size(name: &'static str, document: &TreeDocument) -> Result<DesignSize
     }
     let nodes = document.trees.values().map(umbra_engine::Tree::len).sum();
     let check_msec = Summary::of(&times).map_or(f64::NAN, |summary| summary.median);
-    Ok(DesignSize { name, nodes, check_msec, diagnostics })
+    DesignSize { name, nodes, check_msec, diagnostics }
 }
 
 /// A seeded ordering problem: distances between random points minus a random quality bonus

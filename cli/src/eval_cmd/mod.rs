@@ -35,8 +35,8 @@ pub enum Evaluation {
 pub struct EvalArgs {
     /// The evaluation to run.
     pub evaluation: Evaluation,
-    /// How many seeds (1, 2, …, N).
-    #[arg(long, default_value_t = 100)]
+    /// How many seeds (1, 2, …, N; at most 100,000).
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     pub seeds: u64,
     /// Write `report.md` and the plots into this directory (created if missing).
     #[arg(long)]
@@ -45,7 +45,7 @@ pub struct EvalArgs {
 
 /// Runs `umbra eval`.
 pub fn run(args: &EvalArgs) -> Result<ExitCode> {
-    let seeds: Vec<u64> = (1..=args.seeds.max(1)).collect();
+    let seeds: Vec<u64> = (1..=args.seeds).collect();
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let bar = ProgressBar::new(seeds.len() as u64);
     bar.set_style(
