@@ -215,6 +215,8 @@ pub struct Simulation<C: Cell> {
     /// Each Human Action Node instance with effects and its eq 6.8 rule.
     human_actions: Vec<(PlanIndex, RuleId)>,
     rules: RuleMatcher,
+    /// Each DSN's child instances, in child order (for [`DsnOrder::children`]).
+    dsn_children: Vec<Vec<PlanIndex>>,
     options: RunOptions,
     max_ticks: u64,
     events: Vec<CellEvent>,
@@ -242,6 +244,10 @@ impl<C: Cell> Simulation<C> {
         let nodes = node_views(&executor, &document);
         let mut rules = RuleMatcher::new();
         let human_actions = human_action_rules(&world, &executor, &mut kb, &mut rules);
+        let dsn_children = executor
+            .dsn_states()
+            .map(|dsn| executor.instances().filter(|instance| instance.parent == Some(dsn.index)).map(|instance| instance.index).collect())
+            .collect();
         let max_ticks = options.max_ticks.unwrap_or(C::info().default_max_ticks);
         Ok(Self {
             world,
@@ -252,6 +258,7 @@ impl<C: Cell> Simulation<C> {
             nodes,
             human_actions,
             rules,
+            dsn_children,
             options,
             max_ticks,
             events: Vec::new(),
@@ -432,14 +439,9 @@ impl<C: Cell> SimulationView for Simulation<C> {
     fn dsn_orders(&self) -> Vec<DsnOrder> {
         self.executor
             .dsn_states()
-            .map(|state| {
+            .zip(&self.dsn_children)
+            .map(|(state, kids)| {
                 let name = |&unit: &usize| state.model.units()[unit].name.clone();
-                let kids: Vec<PlanIndex> = self
-                    .executor
-                    .instances()
-                    .filter(|instance| instance.parent == Some(state.index))
-                    .map(|instance| instance.index)
-                    .collect();
                 let child = |&unit: &usize| state.model.units()[unit].children.end.checked_sub(1).and_then(|last| kids.get(last).copied());
                 DsnOrder {
                     index: state.index,

@@ -178,6 +178,9 @@ pub fn blueprint() -> Blueprint {
     .with_auto_views(false)
 }
 
+/// What `log/humans` says when the tree waits for no human (not logged before the first wait).
+const WAITING_FOR_NOTHING: &str = "waiting for nothing";
+
 /// Streams a simulation to a recording: an [`Observer`].
 pub struct RerunStreamer {
     stream: RecordingStream,
@@ -206,7 +209,7 @@ impl RerunStreamer {
             cbf: Vec::new(),
             kb_version: 0,
             dsn_orders: BTreeMap::new(),
-            human_waits: String::new(),
+            human_waits: WAITING_FOR_NOTHING.to_owned(),
             scene: SceneLog::default(),
         }
     }
@@ -314,8 +317,8 @@ impl Observer for RerunStreamer {
         }
         let waits: Vec<String> =
             view.waiting_for_humans().iter().map(|wait| format!("{} needs {}", wait.task, wait.unmet.join(" "))).collect();
-        let waits = if waits.is_empty() { "waiting for nothing".to_owned() } else { waits.join("; ") };
-        if waits != self.human_waits && !(self.human_waits.is_empty() && waits == "waiting for nothing") {
+        let waits = if waits.is_empty() { WAITING_FOR_NOTHING.to_owned() } else { waits.join("; ") };
+        if waits != self.human_waits {
             log(self.stream.log("log/humans", &rerun::TextLog::new(waits.clone()).with_level(rerun::TextLogLevel::INFO)))?;
         }
         self.human_waits = waits;

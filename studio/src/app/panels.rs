@@ -226,10 +226,10 @@ fn world_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
         if !metrics.is_empty() {
             ui.weak(metrics.join(" · "));
         }
-        for order in app.run.cell().map(crate::run::cell::CellRun::dsn_orders).unwrap_or_default() {
-            dsn_order(ui, &order);
+        for order in app.run.cell().map_or(&[][..], crate::run::cell::CellRun::dsn_orders) {
+            dsn_order(ui, order);
         }
-        for wait in app.run.cell().map(crate::run::cell::CellRun::waiting_for_humans).unwrap_or_default() {
+        for wait in app.run.cell().map_or(&[][..], crate::run::cell::CellRun::waiting_for_humans) {
             ui.horizontal_wrapped(|ui| {
                 ui.label(RichText::new(format!("Waits for the human: {}", wait.task)).small().strong());
                 ui.label(RichText::new(format!("needs {}", wait.unmet.join(" "))).small().monospace());

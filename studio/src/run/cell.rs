@@ -12,6 +12,9 @@ pub struct CellRun {
     seed: u64,
     initial_kb: KnowledgeBase,
     simulation: Option<Box<dyn AnySimulation>>,
+    /// The DSNs' orders and the awaited human actions after the last step (read every frame).
+    orders: Vec<umbra_cells::DsnOrder>,
+    waits: Vec<umbra_cells::HumanWait>,
 }
 
 /// What one tick of a cell produced.
@@ -33,7 +36,7 @@ impl CellRun {
     pub fn new(name: &str, seed: u64) -> Result<Self, CellError> {
         let entry = umbra_cells::find_cell(name)?;
         let initial_kb = entry.initial_kb(seed)?;
-        Ok(Self { entry, seed, initial_kb, simulation: None })
+        Ok(Self { entry, seed, initial_kb, simulation: None, orders: Vec::new(), waits: Vec::new() })
     }
 
     /// The cell's name (`conveyor`, …).
@@ -59,12 +62,16 @@ impl CellRun {
     /// Forgets the running simulation (after an edit or a reset).
     pub fn reset(&mut self) {
         self.simulation = None;
+        self.orders.clear();
+        self.waits.clear();
     }
 
     /// Sets the cell up for `document`; returns the tree and node of every plan instance.
     pub fn start(&mut self, document: &TreeDocument) -> Result<Vec<(String, NodeId)>, CellError> {
         let simulation = self.entry.build(None, Some(document.clone()), options(self.seed))?;
         let nodes = simulation.instance_nodes();
+        self.orders = simulation.view().dsn_orders();
+        self.waits = simulation.view().waiting_for_humans();
         self.simulation = Some(simulation);
         Ok(nodes)
     }
@@ -89,6 +96,8 @@ impl CellRun {
             .collect();
         let root = instances.first().and_then(|(status, _)| *status).unwrap_or(Status::Running);
         let events = view.events().iter().map(|event| format!("t={:.2} s: {}", event.sim_time_secs, event.message)).collect();
+        self.orders = view.dsn_orders();
+        self.waits = view.waiting_for_humans();
         Some(CellTick { tick, root, instances, events, outcome })
     }
 
@@ -106,13 +115,13 @@ impl CellRun {
     }
 
     /// Every Dynamic Sequence Node's current order (empty before the first tick).
-    pub fn dsn_orders(&self) -> Vec<umbra_cells::DsnOrder> {
-        self.simulation.as_ref().map(|simulation| simulation.view().dsn_orders()).unwrap_or_default()
+    pub fn dsn_orders(&self) -> &[umbra_cells::DsnOrder] {
+        &self.orders
     }
 
     /// The Human Action Nodes the tree waits for, with what is missing.
-    pub fn waiting_for_humans(&self) -> Vec<umbra_cells::HumanWait> {
-        self.simulation.as_ref().map(|simulation| simulation.view().waiting_for_humans()).unwrap_or_default()
+    pub fn waiting_for_humans(&self) -> &[umbra_cells::HumanWait] {
+        &self.waits
     }
 
     /// The last h(x) of CBF instance `index`.
