@@ -337,3 +337,18 @@ fn declared_invariants_from_document_metadata() {
     let report = analyze(&AnalysisInput::new(&document));
     assert!(report.diagnostics.iter().any(|d| d.code == Code::ConditionSyntax && d.message.starts_with("declared invariant `broken`")));
 }
+
+#[test]
+fn runtime_metadata_the_executor_cannot_use_is_a_warning() {
+    let mut dsn = NodeSpec::new(NodeKind::DynamicSequence).with_children([pick("p1", "l1")]);
+    dsn.node.metadata.insert("umbra:reach_m".to_owned(), "far".to_owned());
+    dsn.node.metadata.insert("umbra:wait_for_world".to_owned(), "yes".to_owned());
+    let mut han = umbra_engine::tree::build::human_action("place-screws", &["s1"]);
+    han.node.metadata.insert("umbra:duration_secs".to_owned(), "-2".to_owned());
+    let (_, report) = analyze_tree(sequence([dsn, han]), false);
+    let messages: Vec<&str> = report.diagnostics.iter().filter(|d| d.code == Code::Structure).map(|d| d.message.as_str()).collect();
+    assert_eq!(messages.len(), 3, "{messages:?}");
+    assert!(messages.iter().any(|m| m.contains("`umbra:reach_m` is \"far\"; expected a positive number")), "{messages:?}");
+    assert!(messages.iter().any(|m| m.contains("expected `true` or `false`")), "{messages:?}");
+    assert!(messages.iter().any(|m| m.contains("`umbra:duration_secs` is \"-2\"; expected a number ≥ 0")), "{messages:?}");
+}

@@ -21,6 +21,14 @@ fn article(noun: &str) -> &'static str {
 /// Tree metadata marking a PHAST tree (§6.4.2).
 pub const PHAST_METADATA_KEY: &str = "umbra:phast";
 
+/// What a runtime metadata value must be.
+#[derive(Clone, Copy)]
+enum Number {
+    Positive,
+    NonNegative,
+    Flag,
+}
+
 struct Checker<'i, 'a> {
     input: &'i AnalysisInput<'a>,
     diagnostics: Vec<Diagnostic>,
@@ -95,6 +103,10 @@ impl Checker<'_, '_> {
             self.scripts(name, tree, id, node);
             self.declared_ports(name, tree, id, &node.kind);
             let builtin = crate::exec::executes_builtin(&node.kind);
+            if matches!(node.kind, NodeKind::HumanAction(_)) {
+                let keys = [(crate::dispatch::DURATION_KEY, Number::NonNegative), (crate::dispatch::TIMEOUT_KEY, Number::NonNegative)];
+                self.runtime_metadata(name, tree, id, node, &keys);
+            }
             match &node.kind {
                 NodeKind::SubTree { tree: referenced, .. } if !self.resolves(referenced) => {
                     self.push(
@@ -145,7 +157,16 @@ impl Checker<'_, '_> {
                     };
                     self.push(Severity::Info, Code::OpaqueNode, name, tree, id, message);
                 }
-                NodeKind::DynamicSequence => self.dsn_nesting(name, tree, id),
+                NodeKind::DynamicSequence => {
+                    self.dsn_nesting(name, tree, id);
+                    self.runtime_metadata(
+                        name,
+                        tree,
+                        id,
+                        node,
+                        &[(crate::dsn::REACH_KEY, Number::Positive), (crate::dsn::WAIT_KEY, Number::Flag)],
+                    );
+                }
                 _ => {}
             }
             if let Some((kind, call)) = BehaviourKind::of(&node.kind).filter(|_| !builtin) {
@@ -315,6 +336,29 @@ impl Checker<'_, '_> {
 
     /// §6.2.3: model inference cannot see through a DSN or parallel node below a DSN unless the
     /// designer gives its model.
+    /// The metadata the runtime reads (a DSN's reach and waiting, a HAN's duration and timeout):
+    /// a value it cannot use is a warning, since the runtime falls back to its default.
+    fn runtime_metadata(&mut self, name: &str, tree: &Tree, id: NodeId, node: &crate::tree::Node, keys: &[(&str, Number)]) {
+        for &(key, expected) in keys {
+            let Some(value) = node.metadata.get(key) else { continue };
+            let number = value.trim().parse::<f64>().ok().filter(|number| number.is_finite());
+            let fits = match expected {
+                Number::Positive => number.is_some_and(|number| number > 0.0),
+                Number::NonNegative => number.is_some_and(|number| number >= 0.0),
+                Number::Flag => value == "true" || value == "false",
+            };
+            if !fits {
+                let wanted = match expected {
+                    Number::Positive => "a positive number",
+                    Number::NonNegative => "a number ≥ 0",
+                    Number::Flag => "`true` or `false`",
+                };
+                let message = format!("metadata `{key}` is {value:?}; expected {wanted} (the runtime ignores it)");
+                self.push(Severity::Warning, Code::Structure, name, tree, id, message);
+            }
+        }
+    }
+
     fn dsn_nesting(&mut self, name: &str, tree: &Tree, dsn: NodeId) {
         for id in tree.depth_first(dsn).into_iter().skip(1) {
             let Some(node) = tree.get(id) else { continue };
