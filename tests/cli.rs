@@ -247,23 +247,43 @@ del logger
 
 #[test]
 fn sim_with_two_trees_dispatches_them_on_one_robot() {
-    let output = umbra(&[
-        "sim",
-        "screwing",
-        "--tree",
-        "assets/trees/cells/screwing_lamp_han.json",
-        "--tree",
-        "assets/trees/cells/screwing_gearbox_han.json",
-        "--format",
-        "json",
-    ]);
+    // One document naming its two trees in `umbra:dispatch` (Fig 6.10a) …
+    let output = umbra(&["sim", "screwing", "--tree", "assets/trees/cells/screwing_dispatched.json", "--format", "json"]);
     assert!(output.status.success(), "{}", both(&output));
     let report: serde_json::Value = serde_json::from_str(&stdout(&output)).unwrap();
     assert_eq!(report["done"], true);
-    assert_eq!(report["trees"], serde_json::json!(["screwing_lamp_han", "screwing_gearbox_han"]));
+    assert_eq!(report["trees"], serde_json::json!(["Lamp", "Gearbox"]));
     assert!(report["resumes"].as_u64().unwrap() >= 3, "{report}");
     assert_eq!(report["metrics"]["screws_fastened"], 6.0);
-    let text = umbra(&["sim", "screwing", "--tree", "assets/trees/cells/screwing_lamp_han.json", "--tree", "missing.json"]);
+
+    // … or the same trees as two files, named after the files, in the order given.
+    let dir = tempfile::tempdir().unwrap();
+    let document = umbra_engine::format::json::from_json(include_str!("../assets/trees/cells/screwing_dispatched.json")).unwrap();
+    let mut paths = Vec::new();
+    for name in ["Gearbox", "Lamp"] {
+        let mut single = document.clone();
+        single.main_tree = Some(name.to_owned());
+        single.metadata.remove(umbra_engine::dispatch::DISPATCH_KEY);
+        let path = dir.path().join(format!("{}.json", name.to_lowercase()));
+        std::fs::write(&path, umbra_engine::format::json::to_json(&single)).unwrap();
+        paths.push(path.to_str().unwrap().to_owned());
+    }
+    let output = umbra(&["sim", "screwing", "--tree", &paths[0], "--tree", &paths[1], "--format", "json"]);
+    assert!(output.status.success(), "{}", both(&output));
+    let report: serde_json::Value = serde_json::from_str(&stdout(&output)).unwrap();
+    assert_eq!(report["trees"], serde_json::json!(["gearbox", "lamp"]));
+    assert_eq!(report["metrics"]["screws_fastened"], 6.0);
+
+    let text = umbra(&["sim", "screwing", "--tree", &paths[0], "--tree", "missing.json"]);
     assert!(!text.status.success());
     assert!(both(&text).contains("missing.json"), "{}", both(&text));
+
+    // A dispatch list naming a tree the document lacks is refused, naming the file and the tree.
+    let mut broken = document;
+    broken.metadata.insert(umbra_engine::dispatch::DISPATCH_KEY.to_owned(), "Lamp Drawer".to_owned());
+    let path = dir.path().join("broken.json");
+    std::fs::write(&path, umbra_engine::format::json::to_json(&broken)).unwrap();
+    let output = umbra(&["sim", "screwing", "--tree", path.to_str().unwrap()]);
+    assert!(!output.status.success());
+    assert!(both(&output).contains("broken.json") && both(&output).contains("`Drawer`"), "{}", both(&output));
 }

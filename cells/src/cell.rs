@@ -55,6 +55,9 @@ pub enum CellError {
         /// What is wrong.
         message: String,
     },
+    /// The document's `umbra:dispatch` metadata cannot be used.
+    #[error(transparent)]
+    Dispatch(#[from] umbra_engine::dispatch::DispatchListError),
     /// An observer (a rerun sink, a progress display) failed.
     #[error("observer: {0}")]
     Observer(String),
@@ -89,6 +92,12 @@ impl Metric {
     /// A metric.
     pub fn new(name: &'static str, value: f64) -> Self {
         Self { name, value }
+    }
+
+    /// The value as reports show it: whole numbers without decimals, others to 3 decimals.
+    pub fn display_value(&self) -> String {
+        let value = self.value;
+        if value.fract() == 0.0 && value.abs() < 1e12 { format!("{value:.0}") } else { format!("{value:.3}") }
     }
 }
 

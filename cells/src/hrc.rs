@@ -3,11 +3,12 @@
 //! Nodes and ticks the robot's current tree — for the HRC evaluation and for running the
 //! thesis's two-tree designs (Fig 6.10a).
 
-use umbra_engine::dispatch::{DispatchEvent, Dispatcher, Policy, TreeList};
+use umbra_engine::dispatch::{DISPATCH_KEY, DispatchEvent, Dispatcher, Policy, TreeList, dispatch_list};
 use umbra_engine::exec::Executor;
-use umbra_engine::{Limits, TreeDocument};
+use umbra_engine::{KnowledgeBase, Limits, NodeId, Status, TreeDocument};
 
 use crate::cell::{Cell, CellError, Metric};
+use crate::runner::Outcome;
 use crate::scene::Scene;
 
 /// A dispatched tree as a viewer shows it after a tick.
@@ -23,6 +24,21 @@ pub struct TreeRow {
     pub waiting: Vec<(String, Vec<String>)>,
 }
 
+/// One executor instance of a dispatched tree, as a viewer colours it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceRow {
+    /// Which dispatched tree (its position in the order given).
+    pub dispatched: usize,
+    /// The document tree the instance's node is in (the dispatched tree or one of its subtrees).
+    pub tree: String,
+    /// The node.
+    pub node: NodeId,
+    /// Its status (`None`: idle).
+    pub status: Option<Status>,
+    /// The tick that last reached it.
+    pub ticked_at: u64,
+}
+
 /// What an observer of a dispatched run sees after each tick (the rerun streamer, tests).
 pub trait DispatchView {
     /// Ticks so far (1 after the first).
@@ -31,6 +47,14 @@ pub trait DispatchView {
     fn sim_time_secs(&self) -> f64;
     /// Every tree, in the order they were given.
     fn trees(&self) -> Vec<TreeRow>;
+    /// The tree ticked this tick and its root's status; `None` when no tree was ready (the robot
+    /// waited for the human).
+    fn ticked(&self) -> Option<(usize, Status)>;
+    /// Every executor instance of every tree (tree by tree, each in tick order), for viewers
+    /// that colour the trees' nodes.
+    fn instances(&self) -> Vec<InstanceRow>;
+    /// The robot's knowledge now.
+    fn kb(&self) -> &KnowledgeBase;
     /// The dispatcher's events of this tick.
     fn events(&self) -> &[DispatchEvent];
     /// The cell's metrics now.
@@ -41,14 +65,104 @@ pub trait DispatchView {
     fn scene(&self, scene: &mut Scene);
 }
 
-struct Frame<'a, C: Cell> {
+/// Several trees on cell `C`'s robot, stepped one tick at a time (for viewers that show the run
+/// as it goes, such as the studio); [`run_dispatched_observed`] runs one to the end.
+pub struct DispatchedSimulation<C: Cell> {
+    world: C,
+    kb: KnowledgeBase,
+    dispatcher: Dispatcher<C>,
     tick: u64,
-    world: &'a C,
-    dispatcher: &'a Dispatcher<C>,
-    events: &'a [DispatchEvent],
+    max_ticks: u64,
+    events: Vec<DispatchEvent>,
+    ticked: Option<(usize, Status)>,
+    waiting_ticks: u64,
+    resumes: u64,
+    takeovers: u64,
+    outcome: Option<Outcome>,
 }
 
-impl<C: Cell> DispatchView for Frame<'_, C> {
+impl<C: Cell> DispatchedSimulation<C> {
+    /// Sets up `trees` on cell `C` (seeded), each compiled within `limits`, to run for at most
+    /// `max_ticks` with the dispatcher's default policy.
+    pub fn new(config: &C::Config, seed: u64, trees: &[DispatchedTree], max_ticks: u64, limits: &Limits) -> Result<Self, CellError> {
+        let (world, mut kb) = C::new(config, seed)?;
+        let registry = C::registry();
+        let mut dispatcher = Dispatcher::new(Policy::PriorityThenRoundRobin);
+        for tree in trees {
+            let executor = Executor::with_limits(&tree.document, &registry, &mut kb, limits)?;
+            let han_model = |call: &umbra_engine::tree::LeafCall| world.human_action_model(call);
+            dispatcher.add_tree(&tree.name, &tree.document, executor, tree.priority, &mut kb, &han_model).map_err(|message| {
+                CellError::Compile(umbra_engine::exec::CompileError {
+                    problems: vec![umbra_engine::exec::CompileProblem { tree: tree.name.clone(), node: None, message }],
+                })
+            })?;
+        }
+        Ok(Self {
+            world,
+            kb,
+            dispatcher,
+            tick: 0,
+            max_ticks,
+            events: Vec::new(),
+            ticked: None,
+            waiting_ticks: 0,
+            resumes: 0,
+            takeovers: 0,
+            outcome: None,
+        })
+    }
+
+    /// One tick: the world steps, then the dispatcher fires rules and ticks the robot's tree.
+    /// Returns why the run stopped once it has (then and after: no more ticks).
+    pub fn step(&mut self) -> Option<Outcome> {
+        if self.outcome.is_some() {
+            return self.outcome;
+        }
+        if self.tick >= self.max_ticks {
+            self.outcome = Some(Outcome::TickLimit);
+            return self.outcome;
+        }
+        self.tick += 1;
+        self.world.step(&mut self.kb);
+        let now_msec = crate::runner::milliseconds(self.world.sim_time_secs());
+        self.ticked = self.dispatcher.tick(&mut self.kb, &mut self.world, now_msec);
+        if self.ticked.is_none() {
+            self.waiting_ticks += 1;
+        }
+        self.events = self.dispatcher.take_events();
+        for event in &self.events {
+            match event {
+                DispatchEvent::Resumed { .. } => self.resumes += 1,
+                DispatchEvent::RobotTakesOver { .. } => self.takeovers += 1,
+                DispatchEvent::Paused { .. } | DispatchEvent::Finished { .. } => {}
+            }
+        }
+        self.outcome = if self.world.is_done(&self.kb) {
+            Some(Outcome::TaskComplete)
+        } else if self.dispatcher.is_done() {
+            Some(Outcome::TreeFinished)
+        } else if self.tick >= self.max_ticks {
+            Some(Outcome::TickLimit)
+        } else {
+            None
+        };
+        self.outcome
+    }
+
+    /// What the run produced so far.
+    pub fn report(&self) -> DispatchedRun {
+        DispatchedRun {
+            done: self.outcome == Some(Outcome::TaskComplete),
+            makespan_secs: self.world.sim_time_secs(),
+            waiting_ticks: self.waiting_ticks,
+            resumes: self.resumes,
+            takeovers: self.takeovers,
+            metrics: self.world.metrics(),
+        }
+    }
+}
+
+impl<C: Cell> DispatchView for DispatchedSimulation<C> {
     fn tick(&self) -> u64 {
         self.tick
     }
@@ -75,8 +189,31 @@ impl<C: Cell> DispatchView for Frame<'_, C> {
             .collect()
     }
 
+    fn ticked(&self) -> Option<(usize, Status)> {
+        self.ticked
+    }
+
+    fn instances(&self) -> Vec<InstanceRow> {
+        (0..)
+            .map_while(|tree| self.dispatcher.executor(tree).map(|executor| (tree, executor)))
+            .flat_map(|(tree, executor)| {
+                executor.instances().map(move |instance| InstanceRow {
+                    dispatched: tree,
+                    tree: instance.tree.to_owned(),
+                    node: instance.node,
+                    status: instance.status,
+                    ticked_at: instance.ticked_at,
+                })
+            })
+            .collect()
+    }
+
+    fn kb(&self) -> &KnowledgeBase {
+        &self.kb
+    }
+
     fn events(&self) -> &[DispatchEvent] {
-        self.events
+        &self.events
     }
 
     fn metrics(&self) -> Vec<Metric> {
@@ -90,6 +227,49 @@ impl<C: Cell> DispatchView for Frame<'_, C> {
     fn scene(&self, scene: &mut Scene) {
         self.world.scene(scene);
     }
+}
+
+/// Several trees on a cell's robot through the dispatcher, stepped one tick at a time, behind a
+/// trait object ([`DispatchedSimulation`]).
+pub trait AnyDispatch {
+    /// Advances one tick; returns why the run stopped once it has.
+    fn step(&mut self) -> Option<Outcome>;
+    /// Read access for observers.
+    fn view(&self) -> &dyn DispatchView;
+    /// What the run produced so far.
+    fn report(&self) -> DispatchedRun;
+}
+
+impl<C: Cell> AnyDispatch for DispatchedSimulation<C> {
+    fn step(&mut self) -> Option<Outcome> {
+        DispatchedSimulation::step(self)
+    }
+
+    fn view(&self) -> &dyn DispatchView {
+        self
+    }
+
+    fn report(&self) -> DispatchedRun {
+        DispatchedSimulation::report(self)
+    }
+}
+
+/// What `event` means, in a sentence naming its tree from `trees` (for logs and viewers).
+pub fn describe_event(event: &DispatchEvent, trees: &[TreeRow]) -> String {
+    let name = |tree: usize| trees.get(tree).map_or("?", |row| row.name.as_str());
+    match event {
+        DispatchEvent::Paused { tree } => format!("{} paused at a human action", name(*tree)),
+        DispatchEvent::Resumed { tree, .. } => format!("{} resumed: its rule fired", name(*tree)),
+        DispatchEvent::RobotTakesOver { tree, task, waited_msec, .. } => {
+            format!("{}: the robot takes over {task} after {:.1} s", name(*tree), seconds(*waited_msec))
+        }
+        DispatchEvent::Finished { tree, status } => format!("{} finished: {status:?}", name(*tree)),
+    }
+}
+
+#[allow(clippy::cast_precision_loss)] // milliseconds of a simulated run, far below 2^52
+fn seconds(msec: u64) -> f64 {
+    msec as f64 / 1000.0
 }
 
 /// One tree given to the dispatcher.
@@ -128,8 +308,8 @@ impl DispatchedRun {
 }
 
 /// Runs `trees` on cell `C` (seeded) with the dispatcher's default policy until the cell's task
-/// is done or `max_ticks` passed, each tree compiled within `limits`. Finished trees stay
-/// finished (the task is the trees').
+/// is done, every tree finished or `max_ticks` passed, each tree compiled within `limits`.
+/// Finished trees stay finished (the task is the trees').
 pub fn run_dispatched<C: Cell>(
     config: &C::Config,
     seed: u64,
@@ -149,42 +329,40 @@ pub fn run_dispatched_observed<C: Cell>(
     limits: &Limits,
     observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
 ) -> Result<DispatchedRun, CellError> {
-    let (mut world, mut kb) = C::new(config, seed)?;
-    let registry = C::registry();
-    let mut dispatcher = Dispatcher::new(Policy::PriorityThenRoundRobin);
-    for tree in trees {
-        let executor = Executor::with_limits(&tree.document, &registry, &mut kb, limits)?;
-        let han_model = |call: &umbra_engine::tree::LeafCall| world.human_action_model(call);
-        dispatcher.add_tree(&tree.name, &tree.document, executor, tree.priority, &mut kb, &han_model).map_err(|message| {
-            CellError::Compile(umbra_engine::exec::CompileError {
-                problems: vec![umbra_engine::exec::CompileProblem { tree: tree.name.clone(), node: None, message }],
-            })
-        })?;
-    }
-    let (mut waiting_ticks, mut resumes, mut takeovers) = (0, 0, 0);
-    let mut done = false;
-    for tick in 1..=max_ticks {
-        world.step(&mut kb);
-        let now_msec = crate::runner::milliseconds(world.sim_time_secs());
-        if dispatcher.tick(&mut kb, &mut world, now_msec).is_none() {
-            waiting_ticks += 1;
-        }
-        let events = dispatcher.take_events();
-        observe(&Frame { tick, world: &world, dispatcher: &dispatcher, events: &events })?;
-        for event in events {
-            match event {
-                DispatchEvent::Resumed { .. } => resumes += 1,
-                DispatchEvent::RobotTakesOver { .. } => takeovers += 1,
-                DispatchEvent::Paused { .. } | DispatchEvent::Finished { .. } => {}
-            }
-        }
-        if world.is_done(&kb) {
-            done = true;
-            break;
-        }
-        if dispatcher.is_done() {
-            break;
+    let mut simulation = DispatchedSimulation::<C>::new(config, seed, trees, max_ticks, limits)?;
+    run_to_end(&mut simulation, observe)
+}
+
+/// Steps `simulation` until it stops, calling `observe` after every tick.
+pub fn run_to_end(
+    simulation: &mut dyn AnyDispatch,
+    observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
+) -> Result<DispatchedRun, CellError> {
+    loop {
+        let outcome = simulation.step();
+        observe(simulation.view())?;
+        if outcome.is_some() {
+            return Ok(simulation.report());
         }
     }
-    Ok(DispatchedRun { done, makespan_secs: world.sim_time_secs(), waiting_ticks, resumes, takeovers, metrics: world.metrics() })
+}
+
+/// The trees `document` names for the dispatcher (its [`DISPATCH_KEY`] metadata), each as the
+/// document with that tree as its main tree, the first named with the highest priority; empty
+/// when the document names none.
+pub fn dispatched_trees(document: &TreeDocument) -> Result<Vec<DispatchedTree>, umbra_engine::dispatch::DispatchListError> {
+    let names = dispatch_list(document)?;
+    let count = names.len();
+    Ok(names
+        .into_iter()
+        .enumerate()
+        .map(|(position, name)| {
+            let mut single = document.clone();
+            single.main_tree = Some(name.to_owned());
+            single.metadata.remove(DISPATCH_KEY);
+            // The first named has the highest priority.
+            let priority = i32::try_from(count - position).unwrap_or(i32::MAX);
+            DispatchedTree { name: name.to_owned(), document: single, priority }
+        })
+        .collect())
 }

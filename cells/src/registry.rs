@@ -7,7 +7,7 @@ use crate::cell::{Cell, CellError, CellInfo, parse_config};
 use crate::cells::{
     conveyor::ConveyorCell, forging::ForgingCell, lamp::LampCell, nut_bolt::NutBoltCell, pouring::PouringCell, screwing::ScrewingCell,
 };
-use crate::hrc::{DispatchView, DispatchedRun, DispatchedTree};
+use crate::hrc::{AnyDispatch, DispatchView, DispatchedRun, DispatchedSimulation, DispatchedTree};
 use crate::runner::{Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};
 
 /// A simulation of any cell, behind a trait object.
@@ -48,14 +48,7 @@ impl<C: Cell> AnySimulation for Simulation<C> {
 }
 
 type BuildFn = fn(Option<&str>, Option<TreeDocument>, RunOptions) -> Result<Box<dyn AnySimulation>, CellError>;
-type DispatchFn = fn(
-    Option<&str>,
-    u64,
-    &[DispatchedTree],
-    u64,
-    &Limits,
-    &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
-) -> Result<DispatchedRun, CellError>;
+type DispatchFn = fn(Option<&str>, u64, &[DispatchedTree], u64, &Limits) -> Result<Box<dyn AnyDispatch>, CellError>;
 
 /// One cell of the list: its facts and how to build it.
 #[derive(Clone, Copy)]
@@ -114,8 +107,22 @@ impl CellEntry {
         (self.build)(config_json, tree, options)
     }
 
-    /// Runs several trees on the cell's robot through the engine's dispatcher
-    /// ([`crate::hrc::run_dispatched_observed`]); `config_json` as for [`CellEntry::build`].
+    /// Sets up several trees on the cell's robot through the engine's dispatcher, to be stepped
+    /// by the caller; `config_json` as for [`CellEntry::build`], `max_ticks` `None` for the
+    /// cell's default limit.
+    pub fn start_dispatch(
+        &self,
+        config_json: Option<&str>,
+        seed: u64,
+        trees: &[DispatchedTree],
+        max_ticks: Option<u64>,
+        limits: &Limits,
+    ) -> Result<Box<dyn AnyDispatch>, CellError> {
+        (self.dispatch)(config_json, seed, trees, max_ticks.unwrap_or(self.info().default_max_ticks), limits)
+    }
+
+    /// Runs several trees on the cell's robot through the engine's dispatcher to the end,
+    /// calling `observe` after every tick ([`crate::hrc::run_dispatched_observed`]).
     pub fn dispatch(
         &self,
         config_json: Option<&str>,
@@ -125,7 +132,8 @@ impl CellEntry {
         limits: &Limits,
         observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
     ) -> Result<DispatchedRun, CellError> {
-        (self.dispatch)(config_json, seed, trees, max_ticks.unwrap_or(self.info().default_max_ticks), limits, observe)
+        let mut simulation = self.start_dispatch(config_json, seed, trees, max_ticks, limits)?;
+        crate::hrc::run_to_end(simulation.as_mut(), observe)
     }
 
     /// The cell's reference tree.
@@ -150,10 +158,9 @@ fn dispatch<C: Cell>(
     trees: &[DispatchedTree],
     max_ticks: u64,
     limits: &Limits,
-    observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
-) -> Result<DispatchedRun, CellError> {
+) -> Result<Box<dyn AnyDispatch>, CellError> {
     let config = config_of::<C>(config_json)?;
-    crate::hrc::run_dispatched_observed::<C>(&config, seed, trees, max_ticks, limits, observe)
+    Ok(Box::new(DispatchedSimulation::<C>::new(&config, seed, trees, max_ticks, limits)?))
 }
 
 /// The cell's configuration from JSON (`None`: the defaults).

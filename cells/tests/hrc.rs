@@ -53,6 +53,44 @@ fn a_dispatched_run_is_deterministic() {
     assert_eq!(first, second);
 }
 
+/// The studio steps a dispatched run tick by tick through the cell list; that gives the same
+/// run as running it to the end, and a tick limit stops it.
+#[test]
+fn a_dispatched_run_stepped_through_the_cell_list_equals_the_run_to_the_end() {
+    use umbra_cells::Outcome;
+    let limits = umbra_engine::Limits::default();
+    let trees = han_trees().unwrap();
+    assert_eq!(trees.iter().map(|tree| (tree.name.as_str(), tree.priority)).collect::<Vec<_>>(), [("Lamp", 2), ("Gearbox", 1)]);
+    let whole = run_dispatched::<ScrewingCell>(&ScrewingConfig::default(), 3, &trees, 20_000, &limits).unwrap();
+    let entry = umbra_cells::find_cell("screwing").unwrap();
+    let mut stepped = entry.start_dispatch(None, 3, &trees, Some(20_000), &limits).unwrap();
+    let instances = stepped.view().instances();
+    assert!(instances.iter().any(|row| row.dispatched == 0 && row.tree == "Lamp"));
+    assert!(instances.iter().any(|row| row.dispatched == 1 && row.tree == "Gearbox"));
+    let mut ticks = 0;
+    let mut saw_waiting = false;
+    let outcome = loop {
+        ticks += 1;
+        if let Some(outcome) = stepped.step() {
+            break outcome;
+        }
+        saw_waiting |=
+            stepped.view().trees().iter().any(|row| row.list == umbra_engine::dispatch::TreeList::Paused && !row.waiting.is_empty());
+        assert_eq!(stepped.view().tick(), ticks);
+    };
+    assert_eq!(outcome, Outcome::TaskComplete);
+    assert!(saw_waiting, "a paused tree tells what it waits for");
+    assert_eq!(stepped.report(), whole);
+    assert_eq!(stepped.step(), Some(Outcome::TaskComplete), "a stopped run stays stopped");
+    assert_eq!(stepped.view().tick(), ticks);
+
+    let mut short = entry.start_dispatch(None, 3, &trees, Some(10), &limits).unwrap();
+    let outcomes: Vec<_> = (0..10).map(|_| short.step()).collect();
+    assert_eq!(outcomes.last(), Some(&Some(Outcome::TickLimit)));
+    assert!(outcomes[..9].iter().all(Option::is_none));
+    assert!(!short.report().done);
+}
+
 #[test]
 fn a_dsn_fastens_the_screws_a_human_places_in_any_order() {
     use umbra_cells::cells::screwing_designs::{any_order_dsn, any_order_fixed};

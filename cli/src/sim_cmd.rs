@@ -23,6 +23,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use umbra_cells::cells::forging::{ForgingCell, ForgingConfig};
 use umbra_cells::{CellError, Observer, RunOptions, SimulationReport, SimulationView, cell_entries, find_cell, parse_config};
 use umbra_engine::Limits;
+use umbra_engine::dispatch::dispatch_list;
 use umbra_rerun::{RerunStreamer, Sink, open};
 
 use crate::demos::write_forging_demonstrations;
@@ -40,9 +41,10 @@ pub struct SimArgs {
     #[arg(long)]
     pub list: bool,
     /// The tree to run (Umbra JSON or BehaviorTree.CPP XML); default: the cell's reference tree.
-    /// Given more than once, the trees share the cell's robot through the HRC dispatcher
-    /// (thesis §6.3): a tree paused at a human action waits while the robot works on the next
-    /// (the first given goes first when several are ready).
+    /// Given more than once, or a document whose `umbra:dispatch` metadata names several of its
+    /// trees, the trees share the cell's robot through the HRC dispatcher (thesis §6.3): a tree
+    /// paused at a human action waits while the robot works on the next (the first given goes
+    /// first when several are ready).
     #[arg(long)]
     pub tree: Vec<PathBuf>,
     /// The cell's configuration as JSON (missing fields keep their defaults; see `--print-config`).
@@ -119,13 +121,18 @@ pub fn run(args: &SimArgs, limits: &Limits) -> Result<ExitCode> {
         }
         return Ok(ExitCode::SUCCESS);
     }
-    if args.tree.len() > 1 {
-        return crate::sim_dispatch::run(args, entry, config_text.as_deref(), limits, &sinks(args)?);
+    let mut documents = Vec::with_capacity(args.tree.len());
+    for path in &args.tree {
+        documents.push((path.as_path(), read_tree(path, limits)?.document));
     }
-    let tree = match args.tree.first() {
-        Some(path) => Some(read_tree(path, limits)?.document),
-        None => None,
-    };
+    let mut names_trees = false;
+    for (path, document) in &documents {
+        names_trees |= !dispatch_list(document).with_context(|| path.display().to_string())?.is_empty();
+    }
+    if documents.len() > 1 || names_trees {
+        return crate::sim_dispatch::run(args, entry, config_text.as_deref(), limits, &sinks(args)?, documents);
+    }
+    let tree = documents.pop().map(|(_, document)| document);
     let options = RunOptions { seed: args.seed, max_ticks: args.ticks, restart_on_finish: !args.no_restart, limits: *limits };
     let mut simulation = entry.build(config_text.as_deref(), tree, options)?;
     let sinks = sinks(args)?;
@@ -222,14 +229,10 @@ fn render_report(report: &SimulationReport, wall_secs: f64) -> String {
     );
     let _ = writeln!(text, "trace digest {:016x} ({} events)", report.trace_digest, report.trace_events);
     for metric in &report.metrics {
-        let _ = writeln!(text, "  {:<28} {}", metric.name, format_value(metric.value));
+        let _ = writeln!(text, "  {:<28} {}", metric.name, metric.display_value());
     }
     for warning in &report.warnings {
         let _ = writeln!(text, "  ! {:>8.2} s  {}", warning.sim_time_secs, warning.message);
     }
     text
-}
-
-pub(crate) fn format_value(value: f64) -> String {
-    if value.fract() == 0.0 && value.abs() < 1e12 { format!("{value:.0}") } else { format!("{value:.3}") }
 }

@@ -1,33 +1,58 @@
-//! `umbra sim CELL --tree A --tree B …`: several trees on the cell's robot through the engine's
+//! `umbra sim CELL --tree A --tree B …` (or one document naming its trees in `umbra:dispatch`):
+//! several trees on the cell's robot through the engine's
 //! HRC dispatcher (thesis §6.3, Fig 6.7), streamed to rerun by `umbra_rerun::dispatch`.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use std::path::Path;
+
+use anyhow::{Context as _, Result, bail};
 use umbra_cells::CellEntry;
-use umbra_cells::hrc::DispatchedTree;
-use umbra_engine::Limits;
+use umbra_cells::hrc::{DispatchedTree, dispatched_trees};
+use umbra_engine::{Limits, TreeDocument};
 use umbra_rerun::dispatch::DispatchStreamer;
 use umbra_rerun::{Sink, open};
 
-use crate::files::read_tree;
 use crate::sim_cmd::{ReportFormat, SimArgs};
 
-/// Runs the dispatched trees of `args` in `entry`'s cell and prints the report.
-pub fn run(args: &SimArgs, entry: &CellEntry, config: Option<&str>, limits: &Limits, sinks: &[Sink]) -> Result<ExitCode> {
-    let count = args.tree.len();
-    let mut trees = Vec::with_capacity(count);
-    for (position, path) in args.tree.iter().enumerate() {
-        let document = read_tree(path, limits)?.document;
-        let name = path.file_stem().map_or_else(|| format!("tree {}", position + 1), |stem| stem.to_string_lossy().into_owned());
-        if trees.iter().any(|tree: &DispatchedTree| tree.name == name) {
-            bail!("{}: two trees would both be named `{name}` (after their files); give files with different names", path.display());
+/// Runs the dispatched trees of `documents` (read from `args.tree`) in `entry`'s cell and prints
+/// the report. A document whose `umbra:dispatch` metadata names trees gives those (named as its
+/// trees), any other its main tree (named after its file); the first given has the highest
+/// priority.
+pub fn run(
+    args: &SimArgs,
+    entry: &CellEntry,
+    config: Option<&str>,
+    limits: &Limits,
+    sinks: &[Sink],
+    documents: Vec<(&Path, TreeDocument)>,
+) -> Result<ExitCode> {
+    let mut trees: Vec<DispatchedTree> = Vec::new();
+    for (position, (path, document)) in documents.into_iter().enumerate() {
+        let named = dispatched_trees(&document).with_context(|| path.display().to_string())?;
+        let given = if named.is_empty() {
+            let name = path.file_stem().map_or_else(|| format!("tree {}", position + 1), |stem| stem.to_string_lossy().into_owned());
+            vec![DispatchedTree { name, document, priority: 0 }]
+        } else {
+            named
+        };
+        for tree in given {
+            if trees.iter().any(|other| other.name == tree.name) {
+                bail!(
+                    "{}: two dispatched trees would both be named `{}`; give files (or trees) with different names",
+                    path.display(),
+                    tree.name
+                );
+            }
+            trees.push(tree);
         }
+    }
+    let count = trees.len();
+    for (position, tree) in trees.iter_mut().enumerate() {
         // The first given has the highest priority.
-        let priority = i32::try_from(count - position).unwrap_or(i32::MAX);
-        trees.push(DispatchedTree { name, document, priority });
+        tree.priority = i32::try_from(count - position).unwrap_or(i32::MAX);
     }
     let name = entry.info().name;
     let mut streamers = sinks.iter().map(|sink| open(sink, name, args.seed).map(DispatchStreamer::new)).collect::<Result<Vec<_>, _>>()?;
@@ -62,7 +87,7 @@ pub fn run(args: &SimArgs, entry: &CellEntry, config: Option<&str>, limits: &Lim
                 run.makespan_secs, run.waiting_ticks, run.resumes, run.takeovers
             );
             for metric in &run.metrics {
-                let _ = writeln!(text, "  {:<28} {}", metric.name, crate::sim_cmd::format_value(metric.value));
+                let _ = writeln!(text, "  {:<28} {}", metric.name, metric.display_value());
             }
             write!(out, "{text}")?;
         }

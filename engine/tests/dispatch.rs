@@ -11,7 +11,9 @@ use proptest::prelude::*;
 use umbra_engine::analysis::ActionCatalog;
 use umbra_engine::analysis::domain::DomainCatalog;
 use umbra_engine::dispatch::rules::{NaiveMatcher, RuleLiteral, RuleMatcher, rule_literals};
-use umbra_engine::dispatch::{DURATION_KEY, DispatchEvent, Dispatcher, Policy, TreeList};
+use umbra_engine::dispatch::{
+    DISPATCH_KEY, DURATION_KEY, DispatchEvent, DispatchListError, Dispatcher, Policy, TreeList, dispatch_list, dispatch_value,
+};
 use umbra_engine::exec::{BehaviorRegistry, Executor, LeafContext};
 use umbra_engine::kb::ATOM_LOG_CAPACITY;
 use umbra_engine::pddl::{TypedObjects, parse_domain, parse_problem};
@@ -153,6 +155,31 @@ fn a_human_first_fallback_hands_over_to_the_robot_after_its_timeout() {
         ),
         "{events:?}"
     );
+}
+
+#[test]
+fn a_document_names_its_dispatched_trees_in_priority_order() {
+    let mut document = TreeDocument::single("Lamp", sequence([placing_screws()]).build());
+    document.trees.insert("Gearbox".to_owned(), sequence([placing_screws()]).build());
+    assert_eq!(dispatch_list(&document).unwrap(), Vec::<&str>::new(), "no key: the main tree runs alone");
+    for value in ["Lamp Gearbox", " Lamp,Gearbox ", "Lamp, Gearbox"] {
+        document.metadata.insert(DISPATCH_KEY.to_owned(), value.to_owned());
+        assert_eq!(dispatch_list(&document).unwrap(), ["Lamp", "Gearbox"], "{value:?}");
+    }
+    document.metadata.insert(DISPATCH_KEY.to_owned(), dispatch_value(["Gearbox", "Lamp"]));
+    assert_eq!(dispatch_list(&document).unwrap(), ["Gearbox", "Lamp"]);
+    document.metadata.insert(DISPATCH_KEY.to_owned(), "Lamp Drawer".to_owned());
+    let error = dispatch_list(&document).unwrap_err();
+    assert_eq!(error, DispatchListError::UnknownTree { name: "Drawer".to_owned(), known: "Gearbox, Lamp".to_owned() });
+    assert!(error.to_string().contains("`umbra:dispatch` names `Drawer`"), "{error}");
+    document.metadata.insert(DISPATCH_KEY.to_owned(), "Lamp Gearbox Lamp".to_owned());
+    assert_eq!(dispatch_list(&document).unwrap_err(), DispatchListError::Duplicate("Lamp".to_owned()));
+
+    // The static check reports the unusable list as an error about the document.
+    let report = umbra_engine::analysis::analyze(&umbra_engine::analysis::AnalysisInput::new(&document));
+    let found: Vec<_> = report.diagnostics.iter().filter(|d| d.message.contains("umbra:dispatch")).collect();
+    assert_eq!(found.len(), 1, "{:?}", report.diagnostics);
+    assert!(found[0].node.is_none() && found[0].severity == umbra_engine::analysis::Severity::Error);
 }
 
 #[test]

@@ -8,7 +8,7 @@
 
 use rerun::RecordingStream;
 use umbra_cells::CellError;
-use umbra_cells::hrc::{DispatchView, TreeRow};
+use umbra_cells::hrc::{DispatchView, TreeRow, describe_event};
 use umbra_engine::dispatch::{DispatchEvent, TreeList};
 
 use crate::observer_error;
@@ -72,16 +72,9 @@ impl DispatchStreamer {
             }
         }
         for event in view.events() {
-            let name = |tree: usize| trees.get(tree).map_or("?", |row| row.name.as_str());
-            let (text, level) = match event {
-                DispatchEvent::Paused { tree } => (format!("{} paused at a human action", name(*tree)), rerun::TextLogLevel::INFO),
-                DispatchEvent::Resumed { tree, .. } => (format!("{} resumed: its rule fired", name(*tree)), rerun::TextLogLevel::INFO),
-                DispatchEvent::RobotTakesOver { tree, task, waited_msec, .. } => (
-                    format!("{}: the robot takes over {task} after {:.1} s", name(*tree), *waited_msec as f64 / 1000.0),
-                    rerun::TextLogLevel::WARN,
-                ),
-                DispatchEvent::Finished { tree, status } => (format!("{} finished: {status:?}", name(*tree)), rerun::TextLogLevel::INFO),
-            };
+            let level =
+                if matches!(event, DispatchEvent::RobotTakesOver { .. }) { rerun::TextLogLevel::WARN } else { rerun::TextLogLevel::INFO };
+            let text = describe_event(event, &trees);
             log(self.stream.log("log/dispatcher", &rerun::TextLog::new(text).with_level(level)))?;
         }
         self.scene.log_tick(&self.stream, |scene| view.scene(scene))?;

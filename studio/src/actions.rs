@@ -184,6 +184,10 @@ pub enum Action {
         /// The seed of its random streams.
         seed: u64,
     },
+    /// Run these trees of the document on the cell's robot through the dispatcher (thesis
+    /// §6.3), the first with the highest priority; empty: the main tree alone. Kept in the
+    /// document's `umbra:dispatch` metadata (an undoable edit).
+    SetDispatched(Vec<String>),
     /// Run against the embedded knowledge base at this index of
     /// [`crate::examples::KNOWLEDGE_BASES`] with scripted leaves.
     PickKnowledgeBase(usize),

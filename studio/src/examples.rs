@@ -36,6 +36,11 @@ pub const TREES: &[Embedded] = &[
         file_name: "pick_and_place_reactive.xml",
         text: include_str!("../../assets/trees/pick_and_place_reactive.xml"),
     },
+    Embedded {
+        title: "Screwing: a lamp tree and a gearbox tree on one robot, dispatched (thesis Fig 6.10a; run in the screwing cell)",
+        file_name: "screwing_dispatched.json",
+        text: include_str!("../../assets/trees/cells/screwing_dispatched.json"),
+    },
 ];
 
 /// The example knowledge bases.

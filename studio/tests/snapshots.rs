@@ -186,3 +186,54 @@ fn a_dynamic_sequence_shows_its_live_order() {
     harness.get_by_label(&format!("1. {}", orders[0].done[0]));
     common::snapshot(&mut harness, "running_dsn");
 }
+
+#[test]
+fn dispatched_trees_show_their_lists_and_what_they_wait_for() {
+    let document = umbra_engine::format::json::from_json(include_str!("../../assets/trees/cells/screwing_dispatched.json")).unwrap();
+    let mut app = StudioApp::with_document(document);
+    app.run.set_cell("screwing", 1).unwrap();
+    let mut harness = common::harness(app);
+    common::settle(&mut harness);
+    harness.get_by_label("▶ Run & knowledge base").click();
+    harness.run_ok();
+    // The document's `umbra:dispatch` names both trees, the lamp first.
+    harness.get_by_label("Lamp #1");
+    harness.get_by_label("Gearbox #2");
+    let ctx = egui::Context::default();
+    // Step until the robot works on one tree while the other waits for the human.
+    let mut steps = 0;
+    let waits_while_working = |app: &StudioApp| {
+        let rows = app.run.cell().unwrap().dispatched_trees();
+        rows.iter().any(|row| row.current) && rows.iter().any(|row| !row.waiting.is_empty())
+    };
+    while !waits_while_working(harness.state()) {
+        harness.state_mut().perform(Action::Step, &ctx);
+        steps += 1;
+        assert!(steps < 5_000, "the robot never worked on one tree while the other waited");
+    }
+    let rows = harness.state().run.cell().unwrap().dispatched_trees().to_vec();
+    assert_eq!(rows.iter().map(|row| row.name.as_str()).collect::<Vec<_>>(), ["Lamp", "Gearbox"]);
+    let paused = rows.iter().find(|row| !row.waiting.is_empty()).unwrap();
+    assert_eq!(paused.list, umbra_engine::dispatch::TreeList::Paused);
+    assert!(paused.waiting.iter().all(|(_, unmet)| !unmet.is_empty()), "{paused:?}");
+    // Both trees' nodes are coloured on the canvas: each tree's root has a status.
+    for tree in ["Lamp", "Gearbox"] {
+        assert!(!harness.state().run.shown_statuses(tree).is_empty(), "{tree} has no statuses");
+    }
+    common::settle(&mut harness);
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    harness.get_by_label("paused");
+    harness.get_by_label(&format!("waits for the human: {}", paused.waiting[0].0));
+    common::snapshot(&mut harness, "running_dispatched");
+
+    // Unchecking the gearbox runs the lamp alone: an undoable edit of the document, which
+    // resets the run.
+    harness.get_by_label("Gearbox #2").click();
+    harness.run_ok();
+    let document = harness.state().editor.document();
+    assert_eq!(umbra_engine::dispatch::dispatch_list(document).unwrap(), ["Lamp"]);
+    assert!(!harness.state().run.has_history());
+    harness.state_mut().perform(Action::Undo, &ctx);
+    assert_eq!(umbra_engine::dispatch::dispatch_list(harness.state().editor.document()).unwrap(), ["Lamp", "Gearbox"]);
+}

@@ -30,21 +30,11 @@ pub fn parallel() -> Result<TreeDocument, CellError> {
 }
 
 /// Fig 6.10a: the lamp tree (place, fasten ×3, remove) and the gearbox tree (place, fasten
-/// ×3), the shipped `screwing_lamp_han.json` and `screwing_gearbox_han.json`; the lamp first
-/// when both are ready.
+/// ×3) of the shipped `screwing_dispatched.json`, in the order its `umbra:dispatch` metadata names
+/// them (the lamp first when both are ready).
 pub fn han_trees() -> Result<Vec<DispatchedTree>, CellError> {
-    Ok(vec![
-        DispatchedTree {
-            name: "lamp".to_owned(),
-            document: load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_lamp_han.json"))?,
-            priority: 1,
-        },
-        DispatchedTree {
-            name: "gearbox".to_owned(),
-            document: load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_gearbox_han.json"))?,
-            priority: 0,
-        },
-    ])
+    let document = load_reference_tree("screwing", include_str!("../../../assets/trees/cells/screwing_dispatched.json"))?;
+    Ok(crate::hrc::dispatched_trees(&document)?)
 }
 
 /// `fasten(screw)` with its model from Table 6.2 (so a DSN can check and order it).

@@ -311,6 +311,22 @@ impl Diagnostic {
         }
     }
 
+    /// A finding about the document as a whole (its metadata), not about a node or a text.
+    pub fn about_document(severity: Severity, code: Code, message: String) -> Self {
+        Self {
+            severity,
+            code,
+            message,
+            node: None,
+            location: None,
+            related: Vec::new(),
+            dead: Vec::new(),
+            path: Vec::new(),
+            literal: None,
+            explanation: Vec::new(),
+        }
+    }
+
     /// The tree the finding is about, if it is about a node.
     pub fn tree(&self) -> Option<&str> {
         self.node.as_ref().map(|node| node.tree.as_str())

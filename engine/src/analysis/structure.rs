@@ -48,6 +48,9 @@ pub(super) async fn check(input: &AnalysisInput<'_>, pacer: &mut Pacer) -> Vec<D
         checker.tree(name, tree, pacer).await;
     }
     checker.recursion();
+    if let Err(error) = crate::dispatch::dispatch_list(input.document) {
+        checker.diagnostics.push(Diagnostic::about_document(Severity::Error, Code::Structure, error.to_string()));
+    }
     checker.diagnostics
 }
 
@@ -334,8 +337,6 @@ impl Checker<'_, '_> {
         }
     }
 
-    /// §6.2.3: model inference cannot see through a DSN or parallel node below a DSN unless the
-    /// designer gives its model.
     /// The metadata the runtime reads (a DSN's reach and waiting, a HAN's duration and timeout):
     /// a value it cannot use is a warning, since the runtime falls back to its default.
     fn runtime_metadata(&mut self, name: &str, tree: &Tree, id: NodeId, node: &crate::tree::Node, keys: &[(&str, Number)]) {
@@ -359,6 +360,8 @@ impl Checker<'_, '_> {
         }
     }
 
+    /// §6.2.3: model inference cannot see through a DSN or parallel node below a DSN unless the
+    /// designer gives its model.
     fn dsn_nesting(&mut self, name: &str, tree: &Tree, dsn: NodeId) {
         for id in tree.depth_first(dsn).into_iter().skip(1) {
             let Some(node) = tree.get(id) else { continue };

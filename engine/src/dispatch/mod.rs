@@ -28,6 +28,11 @@ use crate::model::ActionModel;
 use crate::status::Status;
 use crate::tree::{LeafCall, NodeKind, TreeDocument};
 
+/// Document metadata: the trees of the document that run on one robot through the
+/// dispatcher, by name, in priority order (first = highest), separated by spaces or commas —
+/// e.g. `Lamp Gearbox` for Fig 6.10a. Read by [`dispatch_list`]; absent, the document runs its
+/// main tree alone.
+pub const DISPATCH_KEY: &str = "umbra:dispatch";
 /// HAN metadata: how long the human is expected to take, in seconds.
 pub const DURATION_KEY: &str = "umbra:duration_secs";
 /// HAN metadata: how long to wait for the human before the robot takes over, in seconds.
@@ -339,6 +344,45 @@ impl<W: 'static> Dispatcher<W> {
     pub fn is_done(&self) -> bool {
         self.trees.iter().all(|tree| matches!(tree.list, TreeList::Finished(_)))
     }
+}
+
+/// Why a document's [`DISPATCH_KEY`] cannot be used.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DispatchListError {
+    /// A name is not a tree of the document.
+    #[error("metadata `{key}` names `{name}`, which is not a tree of the document (it has {known})", key = DISPATCH_KEY)]
+    UnknownTree {
+        /// The name given.
+        name: String,
+        /// The document's trees, comma-separated.
+        known: String,
+    },
+    /// A tree is named twice.
+    #[error("metadata `{key}` names `{0}` twice; a tree runs once", key = DISPATCH_KEY)]
+    Duplicate(String),
+}
+
+/// The trees `document`'s [`DISPATCH_KEY`] names, in priority order; empty when the key is
+/// absent or blank. Every front end (the analysis, `umbra sim`, the studio) reads it here.
+pub fn dispatch_list(document: &TreeDocument) -> Result<Vec<&str>, DispatchListError> {
+    let Some(value) = document.metadata.get(DISPATCH_KEY) else { return Ok(Vec::new()) };
+    let mut names: Vec<&str> = Vec::new();
+    for name in value.split([' ', ',']).map(str::trim).filter(|name| !name.is_empty()) {
+        let Some((tree, _)) = document.trees.get_key_value(name) else {
+            let known = document.trees.keys().map(String::as_str).collect::<Vec<_>>().join(", ");
+            return Err(DispatchListError::UnknownTree { name: name.to_owned(), known });
+        };
+        if names.contains(&name) {
+            return Err(DispatchListError::Duplicate(name.to_owned()));
+        }
+        names.push(tree.as_str());
+    }
+    Ok(names)
+}
+
+/// The [`DISPATCH_KEY`] value that names `trees` in this order.
+pub fn dispatch_value<'a>(trees: impl IntoIterator<Item = &'a str>) -> String {
+    trees.into_iter().collect::<Vec<_>>().join(" ")
 }
 
 /// Seconds (finite, non-negative) as whole milliseconds.

@@ -131,6 +131,12 @@ fn run_tab(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
             ui.label(RichText::new(error).color(visuals::ERROR_COLOR));
         }
     });
+    if app.run.cell().is_some() {
+        dispatch_picker(ui, app, actions);
+    }
+    for row in app.run.cell().map_or(&[][..], crate::run::cell::CellRun::dispatched_trees) {
+        dispatched_tree(ui, row);
+    }
     super::store_dialogs::served_run_ui(ui, app, actions);
     let count = app.run.history().len();
     ui.horizontal(|ui| {
@@ -236,6 +242,63 @@ fn world_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
             });
         }
     }
+}
+
+/// Which of the document's trees run on the robot through the dispatcher (its `umbra:dispatch`
+/// metadata), for a document of several trees: a checkbox per tree, numbered by priority.
+fn dispatch_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
+    let document = app.editor.document();
+    if document.trees.len() < 2 {
+        return;
+    }
+    ui.horizontal_wrapped(|ui| {
+        ui.label(RichText::new("Dispatch:").small().strong()).on_hover_text(
+            "Run the checked trees on one robot through the dispatcher (thesis §6.3): a tree paused at a Human Action Node \
+             waits while the robot works on the next ready one, and resumes when the human's effects appear in the KB. \
+             Checked first = highest priority. Unchecked all: the main tree runs alone.",
+        );
+        let chosen = match umbra_engine::dispatch::dispatch_list(document) {
+            Ok(chosen) => chosen,
+            Err(error) => {
+                ui.label(RichText::new(error.to_string()).small().color(visuals::ERROR_COLOR));
+                Vec::new()
+            }
+        };
+        for name in document.trees.keys() {
+            let position = chosen.iter().position(|chosen| chosen == name);
+            let mut checked = position.is_some();
+            let text = position.map_or_else(|| name.clone(), |position| format!("{name} #{}", position + 1));
+            if ui.checkbox(&mut checked, RichText::new(text).small()).changed() {
+                let mut next: Vec<String> = chosen.iter().map(|&chosen| chosen.to_owned()).filter(|chosen| chosen != name).collect();
+                if checked {
+                    next.push(name.clone());
+                }
+                actions.push(Action::SetDispatched(next));
+            }
+        }
+    });
+}
+
+/// A dispatched tree's row: its list, whether the robot works on it, and for a paused tree
+/// each awaited human action with the literals of its rule that do not hold yet.
+fn dispatched_tree(ui: &mut Ui, row: &umbra_cells::hrc::TreeRow) {
+    use umbra_engine::Status;
+    use umbra_engine::dispatch::TreeList;
+    ui.horizontal_wrapped(|ui| {
+        let (state, status) = match row.list {
+            TreeList::Ready if row.current => ("ready · the robot works on it".to_owned(), Status::Running),
+            TreeList::Ready => ("ready".to_owned(), Status::Running),
+            TreeList::Paused => ("paused".to_owned(), Status::Paused),
+            TreeList::Finished(status) => (format!("finished: {status:?}"), status),
+        };
+        let name = RichText::new(&row.name).small().strong();
+        ui.label(if row.current { name.underline() } else { name });
+        ui.label(RichText::new(state).small().color(visuals::status_color(status)));
+        for (task, unmet) in &row.waiting {
+            ui.label(RichText::new(format!("waits for the human: {task}")).small());
+            ui.label(RichText::new(format!("needs {}", unmet.join(" "))).small().monospace());
+        }
+    });
 }
 
 /// A Dynamic Sequence Node's live order: what ran, what runs, what comes, its cost and method,

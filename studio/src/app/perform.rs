@@ -203,6 +203,11 @@ impl StudioApp {
                     self.error(format!("Cannot pick the cell: {error}"));
                 }
             }
+            Action::SetDispatched(trees) => {
+                let value = (!trees.is_empty()).then(|| umbra_engine::dispatch::dispatch_value(trees.iter().map(String::as_str)));
+                let key = umbra_engine::dispatch::DISPATCH_KEY.to_owned();
+                self.editor.execute("choose the dispatched trees", Command::SetMetadata { key, value })?;
+            }
             Action::PickKnowledgeBase(index) => {
                 if let Some(kb) = examples::KNOWLEDGE_BASES.get(index) {
                     let current = self.run.scenario().script_name.clone();

@@ -127,6 +127,14 @@ pub enum Command {
         /// The new list.
         libraries: Vec<String>,
     },
+    /// Sets (`Some`) or removes (`None`) the document metadata entry `key`, e.g. the trees
+    /// the dispatcher runs (`umbra:dispatch`).
+    SetMetadata {
+        /// The key.
+        key: String,
+        /// The new value.
+        value: Option<String>,
+    },
     /// Several commands applied in order, atomically.
     Batch(Vec<Command>),
 }
@@ -233,6 +241,13 @@ impl Command {
                 let old = std::mem::replace(&mut document.libraries, libraries.clone());
                 Ok(Applied { inverse: Self::SetLibraries { libraries: old }, focus: None })
             }
+            Self::SetMetadata { key, value } => {
+                let old = match value {
+                    Some(value) => document.metadata.insert(key.clone(), value.clone()),
+                    None => document.metadata.remove(key),
+                };
+                Ok(Applied { inverse: Self::SetMetadata { key: key.clone(), value: old }, focus: None })
+            }
             Self::Batch(commands) => apply_batch(document, commands),
         }
     }
@@ -251,6 +266,7 @@ impl Command {
             Self::RenameTree { .. } => "rename tree",
             Self::SetMainTree { .. } => "set main tree",
             Self::SetLibraries { .. } => "set libraries",
+            Self::SetMetadata { .. } => "set document metadata",
             Self::Batch(_) => "edit",
         }
     }

@@ -2,19 +2,29 @@
 //! screwing, pouring, forging): the cell's world advances one fixed step per tick, its
 //! perception writes the KB and its behaviours act on the world, deterministically for a seed.
 
-use umbra_cells::{AnySimulation, CellEntry, CellError, Outcome, RunOptions, cell_entries};
+use umbra_cells::hrc::{TreeRow, dispatched_trees};
+use umbra_cells::{AnyDispatch, AnySimulation, CellEntry, CellError, Outcome, RunOptions, cell_entries};
 use umbra_engine::exec::PlanIndex;
-use umbra_engine::{KnowledgeBase, NodeId, Status, TreeDocument};
+use umbra_engine::{KnowledgeBase, Limits, NodeId, Status, TreeDocument};
 
 /// A cell picked in the Run panel, and its running simulation (built on the first tick).
 pub struct CellRun {
     entry: &'static CellEntry,
     seed: u64,
     initial_kb: KnowledgeBase,
-    simulation: Option<Box<dyn AnySimulation>>,
-    /// The DSNs' orders and the awaited human actions after the last step (read every frame).
+    simulation: Option<Running>,
+    /// The DSNs' orders, the awaited human actions and the dispatched trees after the last step
+    /// (read every frame).
     orders: Vec<umbra_cells::DsnOrder>,
     waits: Vec<umbra_cells::HumanWait>,
+    dispatched: Vec<TreeRow>,
+}
+
+/// The main tree alone, or the trees the document's `umbra:dispatch` names on one robot
+/// through the dispatcher (thesis §6.3).
+enum Running {
+    Tree(Box<dyn AnySimulation>),
+    Dispatched(Box<dyn AnyDispatch>),
 }
 
 /// What one tick of a cell produced.
@@ -36,7 +46,7 @@ impl CellRun {
     pub fn new(name: &str, seed: u64) -> Result<Self, CellError> {
         let entry = umbra_cells::find_cell(name)?;
         let initial_kb = entry.initial_kb(seed)?;
-        Ok(Self { entry, seed, initial_kb, simulation: None, orders: Vec::new(), waits: Vec::new() })
+        Ok(Self { entry, seed, initial_kb, simulation: None, orders: Vec::new(), waits: Vec::new(), dispatched: Vec::new() })
     }
 
     /// The cell's name (`conveyor`, …).
@@ -64,15 +74,25 @@ impl CellRun {
         self.simulation = None;
         self.orders.clear();
         self.waits.clear();
+        self.dispatched.clear();
     }
 
-    /// Sets the cell up for `document`; returns the tree and node of every plan instance.
+    /// Sets the cell up for `document` — its main tree, or the trees its `umbra:dispatch`
+    /// metadata names, through the dispatcher; returns the tree and node of every plan instance
+    /// (of every dispatched tree in turn).
     pub fn start(&mut self, document: &TreeDocument) -> Result<Vec<(String, NodeId)>, CellError> {
-        let simulation = self.entry.build(None, Some(document.clone()), options(self.seed))?;
-        let nodes = simulation.instance_nodes();
-        self.orders = simulation.view().dsn_orders();
-        self.waits = simulation.view().waiting_for_humans();
+        let trees = dispatched_trees(document)?;
+        let (simulation, nodes) = if trees.is_empty() {
+            let simulation = self.entry.build(None, Some(document.clone()), options(self.seed))?;
+            let nodes = simulation.instance_nodes();
+            (Running::Tree(simulation), nodes)
+        } else {
+            let simulation = self.entry.start_dispatch(None, self.seed, &trees, None, &Limits::default())?;
+            let nodes = simulation.view().instances().into_iter().map(|instance| (instance.tree, instance.node)).collect();
+            (Running::Dispatched(simulation), nodes)
+        };
         self.simulation = Some(simulation);
+        self.read_views();
         Ok(nodes)
     }
 
@@ -81,57 +101,110 @@ impl CellRun {
         self.simulation.is_some()
     }
 
-    /// Advances the world and ticks the tree once; `None` if the cell is not started.
+    /// Advances the world and ticks the tree (or the dispatcher) once; `None` if the cell is
+    /// not started.
     pub fn step(&mut self) -> Option<CellTick> {
-        let simulation = self.simulation.as_mut()?;
-        let outcome = simulation.step();
-        let view = simulation.view();
-        let tick = view.tick();
-        let count = view.nodes().len();
-        let instances: Box<[(Option<Status>, bool)]> = (0..count)
-            .map(|index| {
-                let (status, ticked_at) = view.node_status(index as PlanIndex);
-                (status, ticked_at == tick && tick > 0)
-            })
-            .collect();
-        let root = instances.first().and_then(|(status, _)| *status).unwrap_or(Status::Running);
-        let events = view.events().iter().map(|event| format!("t={:.2} s: {}", event.sim_time_secs, event.message)).collect();
-        self.orders = view.dsn_orders();
-        self.waits = view.waiting_for_humans();
-        Some(CellTick { tick, root, instances, events, outcome })
+        let tick = match self.simulation.as_mut()? {
+            Running::Tree(simulation) => {
+                let outcome = simulation.step();
+                let view = simulation.view();
+                let tick = view.tick();
+                let count = view.nodes().len();
+                let instances: Box<[(Option<Status>, bool)]> = (0..count)
+                    .map(|index| {
+                        let (status, ticked_at) = view.node_status(index as PlanIndex);
+                        (status, ticked_at == tick && tick > 0)
+                    })
+                    .collect();
+                let root = instances.first().and_then(|(status, _)| *status).unwrap_or(Status::Running);
+                let events = view.events().iter().map(|event| format!("t={:.2} s: {}", event.sim_time_secs, event.message)).collect();
+                CellTick { tick, root, instances, events, outcome }
+            }
+            Running::Dispatched(simulation) => {
+                let outcome = simulation.step();
+                let view = simulation.view();
+                let tick = view.tick();
+                let instances = view.instances().iter().map(|instance| (instance.status, instance.ticked_at == tick && tick > 0)).collect();
+                // The timeline shows the ticked tree's root; PAUSED when the robot waited.
+                let root = view.ticked().map_or(Status::Paused, |(_, status)| status);
+                let trees = view.trees();
+                let events = view
+                    .events()
+                    .iter()
+                    .map(|event| format!("t={:.2} s: {}", view.sim_time_secs(), umbra_cells::hrc::describe_event(event, &trees)))
+                    .collect();
+                CellTick { tick, root, instances, events, outcome }
+            }
+        };
+        self.read_views();
+        Some(tick)
+    }
+
+    /// Caches what the Run tab shows every frame.
+    fn read_views(&mut self) {
+        match &self.simulation {
+            Some(Running::Tree(simulation)) => {
+                self.orders = simulation.view().dsn_orders();
+                self.waits = simulation.view().waiting_for_humans();
+            }
+            Some(Running::Dispatched(simulation)) => self.dispatched = simulation.view().trees(),
+            None => {}
+        }
     }
 
     /// The robot's knowledge base now (the initial one before the first tick).
     pub fn kb(&self) -> &KnowledgeBase {
-        self.simulation.as_ref().map_or(&self.initial_kb, |simulation| simulation.view().kb())
+        match &self.simulation {
+            Some(Running::Tree(simulation)) => simulation.view().kb(),
+            Some(Running::Dispatched(simulation)) => simulation.view().kb(),
+            None => &self.initial_kb,
+        }
     }
 
     /// The cell's metrics now, as `name = value` texts.
     pub fn metrics(&self) -> Vec<String> {
-        self.simulation
-            .as_ref()
-            .map(|simulation| simulation.view().metrics().iter().map(|metric| format!("{} = {}", metric.name, metric.value)).collect())
-            .unwrap_or_default()
+        let metrics = match &self.simulation {
+            Some(Running::Tree(simulation)) => simulation.view().metrics(),
+            Some(Running::Dispatched(simulation)) => simulation.view().metrics(),
+            None => Vec::new(),
+        };
+        metrics.iter().map(|metric| format!("{} = {}", metric.name, metric.display_value())).collect()
     }
 
-    /// Every Dynamic Sequence Node's current order (empty before the first tick).
+    /// Every Dynamic Sequence Node's current order (empty before the first tick and in
+    /// dispatched runs).
     pub fn dsn_orders(&self) -> &[umbra_cells::DsnOrder] {
         &self.orders
     }
 
-    /// The Human Action Nodes the tree waits for, with what is missing.
+    /// The Human Action Nodes the tree waits for, with what is missing (a single tree's run;
+    /// a dispatched run tells it per tree in [`Self::dispatched_trees`]).
     pub fn waiting_for_humans(&self) -> &[umbra_cells::HumanWait] {
         &self.waits
     }
 
-    /// The last h(x) of CBF instance `index`.
-    pub fn barrier_value(&self, index: PlanIndex) -> Option<f64> {
-        self.simulation.as_ref()?.view().barrier_value(index)
+    /// A dispatched run's trees: ready, paused (with the unmet literals of each awaited HAN's
+    /// rule) or finished, and which the robot works on; empty for a single tree's run.
+    pub fn dispatched_trees(&self) -> &[TreeRow] {
+        &self.dispatched
     }
 
-    /// `true` while the root is PAUSED, waiting for the cell's simulated human.
+    /// The last h(x) of CBF instance `index` (a single tree's run).
+    pub fn barrier_value(&self, index: PlanIndex) -> Option<f64> {
+        match self.simulation.as_ref()? {
+            Running::Tree(simulation) => simulation.view().barrier_value(index),
+            Running::Dispatched(_) => None,
+        }
+    }
+
+    /// `true` while the root is PAUSED, waiting for the cell's simulated human (in a
+    /// dispatched run: while no tree is ready).
     pub fn is_paused(&self) -> bool {
-        self.simulation.as_ref().is_some_and(|simulation| simulation.is_paused())
+        match &self.simulation {
+            Some(Running::Tree(simulation)) => simulation.is_paused(),
+            Some(Running::Dispatched(_)) => self.dispatched.iter().all(|row| row.list != umbra_engine::dispatch::TreeList::Ready),
+            None => false,
+        }
     }
 }
 
