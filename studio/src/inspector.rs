@@ -185,6 +185,11 @@ impl Inspector {
             };
             ui.label(RichText::new(format!("h(x) = {value:.4}")).color(color));
         }
+        if matches!(node.kind, NodeKind::DynamicSequence)
+            && let Some(order) = run.dsn_order(editor.current_tree_name(), id)
+        {
+            crate::app::panels::dsn_order(ui, order);
+        }
         if let NodeKind::SubTree { tree, .. } = &node.kind
             && ui.button(format!("📂 Open {tree}")).clicked()
         {

@@ -185,6 +185,14 @@ fn a_dynamic_sequence_shows_its_live_order() {
     harness.get_by_label("Dynamic sequence:");
     harness.get_by_label(&format!("1. {}", orders[0].done[0]));
     common::snapshot(&mut harness, "running_dsn");
+
+    // Selected, the DSN shows its chosen order and its cost in the inspector too.
+    let dsn = harness.state().editor.current_tree().root().unwrap();
+    let ctx = egui::Context::default();
+    harness.state_mut().perform(Action::Focus(String::new(), dsn), &ctx);
+    common::settle(&mut harness);
+    assert_eq!(harness.query_all_by_label("Dynamic sequence:").count(), 2, "in the Run tab and in the inspector");
+    assert!(harness.query_all_by_label_contains("· cost ").count() >= 2);
 }
 
 #[test]

@@ -8,7 +8,7 @@ mod files;
 mod learning;
 pub mod menus;
 mod monitor_panel;
-mod panels;
+pub(crate) mod panels;
 mod perform;
 mod state;
 mod store_dialogs;

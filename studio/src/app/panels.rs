@@ -302,8 +302,8 @@ fn dispatched_tree(ui: &mut Ui, row: &umbra_cells::hrc::TreeRow) {
 }
 
 /// A Dynamic Sequence Node's live order: what ran, what runs, what comes, its cost and method,
-/// or why no order was feasible.
-fn dsn_order(ui: &mut Ui, order: &umbra_cells::DsnOrder) {
+/// or why no order was feasible (the Run tab and the inspector).
+pub(crate) fn dsn_order(ui: &mut Ui, order: &umbra_cells::DsnOrder) {
     ui.horizontal_wrapped(|ui| {
         ui.label(RichText::new("Dynamic sequence:").small().strong());
         if let Some(failure) = &order.failure {

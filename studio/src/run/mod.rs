@@ -376,6 +376,17 @@ impl RunSession {
         positions
     }
 
+    /// The live order of the first instance of the Dynamic Sequence Node `node` of tree `tree`
+    /// in a cell's run (`None` before its first tick and for scripted runs).
+    pub fn dsn_order(&self, tree: &str, node: NodeId) -> Option<&umbra_cells::DsnOrder> {
+        let cell = self.cell.as_ref()?;
+        cell.dsn_orders().iter().find(|order| {
+            self.instance_nodes
+                .get(order.index as usize)
+                .is_some_and(|(instance_tree, instance_node)| instance_tree == tree && *instance_node == node)
+        })
+    }
+
     /// The last h(x) of the first CBF instance of `node` (NaN before its first tick).
     pub fn barrier_value(&self, tree: &str, node: NodeId) -> Option<f64> {
         let index = self.instance_nodes.iter().position(|(t, n)| t == tree && *n == node)? as PlanIndex;
