@@ -23,6 +23,7 @@ pub mod logic;
 pub mod model;
 pub mod order;
 pub mod pddl;
+pub mod phast;
 pub mod sexpr;
 pub mod span;
 mod status;

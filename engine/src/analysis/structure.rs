@@ -11,15 +11,14 @@ use crate::INITIAL_PHASE;
 use crate::exec::{BehaviourKind, CatalogueMismatch};
 use crate::logic::parse_formula;
 use crate::model::ActionModel;
-use crate::tree::{LeafCall, NodeClass, NodeId, NodeKind, Tree, TreeDocument};
+use crate::tree::{LeafCall, NodeId, NodeKind, Tree, TreeDocument};
 
 /// `n` before a vowel sound: "an action", "a condition".
 fn article(noun: &str) -> &'static str {
     if noun.starts_with(['a', 'e', 'i', 'o', 'u']) { "n" } else { "" }
 }
 
-/// Tree metadata marking a PHAST tree (§6.4.2).
-pub const PHAST_METADATA_KEY: &str = "umbra:phast";
+use crate::phast::PHAST_METADATA_KEY;
 
 /// What a runtime metadata value must be.
 #[derive(Clone, Copy)]
@@ -380,91 +379,14 @@ impl Checker<'_, '_> {
         }
     }
 
-    /// §6.4.2, Fig 6.11, eq 6.9: F(S₁(δ…, η…) … Sₙ(δ…, η…)): a fallback root whose children are
-    /// sequences, each a fallback of δ nodes followed by SCANs; at most four levels (a δ node and
-    /// its condition count as one, the δ_p(λ) shorthand).
+    /// §6.4.2, Fig 6.11: a fallback root whose children are the phases — sequences labelled
+    /// with their names, each a fallback of δ nodes then SCANs — and at the end, optionally, the
+    /// fall-back phase p₀. The shape is what Alg 11 translates, so the check is the translation.
     fn phast(&mut self, name: &str, tree: &Tree) {
-        let Some(root) = tree.root() else { return };
-        let kind = |id: NodeId| tree.get(id).map(|node| &node.kind);
-        if !matches!(kind(root), Some(NodeKind::Fallback { .. })) {
-            self.push(Severity::Error, Code::PhastStructure, name, tree, root, "a PHAST tree's root must be a fallback".to_owned());
-            return;
-        }
-        let phases: BTreeSet<&str> = tree.children(root).iter().filter_map(|&id| tree.get(id)?.label.as_deref()).collect();
-        for &phase in tree.children(root) {
-            if !matches!(kind(phase), Some(NodeKind::Sequence { .. })) {
-                self.push(
-                    Severity::Error,
-                    Code::PhastStructure,
-                    name,
-                    tree,
-                    phase,
-                    "every child of a PHAST root must be a sequence (an activity phase)".to_owned(),
-                );
-                continue;
-            }
-            let steps = tree.children(phase);
-            let Some((&guards, scans)) = steps.split_first() else { continue };
-            if matches!(kind(guards), Some(NodeKind::Fallback { .. })) {
-                for &delta in tree.children(guards) {
-                    match kind(delta) {
-                        Some(NodeKind::Delta { phase: from }) => {
-                            if from != INITIAL_PHASE && !phases.contains(from.as_str()) {
-                                self.push(
-                                    Severity::Error,
-                                    Code::PhastStructure,
-                                    name,
-                                    tree,
-                                    delta,
-                                    format!("δ phase `{from}` is neither `{INITIAL_PHASE}` nor the label of a phase"),
-                                );
-                            }
-                            let child = tree.children(delta).first().copied();
-                            if child.is_some_and(|c| tree.get(c).is_some_and(|n| n.kind.class() != NodeClass::Leaf)) {
-                                self.push(
-                                    Severity::Error,
-                                    Code::PhastStructure,
-                                    name,
-                                    tree,
-                                    delta,
-                                    "a δ node's child must be a condition (λ)".to_owned(),
-                                );
-                            }
-                        }
-                        _ => {
-                            self.push(
-                                Severity::Error,
-                                Code::PhastStructure,
-                                name,
-                                tree,
-                                delta,
-                                "the guard fallback of a PHAST phase may only hold δ nodes".to_owned(),
-                            );
-                        }
-                    }
-                }
-            } else {
-                self.push(
-                    Severity::Error,
-                    Code::PhastStructure,
-                    name,
-                    tree,
-                    guards,
-                    "a PHAST phase must start with a fallback of δ nodes".to_owned(),
-                );
-            }
-            for &scan in scans {
-                if !matches!(kind(scan), Some(NodeKind::SharedControl(_))) {
-                    self.push(
-                        Severity::Error,
-                        Code::PhastStructure,
-                        name,
-                        tree,
-                        scan,
-                        "after its δ fallback a PHAST phase may only hold SCANs".to_owned(),
-                    );
-                }
-            }
+        if let Err(error) = crate::phast::translate::tree_to_sct(self.input.document, name)
+            && let Some(node) = error.node.or_else(|| tree.root())
+        {
+            self.push(Severity::Error, Code::PhastStructure, name, tree, node, error.message);
         }
     }
 

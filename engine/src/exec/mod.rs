@@ -384,8 +384,8 @@ impl<W> Executor<W> {
         }
     }
 
-    /// The current PHAST phase: the label of the root child ticked last in the previous tick,
-    /// or [`INITIAL_PHASE`].
+    /// The current PHAST phase: the root child entered last in the previous tick, or p₀
+    /// ([`INITIAL_PHASE`]; see `update_phase`).
     pub fn phase(&self) -> PhaseRef {
         self.phase
     }
@@ -421,12 +421,27 @@ impl<W> Executor<W> {
         self.trace.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
+    /// The phase after a tick (§6.4.4): the root's child entered last — ticked this tick and
+    /// not failed (a phase whose guard did not hold was not entered) — or p₀ when every child
+    /// failed or the child entered is the fall-back phase: the SCT semantics of
+    /// [`crate::phast::sct`]. A tick that did not reach the root's children keeps the phase.
     fn update_phase(&mut self) {
         let Some(root) = self.plan.nodes.first() else { return };
         let start = root.children.start as usize;
         let kids = &self.plan.children[start..start + root.children.len as usize];
-        if let Some(position) = kids.iter().rposition(|&child| self.state[child as usize].ticked_at == self.tick_count) {
-            self.phase = PhaseRef::RootChild(position as u32);
+        let ticked = |child: &PlanIndex| self.state[*child as usize].ticked_at == self.tick_count;
+        if !kids.iter().any(ticked) {
+            return;
+        }
+        let entered = kids.iter().rposition(|child| ticked(child) && self.state[*child as usize].status != Some(Status::Failure));
+        self.phase = entered.and_then(|position| self.plan.root_phases.get(position)).map_or(PhaseRef::Initial, |(phase, _)| *phase);
+    }
+
+    /// The current PHAST phase's name: the label of its root child, or [`INITIAL_PHASE`].
+    pub fn phase_name(&self) -> &str {
+        match self.phase {
+            PhaseRef::Initial => INITIAL_PHASE,
+            PhaseRef::RootChild(position) => self.plan.root_phases.get(position as usize).map_or(INITIAL_PHASE, |(_, name)| name.as_str()),
         }
     }
 }

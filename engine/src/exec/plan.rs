@@ -113,6 +113,9 @@ pub(crate) struct Plan {
     pub unset_keys: Vec<crate::blackboard::PortText>,
     /// The durations of `Sleep` and `Delay` nodes.
     pub durations: Vec<super::timers::Duration>,
+    /// Per child of the root, the PHAST phase it stands for and that phase's name: its label,
+    /// or p₀ for an unlabelled child or one labelled `p0` (the fall-back phase, Alg 12).
+    pub root_phases: Vec<(PhaseRef, String)>,
 }
 
 /// Everything compilation produces.
@@ -157,6 +160,7 @@ pub(crate) fn compile<W: 'static>(
             entry_keys: Vec::new(),
             unset_keys: Vec::new(),
             durations: Vec::new(),
+            root_phases: Vec::new(),
         },
         blackboard: Blackboard::new(),
         scope: Blackboard::ROOT,
@@ -523,6 +527,14 @@ impl<'a, W: 'static> Compiler<'a, W> {
         let Some(root) = self.plan.nodes.first().copied() else { return };
         let root_children: Vec<PlanIndex> =
             self.plan.children[root.children.start as usize..(root.children.start + root.children.len) as usize].to_vec();
+        self.plan.root_phases = root_children
+            .iter()
+            .enumerate()
+            .map(|(position, &child)| match self.label_of(child) {
+                Some(label) if label != INITIAL_PHASE => (PhaseRef::RootChild(position as u32), label.to_owned()),
+                _ => (PhaseRef::Initial, INITIAL_PHASE.to_owned()),
+            })
+            .collect();
         for (delta, phase) in std::mem::take(&mut self.deltas) {
             let reference = if phase == INITIAL_PHASE {
                 Some(PhaseRef::Initial)
