@@ -287,3 +287,40 @@ fn sim_with_two_trees_dispatches_them_on_one_robot() {
     assert!(!output.status.success());
     assert!(both(&output).contains("broken.json") && both(&output).contains("`Drawer`"), "{}", both(&output));
 }
+
+#[test]
+fn sct_translates_both_ways_and_checks_bisimulation() {
+    // Alg 11 on the shipped pouring tree gives the shipped SCT, byte for byte.
+    let output = umbra(&["sct", "from-tree", "assets/trees/cells/pouring_phast.json"]);
+    assert!(output.status.success(), "{}", both(&output));
+    assert_eq!(stdout(&output), include_str!("../assets/sct/pouring.json"));
+    // Alg 12 back to a tree, which is bisimilar to the SCT; so is the shipped tree.
+    let dir = tempfile::tempdir().unwrap();
+    let tree = dir.path().join("pouring_from_sct.json");
+    let output = umbra(&["sct", "to-tree", "assets/sct/pouring.json", "-o", tree.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", both(&output));
+    assert!(stdout(&output).contains("5 phases"), "{}", stdout(&output));
+    for tree in [tree.to_str().unwrap(), "assets/trees/cells/pouring_phast.json"] {
+        let output = umbra(&["sct", "check", tree, "assets/sct/pouring.json"]);
+        assert!(output.status.success(), "{}", both(&output));
+        assert!(stdout(&output).starts_with("bisimilar"), "{}", stdout(&output));
+    }
+    // An SCT whose first transition waits for another condition is told apart, with the trace.
+    let changed = include_str!("../assets/sct/pouring.json").replace("(>= (distance bottle cup) 0)", "(>= (distance bottle cup) 1)");
+    let path = dir.path().join("changed.json");
+    std::fs::write(&path, changed).unwrap();
+    let output = umbra(&["sct", "check", "assets/trees/cells/pouring_phast.json", path.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(1), "{}", both(&output));
+    assert!(stdout(&output).contains("not bisimilar") && stdout(&output).contains("step 1:"), "{}", stdout(&output));
+    // Bad input is an error naming the file; nothing is overwritten.
+    std::fs::write(&path, "{\"format\": \"umbra-sct\", \"format_version\": 1, \"phases\": [{\"name\": \"t\"}]}").unwrap();
+    let output = umbra(&["sct", "to-tree", path.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(both(&output).contains("changed.json") && both(&output).contains("initial phase `p0` is missing"), "{}", both(&output));
+    let output = umbra(&["sct", "from-tree", "assets/trees/cells/screwing_sequential.json"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(both(&output).contains("root must be a fallback"), "{}", both(&output));
+    let output = umbra(&["sct", "to-tree", "assets/sct/pouring.json", "-o", "assets/sct/pouring.json"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(both(&output).contains("refusing to overwrite"), "{}", both(&output));
+}

@@ -163,6 +163,10 @@ pub trait SimulationView {
     fn dsn_orders(&self) -> Vec<DsnOrder> {
         Vec::new()
     }
+    /// The PHAST phase the tree is in (§6.4.4; `p0` for trees without phases).
+    fn phase_name(&self) -> &str {
+        umbra_engine::INITIAL_PHASE
+    }
     /// The Human Action Nodes the tree waits for, each with the literals of its eq 6.8 rule
     /// that do not hold yet.
     fn waiting_for_humans(&self) -> Vec<HumanWait> {
@@ -434,6 +438,10 @@ impl<C: Cell> SimulationView for Simulation<C> {
                 unmet: self.rules.unmet(rule).map(|literal| literal.text.clone()).collect(),
             })
             .collect()
+    }
+
+    fn phase_name(&self) -> &str {
+        self.executor.phase_name()
     }
 
     fn dsn_orders(&self) -> Vec<DsnOrder> {

@@ -10,6 +10,7 @@ mod limits_args;
 mod pddl_cmd;
 mod plots;
 mod publish;
+mod sct_cmd;
 mod serve_cmd;
 mod sim_cmd;
 mod sim_dispatch;
@@ -48,6 +49,9 @@ enum Command {
     /// Evaluate thesis ch. 6 seeded: `dsn` (Dynamic Sequence Node vs fixed orders, lamp cell) or
     /// `han` (Human Action Nodes and the dispatcher, screwing cell); writes report.md and plots.
     Eval(eval_cmd::EvalArgs),
+    /// Shared Control Templates ⇄ PHAST trees (thesis Alg 11/12) and their bisimulation check.
+    #[command(subcommand)]
+    Sct(sct_cmd::SctCommand),
     /// Run a tree in a simulated work cell; stream it to the rerun viewer (--save/--connect/--spawn).
     Sim(sim_cmd::SimArgs),
     /// The studio, the World Wide Lab store and simulation runs in rerun's web viewer, at one URL.
@@ -95,6 +99,7 @@ fn run(command: Command, limits: &Limits) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check_cmd::run(&args, limits),
         Command::Learn(args) => learn_cmd::run(&args, limits),
         Command::Sim(args) => sim_cmd::run(&args, limits),
+        Command::Sct(command) => sct_cmd::run(command, limits),
         Command::Eval(args) => eval_cmd::run(&args),
         Command::Serve(args) => serve_cmd::run(&args, limits),
         Command::Store(command) => store_cmd::run(command, limits),

@@ -245,3 +245,27 @@ fn dispatched_trees_show_their_lists_and_what_they_wait_for() {
     harness.state_mut().perform(Action::Undo, &ctx);
     assert_eq!(umbra_engine::dispatch::dispatch_list(harness.state().editor.document()).unwrap(), ["Lamp", "Gearbox"]);
 }
+
+#[test]
+fn a_phast_run_shows_its_phase() {
+    let document = umbra_engine::format::json::from_json(include_str!("../../assets/trees/cells/pouring_phast.json")).unwrap();
+    let mut app = StudioApp::with_document(document);
+    app.run.set_cell("pouring", 1).unwrap();
+    let mut harness = common::harness(app);
+    common::settle(&mut harness);
+    harness.get_by_label("▶ Run & knowledge base").click();
+    harness.run_ok();
+    let ctx = egui::Context::default();
+    let mut phases = Vec::new();
+    for _ in 0..440 {
+        harness.state_mut().perform(Action::Step, &ctx);
+        let phase = harness.state().run.cell().unwrap().phase().to_owned();
+        if phases.last() != Some(&phase) {
+            phases.push(phase);
+        }
+    }
+    // Fig 6.13's phases in order: approach, translate t, rotate about the base b, then the neck n.
+    assert_eq!(phases, ["approach", "t", "b", "n"]);
+    common::settle(&mut harness);
+    harness.get_by_label("PHAST phase: n");
+}

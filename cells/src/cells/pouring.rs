@@ -10,14 +10,18 @@
 //! bottle's base), `(pose cup)` (the cup's rim centre), `(tilt bottle)` (degrees from upright)
 //! and `(poured cup)` (litres) in the knowledge base for the δ conditions.
 //!
-//! Corrected equations (errata of the thesis): eq 6.17 projects on the *unit* direction,
-//! `l'_b = l_b + ((lᵘ_b − l_b)·û) û` with `û = (l_c − l_b)/‖l_c − l_b‖`; eq 6.18/6.19 normalise
-//! the axis `r = L1 × L2` and use Rodrigues' rotation (`nalgebra::Rotation3::from_axis_angle`).
+//! The SCANs are the engine's ([`umbra_engine::phast::scan`], eq 6.17–6.19 corrected): the frame
+//! they move is the bottle's (its origin the base), the scene names the cup's rim `cup`, the
+//! bottle's `base` and `neck`, and eq 6.18's axis `pour` = `(l_c − p_c) × (l_b − p_c)`
+//! normalised. A tick's SCANs map the operator's command; the world moves the bottle at the
+//! start of the next step.
 
-use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext, SharedControlFunction};
+use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind};
 use umbra_engine::kb::KnowledgeBase;
+use umbra_engine::phast::scan::{ScanLibrary, ScanState, ScanTick, ScanWorld, Twist};
+use umbra_engine::phast::{SharedControlWorld, register_scans};
 
 use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::random::SimRng;
@@ -126,6 +130,8 @@ pub struct PouringCell {
     max_tilt_deg: f64,
     trail: Vec<Point3<f64>>,
     finished: bool,
+    /// What this tick's SCANs made of the operator's command (the bottle is the frame they move).
+    scan: ScanTick,
     /// Simulated time and the world's events.
     clock: SimClock,
 }
@@ -160,8 +166,7 @@ impl PouringCell {
 
     /// Degrees between the bottle's axis and the vertical.
     pub fn tilt_deg(&self) -> f64 {
-        let axis = self.world_from_bottle.rotation * Vector3::z();
-        axis.z.clamp(-1.0, 1.0).acos().to_degrees()
+        tilt_deg_of(&self.world_from_bottle)
     }
 
     /// The rotation axis of eq 6.18 (corrected: normalised), `r = (l_c − p_c) × (l_b − p_c)`
@@ -244,19 +249,6 @@ impl PouringCell {
         self.path_m += (self.bottle_base() - before).norm();
     }
 
-    /// Rotates the bottle by `angle` around `axis` through `pivot` (eq 6.19, Rodrigues).
-    fn rotate_bottle(&mut self, pivot: Point3<f64>, axis: &Unit<Vector3<f64>>, angle: f64) {
-        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_axis_angle(axis, angle));
-        let about_pivot = Translation3::from(pivot.coords) * rotation * Translation3::from(-pivot.coords);
-        let mut pose = about_pivot * self.world_from_bottle;
-        // Never beyond 150° (the bottle would point at the ceiling of the cup).
-        let axis_now = pose.rotation * Vector3::z();
-        if axis_now.z.clamp(-1.0, 1.0).acos().to_degrees() > 150.0 || axis_now.z.acos().is_nan() {
-            pose = self.world_from_bottle;
-        }
-        self.set_bottle(pose);
-    }
-
     /// The tilt at which water reaches the neck: 60° for a full bottle, 110° for an empty one.
     fn critical_tilt_deg(&self) -> f64 {
         110.0 - 50.0 * self.bottle_l / self.config.bottle_content_l.max(1e-9)
@@ -331,6 +323,7 @@ impl Cell for PouringCell {
             max_tilt_deg: 0.0,
             trail: Vec::new(),
             finished: false,
+            scan: ScanTick::begin(Isometry3::identity(), Twist::zero(), config.tick_period_secs),
             clock: SimClock::new(config.tick_period_secs),
         };
         kb.set_pose("pose", &["cup"], crate::geometry::translation_pose(world.cup_rim()));
@@ -340,23 +333,26 @@ impl Cell for PouringCell {
 
     fn behaviours() -> BehaviourCatalogue {
         BehaviourCatalogue::new("the pouring cell")
-            .with(BehaviourKind::SharedControl, "direct", &[], "passes the operator's command through")
-            .with(BehaviourKind::SharedControl, "project_to", &["target"], "projects the command onto the line towards the target (`cup`)")
-            .with(BehaviourKind::SharedControl, "rotate_around", &["pivot"], "turns the bottle about a pivot (`base` or `neck`)")
+            .with(BehaviourKind::SharedControl, "identity", &[], "passes the operator's command through (𝓘)")
+            .with(BehaviourKind::SharedControl, "restrict_axes", &["axes"], "keeps the command along the named world axes (x y z rx ry rz)")
+            .with(
+                BehaviourKind::SharedControl,
+                "project_to",
+                &["target"],
+                "moves the bottle only along the line towards the target (`cup`), eq 6.17",
+            )
+            .with(
+                BehaviourKind::SharedControl,
+                "rotate_around",
+                &["pivot", "axis"],
+                "turns the bottle about a pivot (`base`, `neck`) around an axis (`pour`), eq 6.18/6.19",
+            )
+            .with(BehaviourKind::SharedControl, "scale", &["factor"], "scales the operator's command")
     }
 
     fn registry() -> BehaviorRegistry<Self> {
         let mut registry = BehaviorRegistry::new();
-        registry.register_shared_control("direct", |_| Ok(Box::new(Direct) as Box<dyn SharedControlFunction<Self>>));
-        registry.register_shared_control("project_to", |call| match call.args.as_slice() {
-            [target] if target == "cup" => Ok(Box::new(ProjectTo) as Box<dyn SharedControlFunction<Self>>),
-            _ => Err("project_to takes the target object: `cup`".to_owned()),
-        });
-        registry.register_shared_control("rotate_around", |call| match call.args.as_slice() {
-            [point] if point == "base" => Ok(Box::new(RotateAround { neck: false }) as Box<dyn SharedControlFunction<Self>>),
-            [point] if point == "neck" => Ok(Box::new(RotateAround { neck: true }) as Box<dyn SharedControlFunction<Self>>),
-            _ => Err("rotate_around takes the pivot on the bottle: `base` or `neck`".to_owned()),
-        });
+        register_scans(&mut registry, &ScanLibrary::new());
         registry
     }
 
@@ -370,6 +366,13 @@ impl Cell for PouringCell {
 
     fn step(&mut self, kb: &mut KnowledgeBase) {
         self.clock.advance();
+        // The previous tick's SCANs moved the bottle (eq 6.12); never beyond 150° (it would
+        // point at the ceiling of the cup).
+        if let Some(pose) = self.scan.end()
+            && tilt_deg_of(&pose) <= 150.0
+        {
+            self.set_bottle(pose);
+        }
         self.pour();
         self.max_tilt_deg = self.max_tilt_deg.max(self.tilt_deg());
         if !self.finished && (self.poured_l >= self.config.target_l || self.bottle_l <= 1e-9) {
@@ -381,6 +384,8 @@ impl Cell for PouringCell {
             self.trail.push(self.bottle_neck());
         }
         self.operate();
+        let input = Twist::new(self.command.linear_m_per_s, self.command.angular_rad_per_s);
+        self.scan = ScanTick::begin(self.world_from_bottle, input, self.config.tick_period_secs);
         self.perceive(kb);
     }
 
@@ -449,79 +454,64 @@ impl Cell for PouringCell {
     }
 }
 
-/// Eq 6.17 (corrected): the new bottle location is the old one plus the projection of the
-/// commanded displacement on the unit direction towards the cup.
-pub fn project_on_line(bottle: Point3<f64>, commanded: Point3<f64>, cup: Point3<f64>) -> Point3<f64> {
-    let Some(direction) = (cup - bottle).try_normalize(1e-12) else { return bottle };
-    bottle + direction * (commanded - bottle).dot(&direction)
+/// Degrees between the axis of a bottle at `world_from_bottle` and the vertical.
+fn tilt_deg_of(world_from_bottle: &Isometry3<f64>) -> f64 {
+    let axis = world_from_bottle.rotation * Vector3::z();
+    axis.z.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
-/// SCAN `direct`: the identity input mapping 𝓘 (Alg 11, p₀): translate by the linear command,
-/// rotate by the angular command around the grasp point.
-struct Direct;
-
-impl SharedControlFunction<PouringCell> for Direct {
-    fn apply(&mut self, ctx: &mut LeafContext<'_, PouringCell>) {
-        let world = &mut *ctx.world;
-        let dt = world.config.tick_period_secs;
-        let command = world.command;
-        let grasp = world.grasp_point();
-        if let Some(axis) = Unit::try_new(command.angular_rad_per_s, 1e-12) {
-            world.rotate_bottle(grasp, &axis, command.angular_rad_per_s.norm() * dt);
+/// The scene the SCANs see: the cup's rim (`cup`), the bottle's base and neck (`base`, `neck`)
+/// and eq 6.18's rotation axis (`pour`).
+impl ScanWorld for PouringCell {
+    fn point(&self, name: &str) -> Option<Point3<f64>> {
+        match name {
+            "cup" => Some(self.cup_rim()),
+            "base" => Some(self.bottle_base()),
+            "neck" => Some(self.bottle_neck()),
+            _ => None,
         }
-        let pose = Translation3::from(command.linear_m_per_s * dt) * world.world_from_bottle;
-        world.set_bottle(pose);
+    }
+
+    fn axis(&self, name: &str) -> Option<Vector3<f64>> {
+        (name == "pour").then(|| self.pour_axis().map(Unit::into_inner)).flatten()
     }
 }
 
-/// SCAN `project_to(cup)`: eq 6.17 (corrected).
-struct ProjectTo;
-
-impl SharedControlFunction<PouringCell> for ProjectTo {
-    fn apply(&mut self, ctx: &mut LeafContext<'_, PouringCell>) {
-        let world = &mut *ctx.world;
-        let dt = world.config.tick_period_secs;
-        let base = world.bottle_base();
-        let commanded = base + world.command.linear_m_per_s * dt;
-        let next = project_on_line(base, commanded, world.cup_rim());
-        let pose = Translation3::from(next - base) * world.world_from_bottle;
-        world.set_bottle(pose);
+impl SharedControlWorld for PouringCell {
+    fn scan_state(&self) -> ScanState {
+        self.scan.state()
     }
-}
 
-/// SCAN `rotate_around(base|neck)`: eq 6.18/6.19 (corrected); the angle is the operator's
-/// angular command along the axis r, so pushing the other way tilts back.
-struct RotateAround {
-    neck: bool,
-}
-
-impl SharedControlFunction<PouringCell> for RotateAround {
-    fn apply(&mut self, ctx: &mut LeafContext<'_, PouringCell>) {
-        let world = &mut *ctx.world;
-        let dt = world.config.tick_period_secs;
-        let Some(axis) = world.pour_axis() else { return };
-        let angle = world.command.angular_rad_per_s.dot(&axis) * dt;
-        let pivot = if self.neck { world.bottle_neck() } else { world.bottle_base() };
-        world.rotate_bottle(pivot, &axis, angle);
+    fn set_scan_state(&mut self, state: ScanState) {
+        self.scan.set(state);
     }
 }
 
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
+    use nalgebra::{Rotation3, UnitQuaternion};
+    use umbra_engine::phast::scan::{ScanFunction, step};
+    use umbra_engine::tree::LeafCall;
+
     use super::*;
+
+    fn scan(name: &str, args: &[&str]) -> ScanFunction {
+        ScanFunction::from_call(&LeafCall::new(name, args), &ScanLibrary::new()).unwrap()
+    }
 
     #[test]
     fn eq_6_17_projects_on_the_unit_direction() {
-        let bottle = Point3::new(0.0, 0.0, 0.0);
-        let cup = Point3::new(0.5, 0.0, 0.0);
-        let commanded = Point3::new(0.01, 0.02, 0.0);
-        let projected = project_on_line(bottle, commanded, cup);
-        assert!((projected - Point3::new(0.01, 0.0, 0.0)).norm() < 1e-12, "{projected}");
+        let (mut world, _) = PouringCell::new(&PouringConfig::default(), 1).unwrap();
+        world.world_from_bottle = Isometry3::translation(world.cup_rim().x - 0.5, world.cup_rim().y, world.cup_rim().z);
+        let input = Twist::new(Vector3::new(1.0, 2.0, 0.0), Vector3::zeros());
+        let next = step(&[scan("project_to", &["cup"])], input, world.world_from_bottle, 0.01, &world);
+        let moved = next.translation.vector - world.world_from_bottle.translation.vector;
+        assert!((moved - Vector3::new(0.01, 0.0, 0.0)).norm() < 1e-12, "{moved}");
         // The printed form l_b + (lᵘ_b · ‖L‖)·‖L‖ scales by the squared length of L: with
         // ‖L‖ = 0.5 it would move by 0.25 of the along-line command — not the operator's input.
-        let printed_step = (commanded - bottle).dot(&(cup - bottle)) * (cup - bottle).norm();
-        assert!((printed_step - projected.x).abs() > 1e-3);
+        let printed_step = 0.01 * 0.5 * 0.5;
+        assert!((printed_step - moved.x).abs() > 1e-3);
     }
 
     #[test]
@@ -542,15 +532,21 @@ mod tests {
         let printed_10 = x * y * (1.0 - c) + z * s;
         let printed_20 = x * z * (1.0 - c) - y * s;
         assert!((printed_00 * printed_00 + printed_10 * printed_10 + printed_20 * printed_20 - 1.0).abs() > 1e-2);
+        // And the engine's rotation about a point is T(p)·R·T(−p).
+        let pivot = Point3::new(0.3, -0.2, 0.5);
+        let about = Translation3::from(pivot.coords) * UnitQuaternion::from_rotation_matrix(&rotation) * Translation3::from(-pivot.coords);
+        assert!((about * pivot - pivot).norm() < 1e-12);
     }
 
     #[test]
     fn rotating_around_the_neck_keeps_the_mouth_in_place() {
-        let (mut world, _) = PouringCell::new(&PouringConfig::default(), 1).unwrap();
+        let (world, _) = PouringCell::new(&PouringConfig::default(), 1).unwrap();
         let neck = world.bottle_neck();
-        let axis = Unit::new_normalize(Vector3::y());
-        world.rotate_bottle(neck, &axis, 0.5);
-        assert!((world.bottle_neck() - neck).norm() < 1e-12);
-        assert!((world.tilt_deg() - 0.5_f64.to_degrees()).abs() < 1e-9);
+        let axis = world.pour_axis().unwrap();
+        let input = Twist::new(Vector3::zeros(), axis.into_inner() * 5.0);
+        let next = step(&[scan("rotate_around", &["neck", "pour"])], input, world.world_from_bottle, 0.1, &world);
+        let moved_neck = next * Point3::new(0.0, 0.0, BOTTLE_HEIGHT_M);
+        assert!((moved_neck - neck).norm() < 1e-12);
+        assert!((tilt_deg_of(&next) - 0.5_f64.to_degrees()).abs() < 1e-9);
     }
 }

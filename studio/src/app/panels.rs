@@ -232,6 +232,16 @@ fn world_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
         if !metrics.is_empty() {
             ui.weak(metrics.join(" · "));
         }
+        let phase = app.run.cell().map_or("", crate::run::cell::CellRun::phase);
+        let is_phast = app
+            .editor
+            .document()
+            .main()
+            .is_some_and(|tree| tree.metadata.get(umbra_engine::phast::PHAST_METADATA_KEY).is_some_and(|value| value == "true"));
+        if is_phast && !phase.is_empty() {
+            ui.label(RichText::new(format!("PHAST phase: {phase}")).small().strong())
+                .on_hover_text("The phase whose sequence ran last (thesis §6.4.4); δ nodes wait for it");
+        }
         for order in app.run.cell().map_or(&[][..], crate::run::cell::CellRun::dsn_orders) {
             dsn_order(ui, order);
         }

@@ -18,6 +18,7 @@ pub struct CellRun {
     orders: Vec<umbra_cells::DsnOrder>,
     waits: Vec<umbra_cells::HumanWait>,
     dispatched: Vec<TreeRow>,
+    phase: String,
 }
 
 /// The main tree alone, or the trees the document's `umbra:dispatch` names on one robot
@@ -46,7 +47,16 @@ impl CellRun {
     pub fn new(name: &str, seed: u64) -> Result<Self, CellError> {
         let entry = umbra_cells::find_cell(name)?;
         let initial_kb = entry.initial_kb(seed)?;
-        Ok(Self { entry, seed, initial_kb, simulation: None, orders: Vec::new(), waits: Vec::new(), dispatched: Vec::new() })
+        Ok(Self {
+            entry,
+            seed,
+            initial_kb,
+            simulation: None,
+            orders: Vec::new(),
+            waits: Vec::new(),
+            dispatched: Vec::new(),
+            phase: String::new(),
+        })
     }
 
     /// The cell's name (`conveyor`, …).
@@ -75,6 +85,7 @@ impl CellRun {
         self.orders.clear();
         self.waits.clear();
         self.dispatched.clear();
+        self.phase.clear();
     }
 
     /// Sets the cell up for `document` — its main tree, or the trees its `umbra:dispatch`
@@ -146,6 +157,7 @@ impl CellRun {
             Some(Running::Tree(simulation)) => {
                 self.orders = simulation.view().dsn_orders();
                 self.waits = simulation.view().waiting_for_humans();
+                simulation.view().phase_name().clone_into(&mut self.phase);
             }
             Some(Running::Dispatched(simulation)) => self.dispatched = simulation.view().trees(),
             None => {}
@@ -181,6 +193,12 @@ impl CellRun {
     /// a dispatched run tells it per tree in [`Self::dispatched_trees`]).
     pub fn waiting_for_humans(&self) -> &[umbra_cells::HumanWait] {
         &self.waits
+    }
+
+    /// The PHAST phase the tree is in after the last step (§6.4.4; `p0` before a phase was
+    /// entered, empty before the first tick and in dispatched runs).
+    pub fn phase(&self) -> &str {
+        &self.phase
     }
 
     /// A dispatched run's trees: ready, paused (with the unmet literals of each awaited HAN's
