@@ -57,8 +57,30 @@ fn the_han_evaluation_reports_every_pace_and_design() {
 }
 
 #[test]
+fn the_phast_evaluation_reports_both_cells_at_every_noise_level() {
+    let out = scratch("phast");
+    let output = umbra(&["eval", "phast", "--seeds", "2", "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", both(&output));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in [
+        "## drawer",
+        "## pouring",
+        "| zero | assisted | 2/2 |",
+        "| high | unassisted |",
+        "Effect of assistance",
+        "assets/eval/phast_operator.json",
+    ] {
+        assert!(report.contains(needle), "`{needle}` missing from\n{report}");
+    }
+    for plot in ["phast_time.png", "phast_deviation.png"] {
+        assert!(std::fs::read(out.join(plot)).unwrap().starts_with(b"\x89PNG"));
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
 fn a_bad_evaluation_name_is_refused() {
-    let output = umbra(&["eval", "phast", "--out", "/nonexistent"]);
+    let output = umbra(&["eval", "welding", "--out", "/nonexistent"]);
     assert!(!output.status.success());
-    assert!(both(&output).contains("invalid value 'phast'"), "{}", both(&output));
+    assert!(both(&output).contains("invalid value 'welding'"), "{}", both(&output));
 }

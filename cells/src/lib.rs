@@ -11,6 +11,10 @@
 //! | `screwing` | §6.3.5, Fig 6.8, Table 6.2 | a human placing screws, the robot fastening them (HAN, PAUSED) |
 //! | `pouring` | §6.4.7, Fig 6.13 | PHAST shared-control teleoperation of pouring from a bottle |
 //! | `forging` | §5.2.1, Fig 5.2, Table 5.1 | open-die forging teleoperation; writes demonstration CSVs |
+//! | `drawer` | §6.4.1 | PHAST shared-control teleoperation of opening a drawer |
+//!
+//! The teleoperation cells (pouring, drawer) are driven by a simulated operator
+//! ([`operator::Hand`]: reaction delay, overshoot, drift, tremor, noise).
 //!
 //! A cell ([`Cell`]) is a world (ground truth: geometry with nalgebra, simulated time in fixed
 //! steps, seeded random streams) plus its behaviours; the engine's [`KnowledgeBase`] is the
@@ -26,6 +30,7 @@ mod cell;
 pub mod cells;
 pub mod geometry;
 pub mod hrc;
+pub mod operator;
 pub mod random;
 mod registry;
 pub mod remote;

@@ -5,7 +5,8 @@ use umbra_engine::{Limits, NodeId, TreeDocument};
 
 use crate::cell::{Cell, CellError, CellInfo, parse_config};
 use crate::cells::{
-    conveyor::ConveyorCell, forging::ForgingCell, lamp::LampCell, nut_bolt::NutBoltCell, pouring::PouringCell, screwing::ScrewingCell,
+    conveyor::ConveyorCell, drawer::DrawerCell, forging::ForgingCell, lamp::LampCell, nut_bolt::NutBoltCell, pouring::PouringCell,
+    screwing::ScrewingCell,
 };
 use crate::hrc::{AnyDispatch, DispatchView, DispatchedRun, DispatchedSimulation, DispatchedTree};
 use crate::runner::{Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};
@@ -172,13 +173,14 @@ fn default_config<C: Cell>() -> String {
     serde_json::to_string_pretty(&C::Config::default()).unwrap_or_default()
 }
 
-const ENTRIES: [CellEntry; 6] = [
+const ENTRIES: [CellEntry; 7] = [
     CellEntry::of::<ConveyorCell>(),
     CellEntry::of::<NutBoltCell>(),
     CellEntry::of::<LampCell>(),
     CellEntry::of::<ScrewingCell>(),
     CellEntry::of::<PouringCell>(),
     CellEntry::of::<ForgingCell>(),
+    CellEntry::of::<DrawerCell>(),
 ];
 
 /// All cells, in the order of the crate documentation.
@@ -227,5 +229,6 @@ mod tests {
         catalogue_describes_registry::<ScrewingCell>();
         catalogue_describes_registry::<PouringCell>();
         catalogue_describes_registry::<ForgingCell>();
+        catalogue_describes_registry::<DrawerCell>();
     }
 }

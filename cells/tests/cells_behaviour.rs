@@ -187,3 +187,35 @@ fn forging_demonstrations_carry_labels_and_table_5_1_metadata() {
     assert_eq!(parsed.ground_truth_moves(), moves);
     assert_eq!(write_demonstration_csv(&parsed), csv);
 }
+
+/// The drawer (§6.4.1): with the PHAST tree the TCP keeps closer to the ideal path than with
+/// the identity mapping, for a medium operator on every seed; a perfect operator gets the same
+/// run either way, but for the tick the align phase takes; and the shipped tree is the shipped
+/// SCT's (bisimilar).
+#[test]
+fn drawer_assistance_keeps_the_path_and_does_not_change_a_perfect_operators_run() {
+    use umbra_cells::cells::drawer::{DrawerCell, DrawerConfig};
+    use umbra_cells::operator::OperatorModel;
+    let assisted = from_json(include_str!("../../assets/trees/cells/drawer_phast.json")).unwrap();
+    let direct = from_json(include_str!("../../assets/trees/cells/drawer_direct.json")).unwrap();
+    let run = |config: &DrawerConfig, tree: &umbra_engine::TreeDocument, seed: u64| {
+        let options = RunOptions { seed, ..RunOptions::default() };
+        Simulation::<DrawerCell>::new(config, Some(tree.clone()), options).unwrap().run(&mut NoObserver).unwrap()
+    };
+    for seed in 1..=5 {
+        let config = DrawerConfig::default();
+        let (with, without) = (run(&config, &assisted, seed), run(&config, &direct, seed));
+        assert_eq!(with.outcome, Outcome::TaskComplete, "seed {seed}");
+        let deviation = |report: &umbra_cells::SimulationReport| report.metric("path_deviation_mean_mm").unwrap();
+        assert!(deviation(&with) < 0.5 * deviation(&without), "seed {seed}: {} vs {}", deviation(&with), deviation(&without));
+        let perfect = DrawerConfig { operator: OperatorModel::perfect(), ..DrawerConfig::default() };
+        let (with, without) = (run(&perfect, &assisted, seed), run(&perfect, &direct, seed));
+        let time = |report: &umbra_cells::SimulationReport| report.metric("time_s").unwrap();
+        assert!((time(&with) - time(&without)).abs() <= 0.02 + 1e-9, "seed {seed}: {} vs {}", time(&with), time(&without));
+        assert!((deviation(&with) - deviation(&without)).abs() < 0.05, "seed {seed}");
+    }
+    let sct =
+        umbra_engine::phast::sct::Sct::from_json(include_str!("../../assets/sct/drawer.json"), &umbra_engine::Limits::default()).unwrap();
+    let verdict = umbra_engine::phast::bisim::check(&assisted, "OpenDrawer", &sct, &umbra_engine::phast::scan::ScanLibrary::new()).unwrap();
+    assert!(verdict.is_bisimilar(), "{}", verdict.describe());
+}

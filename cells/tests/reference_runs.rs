@@ -13,9 +13,9 @@ fn run(name: &str, seed: u64) -> SimulationReport {
 }
 
 #[test]
-fn the_cell_list_has_the_six_cells() {
+fn the_cell_list_has_the_seven_cells() {
     let names: Vec<&str> = cell_entries().iter().map(|entry| entry.info().name).collect();
-    assert_eq!(names, ["conveyor", "nut_bolt", "lamp", "screwing", "pouring", "forging"]);
+    assert_eq!(names, ["conveyor", "nut_bolt", "lamp", "screwing", "pouring", "forging", "drawer"]);
     assert!(find_cell("welding").unwrap_err().to_string().contains("the cells are: conveyor, nut_bolt"));
 }
 
@@ -82,13 +82,14 @@ fn shipped_example_configurations_run_to_completion() {
 /// The reference run of every cell with seed 1, pinned: a change to a cell's physics, its
 /// behaviours or the executor that alters any tick shows up here. When such a change is meant,
 /// update the table with the values this test prints.
-const GOLDEN_RUNS: [(&str, u64, u64); 6] = [
+const GOLDEN_RUNS: [(&str, u64, u64); 7] = [
     ("conveyor", 2031, 0x6a01_1d80_66ac_edd3),
     ("nut_bolt", 3971, 0x800a_31d6_0aaa_9e4b),
     ("lamp", 1487, 0xeb44_8cb5_e4a9_3882),
     ("screwing", 652, 0xe65f_7c44_1eb7_1480),
-    ("pouring", 440, 0x5219_1146_82c6_0a64),
+    ("pouring", 442, 0xa473_9b75_62e4_21e7),
     ("forging", 29996, 0x0f62_f951_b179_30ad),
+    ("drawer", 320, 0x0977_f192_4533_bcf0),
 ];
 
 #[test]

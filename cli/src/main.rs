@@ -46,8 +46,9 @@ enum Command {
     Pddl(pddl_cmd::PddlCommand),
     /// Learn a node library (MSTs with PDDL models) from demonstrations, or generate synthetic ones.
     Learn(learn_cmd::LearnArgs),
-    /// Evaluate thesis ch. 6 seeded: `dsn` (Dynamic Sequence Node vs fixed orders, lamp cell) or
-    /// `han` (Human Action Nodes and the dispatcher, screwing cell); writes report.md and plots.
+    /// Evaluate thesis ch. 6 seeded: `dsn` (Dynamic Sequence Node vs fixed orders, lamp cell),
+    /// `han` (Human Action Nodes and the dispatcher, screwing cell) or `phast` (shared-control
+    /// assistance, drawer and pouring cells); writes report.md and plots.
     Eval(eval_cmd::EvalArgs),
     /// Shared Control Templates ⇄ PHAST trees (thesis Alg 11/12) and their bisimulation check.
     #[command(subcommand)]

@@ -1,6 +1,7 @@
 //! The cells. Each module holds one world, its configuration and its behaviours.
 
 pub mod conveyor;
+pub mod drawer;
 pub mod forging;
 pub mod lamp;
 pub mod lamp_designs;

@@ -5,8 +5,8 @@
 //! decorators allow only the phase transitions of the activity.
 //!
 //! The operator model (a stand-in for a person at a joystick) intends to bring the bottle next
-//! to the cup, then tilt it until the cup holds `target_l`; its 6-D velocity commands carry
-//! white noise and a physiological tremor (8–12 Hz). The world keeps `(pose bottle)` (the
+//! to the cup, then tilt it until the cup holds `target_l`; its intention reaches the joystick
+//! through a simulated hand ([`crate::operator::Hand`]: delay, overshoot, drift, tremor, noise). The world keeps `(pose bottle)` (the
 //! bottle's base), `(pose cup)` (the cup's rim centre), `(tilt bottle)` (degrees from upright)
 //! and `(poured cup)` (litres) in the knowledge base for the δ conditions.
 //!
@@ -24,7 +24,7 @@ use umbra_engine::phast::scan::{ScanLibrary, ScanState, ScanTick, ScanWorld, Twi
 use umbra_engine::phast::{SharedControlWorld, register_scans};
 
 use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
-use crate::random::SimRng;
+use crate::operator::{Hand, OperatorModel};
 use crate::scene::{Scene, colors};
 
 const BOTTLE_HEIGHT_M: f64 = 0.22;
@@ -51,16 +51,8 @@ pub struct PouringConfig {
     pub operator_speed_m_per_s: f64,
     /// The operator's tilting rate.
     pub operator_tilt_deg_per_s: f64,
-    /// White noise on the linear command (standard deviation).
-    pub noise_m_per_s: f64,
-    /// White noise on the angular command (standard deviation).
-    pub noise_deg_per_s: f64,
-    /// Tremor amplitude of the linear command.
-    pub tremor_m_per_s: f64,
-    /// Tremor amplitude of the angular command.
-    pub tremor_deg_per_s: f64,
-    /// Tremor frequency range (a frequency is drawn per run).
-    pub tremor_hz: [f64; 2],
+    /// The simulated operator's hand (delay, overshoot, drift, tremor, noise).
+    pub operator: OperatorModel,
     /// Time to switch the joystick between translation and rotation mode.
     pub mode_switch_secs: f64,
     /// The operator starts correcting the neck position when it is this far off the cup centre
@@ -79,11 +71,7 @@ impl Default for PouringConfig {
             target_l: 0.2,
             operator_speed_m_per_s: 0.12,
             operator_tilt_deg_per_s: 30.0,
-            noise_m_per_s: 0.02,
-            noise_deg_per_s: 6.0,
-            tremor_m_per_s: 0.02,
-            tremor_deg_per_s: 4.0,
-            tremor_hz: [8.0, 12.0],
+            operator: OperatorModel::default(),
             mode_switch_secs: 0.5,
             correction_threshold_m: 0.025,
         }
@@ -112,7 +100,7 @@ pub enum JoystickMode {
 #[derive(Clone, Debug)]
 pub struct PouringCell {
     config: PouringConfig,
-    rng: SimRng,
+    hand: Hand,
     world_from_bottle: Isometry3<f64>,
     command: OperatorCommand,
     mode: JoystickMode,
@@ -121,13 +109,16 @@ pub struct PouringCell {
     give_up_until_secs: f64,
     reached_cup: bool,
     mode_switches: u32,
-    tremor_phase: [f64; 6],
-    tremor_hz: f64,
     bottle_l: f64,
     poured_l: f64,
     spilled_l: f64,
     path_m: f64,
     max_tilt_deg: f64,
+    /// The neck's horizontal distance from the cup's centre while water flows: sum, largest,
+    /// and the ticks summed (the path deviation that matters when pouring).
+    neck_offset_sum_m: f64,
+    neck_offset_max_m: f64,
+    pouring_ticks: u64,
     trail: Vec<Point3<f64>>,
     finished: bool,
     /// What this tick's SCANs made of the operator's command (the bottle is the frame they move).
@@ -227,13 +218,10 @@ impl PouringCell {
             self.switching_until_secs = t + self.config.mode_switch_secs;
         }
         let axis = self.pour_axis().map_or_else(Vector3::y, Unit::into_inner);
-        let mut angular = axis * tilt_rate;
-        for i in 0..3 {
-            let tremor = (std::f64::consts::TAU * self.tremor_hz * t + self.tremor_phase[i]).sin();
-            linear[i] += self.rng.normal(0.0, self.config.noise_m_per_s) + self.config.tremor_m_per_s * tremor;
-            let tremor = (std::f64::consts::TAU * self.tremor_hz * t + self.tremor_phase[i + 3]).sin();
-            angular[i] += (self.rng.normal(0.0, self.config.noise_deg_per_s) + self.config.tremor_deg_per_s * tremor).to_radians();
-        }
+        let angular = axis * tilt_rate;
+        // The hand sends what the operator intends, late, with overshoot, drift, tremor and noise.
+        let sent = self.hand.command(Twist::new(linear, angular), t);
+        let (linear, angular) = (sent.linear_m_per_s, sent.angular_rad_per_s);
         self.command = if t < self.switching_until_secs || self.finished {
             OperatorCommand::default()
         } else if self.mode == JoystickMode::Translate {
@@ -271,6 +259,10 @@ impl PouringCell {
         } else {
             self.spilled_l += flow;
         }
+        let offset_m = (neck.xy() - rim.xy()).norm();
+        self.neck_offset_sum_m += offset_m;
+        self.neck_offset_max_m = self.neck_offset_max_m.max(offset_m);
+        self.pouring_ticks += 1;
     }
 
     fn perceive(&self, kb: &mut KnowledgeBase) {
@@ -297,15 +289,15 @@ impl Cell for PouringCell {
         if !(config.tick_period_secs > 0.0 && config.bottle_content_l > 0.0 && config.target_l > 0.0) {
             return Err(CellError::Config { cell: "pouring".into(), message: "tick period, content and target must be positive".into() });
         }
-        let mut rng = SimRng::new(seed, "pouring/operator");
-        let tremor_phase = std::array::from_fn(|_| rng.uniform(0.0, std::f64::consts::TAU));
-        let tremor_hz = rng.in_range(config.tremor_hz);
+        if let Some(problem) = config.operator.problem() {
+            return Err(CellError::Config { cell: "pouring".into(), message: problem });
+        }
         let mut kb = KnowledgeBase::new();
         kb.add_object("bottle", None)?;
         kb.add_object("cup", None)?;
         let world = Self {
             config: config.clone(),
-            rng,
+            hand: Hand::new(&config.operator, config.tick_period_secs, seed, "pouring/operator"),
             world_from_bottle: crate::geometry::translation_pose(Point3::from(config.bottle_start_m)),
             command: OperatorCommand::default(),
             mode: JoystickMode::Translate,
@@ -314,13 +306,14 @@ impl Cell for PouringCell {
             give_up_until_secs: 0.0,
             reached_cup: false,
             mode_switches: 0,
-            tremor_phase,
-            tremor_hz,
             bottle_l: config.bottle_content_l,
             poured_l: 0.0,
             spilled_l: 0.0,
             path_m: 0.0,
             max_tilt_deg: 0.0,
+            neck_offset_sum_m: 0.0,
+            neck_offset_max_m: 0.0,
+            pouring_ticks: 0,
             trail: Vec::new(),
             finished: false,
             scan: ScanTick::begin(Isometry3::identity(), Twist::zero(), config.tick_period_secs),
@@ -401,6 +394,8 @@ impl Cell for PouringCell {
             Metric::new("max_tilt_deg", self.max_tilt_deg),
             Metric::new("mode_switches", f64::from(self.mode_switches)),
             Metric::new("time_s", self.now()),
+            Metric::new("neck_offset_mean_mm", 1000.0 * mean_of(self.neck_offset_sum_m, self.pouring_ticks)),
+            Metric::new("neck_offset_max_mm", 1000.0 * self.neck_offset_max_m),
         ]
     }
 
@@ -452,6 +447,12 @@ impl Cell for PouringCell {
         scene.add_signal("poured_l", self.poured_l);
         scene.add_signal("spilled_l", self.spilled_l);
     }
+}
+
+/// `sum / count`, 0 for no count.
+#[allow(clippy::cast_precision_loss)] // tick counts of one run
+fn mean_of(sum: f64, count: u64) -> f64 {
+    if count == 0 { 0.0 } else { sum / count as f64 }
 }
 
 /// Degrees between the axis of a bottle at `world_from_bottle` and the vertical.

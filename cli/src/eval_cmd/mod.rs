@@ -1,13 +1,16 @@
-//! `umbra eval dsn|han`: the first quantitative evaluations of thesis ch. 6 (which reports no
-//! numbers), seeded and reproducible, written as `DIR/report.md` with PNG plots.
+//! `umbra eval dsn|han|phast`: the first quantitative evaluations of thesis ch. 6 (which
+//! reports no numbers), seeded and reproducible, written as `DIR/report.md` with PNG plots.
 //!
 //! ```text
 //! umbra eval dsn --seeds 100 --out docs/eval/dsn
 //! umbra eval han --seeds 100 --out docs/eval/han
+//! umbra eval phast --seeds 100 --out docs/eval/phast
 //! ```
 
 mod dsn;
 mod han;
+mod phast;
+mod phast_report;
 mod report;
 mod stats;
 
@@ -28,6 +31,9 @@ pub enum Evaluation {
     Dsn,
     /// Human Action Nodes and the dispatcher against the sequential tree (screwing cell).
     Han,
+    /// Shared-control assistance (PHAST trees) against direct teleoperation (drawer and
+    /// pouring cells), at four operator noise levels.
+    Phast,
 }
 
 /// Arguments of `umbra eval`.
@@ -55,6 +61,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
     let name = match args.evaluation {
         Evaluation::Dsn => "dsn",
         Evaluation::Han => "han",
+        Evaluation::Phast => "phast",
     };
     bar.set_message(format!("eval {name}"));
     let command = format!("umbra eval {name} --seeds {} --out {}", args.seeds, args.out.display());
@@ -66,6 +73,10 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode> {
         Evaluation::Han => {
             let evaluation = han::evaluate(&seeds, &progress)?;
             (report::han_markdown(&evaluation, &command), report::han_plots(&evaluation, &args.out)?)
+        }
+        Evaluation::Phast => {
+            let evaluation = phast::evaluate(&seeds, &progress)?;
+            (phast_report::phast_markdown(&evaluation, &command), phast_report::phast_plots(&evaluation, &args.out)?)
         }
     };
     bar.finish_and_clear();

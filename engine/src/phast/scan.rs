@@ -13,8 +13,9 @@
 //! - `identity` (𝓘, Alg 11's p₀): passes the command on;
 //! - `restrict_axes(a…)`: keeps the command's components along the named world axes (`x y z`
 //!   linear, `rx ry rz` angular) — the input mapping of an SCT;
-//! - `project_to(target)`: eq 6.17 corrected, the frame moves only along the line from where it
-//!   is to the named point: `l' = l + ((lᵘ − l)·û)û`, `û = (target − l)/‖target − l‖`;
+//! - `project_to(target)`: eq 6.17 corrected, the frame's position moves only along the line
+//!   from where it is to the named point: `l' = l + ((lᵘ − l)·û)û`, `û = (target − l)/‖target −
+//!   l‖`; its orientation stays free (add `restrict_axes(x y z)` to hold it);
 //! - `rotate_around(pivot, axis)`: eq 6.18/6.19 corrected, the frame turns about the named
 //!   point around the named (normalised) axis by the command's angular component along it:
 //!   `T(p)·R(r̂, θ)·T(−p)` with `R` from `Rotation3::from_axis_angle`;
@@ -147,7 +148,7 @@ pub enum ScanFunction {
         /// `rx ry rz` kept.
         angular: [bool; 3],
     },
-    /// Eq 6.17 corrected: motion only along the line to the named point.
+    /// Eq 6.17 corrected: the position moves only along the line to the named point.
     ProjectTo {
         /// The target point's name.
         target: String,
@@ -262,7 +263,7 @@ impl ScanFunction {
                 let along = (target - here)
                     .try_normalize(1e-12)
                     .map_or_else(Vector3::zeros, |direction| direction * state.command.linear_m_per_s.dot(&direction));
-                ScanState { command: Twist::new(along, Vector3::zeros()), ..state }
+                ScanState { command: Twist::new(along, state.command.angular_rad_per_s), ..state }
             }
             Self::RotateAround { pivot, axis } => {
                 let (Some(pivot), Some(axis)) = (world.point(pivot), world.axis(axis)) else { return state };
