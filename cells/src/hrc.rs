@@ -35,8 +35,8 @@ pub struct InstanceRow {
     pub node: NodeId,
     /// Its status (`None`: idle).
     pub status: Option<Status>,
-    /// The tick that last reached it.
-    pub ticked_at: u64,
+    /// The dispatcher ticked its tree this tick and the tick reached the node.
+    pub ticked_this_tick: bool,
 }
 
 /// What an observer of a dispatched run sees after each tick (the rerun streamer, tests).
@@ -115,11 +115,11 @@ impl<C: Cell> DispatchedSimulation<C> {
     /// One tick: the world steps, then the dispatcher fires rules and ticks the robot's tree.
     /// Returns why the run stopped once it has (then and after: no more ticks).
     pub fn step(&mut self) -> Option<Outcome> {
-        if self.outcome.is_some() {
-            return self.outcome;
-        }
-        if self.tick >= self.max_ticks {
-            self.outcome = Some(Outcome::TickLimit);
+        if self.outcome.is_some() || self.tick >= self.max_ticks {
+            // No tick: nothing happened (the last tick's events are not repeated).
+            self.events.clear();
+            self.ticked = None;
+            self.outcome = self.outcome.or(Some(Outcome::TickLimit));
             return self.outcome;
         }
         self.tick += 1;
@@ -197,12 +197,15 @@ impl<C: Cell> DispatchView for DispatchedSimulation<C> {
         (0..)
             .map_while(|tree| self.dispatcher.executor(tree).map(|executor| (tree, executor)))
             .flat_map(|(tree, executor)| {
+                // Each executor counts its own ticks; only the tree ticked now is fresh.
+                let ticked_now = self.ticked.is_some_and(|(ticked, _)| ticked == tree) && self.tick > 0;
+                let own_tick = executor.tick_count();
                 executor.instances().map(move |instance| InstanceRow {
                     dispatched: tree,
                     tree: instance.tree.to_owned(),
                     node: instance.node,
                     status: instance.status,
-                    ticked_at: instance.ticked_at,
+                    ticked_this_tick: ticked_now && instance.ticked_at == own_tick,
                 })
             })
             .collect()
@@ -339,8 +342,13 @@ pub fn run_to_end(
     observe: &mut dyn FnMut(&dyn DispatchView) -> Result<(), CellError>,
 ) -> Result<DispatchedRun, CellError> {
     loop {
+        let before = simulation.view().tick();
         let outcome = simulation.step();
-        observe(simulation.view())?;
+        // Observers see ticks; a step that stopped without ticking (a limit of 0, a run already
+        // over) shows them nothing new.
+        if simulation.view().tick() > before {
+            observe(simulation.view())?;
+        }
         if outcome.is_some() {
             return Ok(simulation.report());
         }

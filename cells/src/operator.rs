@@ -25,6 +25,9 @@ use umbra_engine::phast::scan::Twist;
 
 use crate::random::SimRng;
 
+/// The longest reaction delay a model may have (s).
+pub const MAX_DELAY_SECS: f64 = 10.0;
+
 /// The parameters of a simulated operator (see the module documentation).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -90,8 +93,9 @@ impl OperatorModel {
         }
     }
 
-    /// Why the parameters cannot be used, if they cannot.
-    pub fn problem(&self) -> Option<String> {
+    /// Why the parameters cannot be used with a step of `dt_secs`, if they cannot: negative or
+    /// non-finite values, a delay over 10 s, a response too fast for the step (2π·f·dt ≥ 1).
+    pub fn problem(&self, dt_secs: f64) -> Option<String> {
         let values = [
             self.reaction_delay_secs,
             self.damping_ratio,
@@ -111,6 +115,15 @@ impl OperatorModel {
         }
         if self.drift_secs <= 0.0 || self.damping_ratio <= 0.0 || self.tremor_hz[0] > self.tremor_hz[1] {
             return Some("operator drift_secs and damping_ratio must be > 0 and tremor_hz a range [low, high]".to_owned());
+        }
+        if self.reaction_delay_secs > MAX_DELAY_SECS {
+            return Some(format!("operator reaction_delay_secs is {}; at most {MAX_DELAY_SECS} s", self.reaction_delay_secs));
+        }
+        if std::f64::consts::TAU * self.response_hz * dt_secs >= 1.0 {
+            return Some(format!(
+                "operator response_hz {} is too fast for a {dt_secs} s step (2π·f·dt must stay below 1)",
+                self.response_hz
+            ));
         }
         None
     }
@@ -132,14 +145,16 @@ pub struct Hand {
 }
 
 impl Hand {
-    /// A hand with `model` stepping every `dt_secs`, its randomness from `seed` and `stream`.
+    /// A hand with `model` stepping every `dt_secs`, its randomness from `seed` and `stream`
+    /// (a model with a [`OperatorModel::problem`] for that step should be refused first; the
+    /// delay is capped at [`MAX_DELAY_SECS`] regardless).
     pub fn new(model: &OperatorModel, dt_secs: f64, seed: u64, stream: &str) -> Self {
         let mut rng = SimRng::new(seed, stream);
         let tremor_phase = std::array::from_fn(|_| rng.uniform(0.0, std::f64::consts::TAU));
         let tremor_hz = rng.in_range(model.tremor_hz);
         // Whole steps of delay: the hand acts on the intention of that many steps ago.
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // finite, ≥ 0, small
-        let delay_steps = (model.reaction_delay_secs / dt_secs).round() as usize;
+        let delay_steps = (model.reaction_delay_secs.min(MAX_DELAY_SECS) / dt_secs).round() as usize;
         Self {
             model: model.clone(),
             dt_secs,

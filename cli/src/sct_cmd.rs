@@ -72,6 +72,7 @@ pub fn run(command: SctCommand, limits: &Limits) -> Result<ExitCode> {
             let document = read_tree(&tree, limits)?.document;
             let name = tree_name(&document, name.as_deref(), &tree)?;
             let sct = tree_to_sct(&document, &name).with_context(|| tree.display().to_string())?;
+            sct.check_functions(&ScanLibrary::new()).with_context(|| tree.display().to_string())?;
             let text = sct.to_json();
             limits.check_bytes(|| "the SCT file".to_owned(), text.len())?;
             match output {
@@ -101,9 +102,12 @@ pub fn run(command: SctCommand, limits: &Limits) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Reads and validates an SCT file, its functions checked against the built-ins.
 fn read_sct(path: &Path, limits: &Limits) -> Result<Sct> {
     let text = read_text(path, limits)?;
-    Sct::from_json(&text, limits).with_context(|| path.display().to_string())
+    let sct = Sct::from_json(&text, limits).with_context(|| path.display().to_string())?;
+    sct.check_functions(&ScanLibrary::new()).with_context(|| path.display().to_string())?;
+    Ok(sct)
 }
 
 /// `name`, or the document's main tree.

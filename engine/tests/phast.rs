@@ -186,8 +186,38 @@ fn bad_sct_files_are_refused_with_the_reason() {
     assert!(read(&edges(r#"{"from": "p0", "label": "(a)", "to": "x"}"#)).contains("edge 1 (p0 → x): `x` is not a phase"));
     assert!(read(&edges(r#"{"from": "t", "label": "(a)", "to": "p0"}"#)).contains("no edge may enter the initial phase"));
     assert!(read(&edges(r#"{"from": "p0", "label": "(a", "to": "t"}"#)).contains("edge 1 (p0 → t): label"));
+    assert!(
+        read(r#"{"format": "umbra-sct", "format_version": 1, "phases": [{"name": "p0"}], "edge": []}"#).contains("unknown field `edge`")
+    );
+    let typo = Sct::from_json(
+        r#"{"format": "umbra-sct", "format_version": 1, "phases": [{"name": "p0", "functions": [{"name": "projct_to", "args": ["cup"]}]}]}"#,
+        &Limits::default(),
+    )
+    .unwrap();
+    let error = typo.check_functions(&ScanLibrary::new()).unwrap_err().to_string();
+    assert!(error.contains("phase `p0`, function `projct_to(cup)`: `projct_to` is not a shared-control function"), "{error}");
     let limits = Limits { max_file_bytes: 10, ..Limits::default() };
     assert!(matches!(Sct::from_json(&edges(""), &limits), Err(SctError::Limit(_))));
+}
+
+/// A labelled SCAN as the root's last child is a phase of its own, as the executor sees it —
+/// so Alg 11 refuses it (a phase needs δ guards) rather than calling it p₀.
+#[test]
+fn a_labelled_last_scan_is_not_the_fall_back_phase() {
+    let guarded = sequence([
+        fallback([decorate(
+            NodeKind::Delta { phase: INITIAL_PHASE.to_owned() },
+            NodeSpec::new(NodeKind::Condition { formula: "(a0)".to_owned() }),
+        )]),
+        scan("identity", &[]),
+    ])
+    .label("approach");
+    let labelled = TreeDocument::single("T", fallback([guarded.clone(), scan("identity", &[]).label("direct")]).build());
+    assert!(tree_to_sct(&labelled, "T").unwrap_err().to_string().contains("must be a sequence"));
+    let unlabelled = TreeDocument::single("T", fallback([guarded, scan("identity", &[])]).build());
+    let sct = tree_to_sct(&unlabelled, "T").unwrap();
+    assert_eq!(sct.phase(INITIAL_PHASE).unwrap().functions, [LeafCall::new("identity", &[])]);
+    assert!(check(&unlabelled, "T", &sct, &ScanLibrary::new()).unwrap().is_bisimilar());
 }
 
 #[test]
@@ -422,7 +452,14 @@ const DEPTH: u32 = 3;
 
 fn agree(document: &TreeDocument, sct: &Sct) -> Result<(), TestCaseError> {
     let name = document.main_tree_name().unwrap();
-    let verdict = check(document, name, sct, &ScanLibrary::new()).unwrap();
+    let verdict = match check(document, name, sct, &ScanLibrary::new()) {
+        Ok(verdict) => verdict,
+        // Only a tree without Fig 6.11's shape is refused, and Alg 11 refuses it too.
+        Err(error) => {
+            prop_assert!(tree_to_sct(document, name).is_err(), "{error}");
+            return Ok(());
+        }
+    };
     let found = oracle(document, sct, DEPTH);
     match (&verdict.counterexample, found) {
         (None, None) => Ok(()),
@@ -501,8 +538,8 @@ fn a_counterexample_names_the_atoms_and_phases_that_differ() {
 }
 
 /// The mutated pairs above are not all trivially alike: over 300 deterministic samples both
-/// verdicts occur for the mutations that can be harmless, a SCAN ticked before every guard is
-/// always told apart, and counterexamples of several lengths occur.
+/// verdicts occur for the mutations that can be harmless, a SCAN ticked before the guards is
+/// refused (not a PHAST tree), and counterexamples of several lengths occur.
 #[test]
 fn mutated_pairs_give_both_verdicts() {
     use proptest::strategy::ValueTree as _;
@@ -514,8 +551,13 @@ fn mutated_pairs_give_both_verdicts() {
         let sct = random_sct(3, 4).new_tree(&mut runner).unwrap().current();
         let mutation = mutation().new_tree(&mut runner).unwrap().current();
         let tree = mutate(&sct_to_tree(&sct), mutation);
-        let verdict = check(&tree, "Mutated", &sct, &ScanLibrary::new()).unwrap();
         let entry = verdicts.entry(format!("{mutation:?}")).or_default();
+        let Ok(verdict) = check(&tree, "Mutated", &sct, &ScanLibrary::new()) else {
+            // A SCAN before the guards is not Fig 6.11's shape: the checker refuses the tree.
+            assert!(matches!(mutation, Mutation::ScanBeforeGuard), "{mutation:?} refused");
+            entry.1 += 1;
+            continue;
+        };
         if let Some(trace) = &verdict.counterexample {
             entry.1 += 1;
             lengths.insert(trace.len());

@@ -22,6 +22,7 @@ use ports::{declared_port, declared_ports_editor, ports_editor};
 use umbra_engine::analysis::models::{FallbackStrategy, ModelOrigin, NodeModel};
 
 mod ports;
+mod sct_view;
 
 /// Text buffers for fields whose text is parsed (arguments, model), so half-typed text is kept.
 /// The inspector changes nothing itself: its edits are [`Action::EditNode`]s.
@@ -607,4 +608,5 @@ fn document_summary(ui: &mut Ui, editor: &Editor, actions: &mut Vec<Action>) {
         ui.add_space(8.0);
         ui.weak(source);
     }
+    sct_view::show(ui, document);
 }

@@ -175,9 +175,10 @@ pub fn builtin_entries() -> Vec<PaletteEntry> {
         entry(
             Extension,
             "Shared control (SCAN)",
-            "Applies an assistance function to the operator's input (thesis §6.4.3)",
-            NodeKind::SharedControl(call("assist")),
+            "Applies an assistance function to the operator's input: identity, restrict_axes(x z), project_to(target), rotate_around(pivot, axis), scale(k) (thesis §6.4.3)",
+            NodeKind::SharedControl(call("identity")),
         ),
+        phase_template(),
         entry(
             Extension,
             "δ phase decorator",
@@ -191,6 +192,25 @@ pub fn builtin_entries() -> Vec<PaletteEntry> {
             NodeKind::Cbf(call("barrier")),
         ),
     ]
+}
+
+/// A PHAST phase to fill in (Fig 6.11): a sequence labelled with the phase's name, a fallback
+/// of δ nodes (here one, entered from p0 while its condition holds) and its SCANs.
+fn phase_template() -> PaletteEntry {
+    use umbra_engine::tree::build::{NodeSpec, decorate, fallback, sequence};
+    let delta = decorate(
+        NodeKind::Delta { phase: umbra_engine::INITIAL_PHASE.to_owned() },
+        NodeSpec::new(NodeKind::Condition { formula: "(and)".to_owned() }),
+    );
+    let tree = sequence([fallback([delta]), NodeSpec::new(NodeKind::SharedControl(call("identity")))]).label("phase").build();
+    PaletteEntry {
+        category: Category::Extension,
+        title: "PHAST phase (template)".to_owned(),
+        detail: "A phase of a PHAST tree (thesis Fig 6.11): rename it, give each δ the phase it comes from and its condition, then its SCANs; put phases under a fallback root marked umbra:phast".to_owned(),
+        tree,
+        extra_trees: Vec::new(),
+        library: None,
+    }
 }
 
 fn model_text(model: &ActionModel) -> String {

@@ -19,10 +19,10 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind};
+use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue};
 use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::phast::scan::{ScanLibrary, ScanState, ScanTick, ScanWorld, Twist};
-use umbra_engine::phast::{SharedControlWorld, register_scans};
+use umbra_engine::phast::{SharedControlWorld, register_scans, with_scans};
 
 use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::operator::{Hand, OperatorModel};
@@ -265,7 +265,7 @@ impl Cell for DrawerCell {
         if !(config.tick_period_secs > 0.0 && config.target_open_m > 0.0 && config.start_distance_m > config.grasp_distance_m) {
             return Err(config_error("tick period and target must be positive, the start farther than the grasp distance".into()));
         }
-        if let Some(problem) = config.operator.problem() {
+        if let Some(problem) = config.operator.problem(config.tick_period_secs) {
             return Err(config_error(problem));
         }
         let mut rng = SimRng::new(seed, "drawer/start");
@@ -316,22 +316,7 @@ impl Cell for DrawerCell {
     }
 
     fn behaviours() -> BehaviourCatalogue {
-        BehaviourCatalogue::new("the drawer cell")
-            .with(BehaviourKind::SharedControl, "identity", &[], "passes the operator's command through (𝓘)")
-            .with(BehaviourKind::SharedControl, "restrict_axes", &["axes"], "keeps the command along the named world axes (x y z rx ry rz)")
-            .with(
-                BehaviourKind::SharedControl,
-                "project_to",
-                &["target"],
-                "moves the TCP only along the line to the target (`handle`), eq 6.17",
-            )
-            .with(
-                BehaviourKind::SharedControl,
-                "rotate_around",
-                &["pivot", "axis"],
-                "turns the TCP about a point (`handle`) around an axis (`rail`)",
-            )
-            .with(BehaviourKind::SharedControl, "scale", &["factor"], "scales the operator's command")
+        with_scans(BehaviourCatalogue::new("the drawer cell"))
     }
 
     fn clock(&self) -> &SimClock {

@@ -18,10 +18,10 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
-use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind};
+use umbra_engine::exec::{BehaviorRegistry, BehaviourCatalogue};
 use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::phast::scan::{ScanLibrary, ScanState, ScanTick, ScanWorld, Twist};
-use umbra_engine::phast::{SharedControlWorld, register_scans};
+use umbra_engine::phast::{SharedControlWorld, register_scans, with_scans};
 
 use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
 use crate::operator::{Hand, OperatorModel};
@@ -289,7 +289,7 @@ impl Cell for PouringCell {
         if !(config.tick_period_secs > 0.0 && config.bottle_content_l > 0.0 && config.target_l > 0.0) {
             return Err(CellError::Config { cell: "pouring".into(), message: "tick period, content and target must be positive".into() });
         }
-        if let Some(problem) = config.operator.problem() {
+        if let Some(problem) = config.operator.problem(config.tick_period_secs) {
             return Err(CellError::Config { cell: "pouring".into(), message: problem });
         }
         let mut kb = KnowledgeBase::new();
@@ -325,22 +325,7 @@ impl Cell for PouringCell {
     }
 
     fn behaviours() -> BehaviourCatalogue {
-        BehaviourCatalogue::new("the pouring cell")
-            .with(BehaviourKind::SharedControl, "identity", &[], "passes the operator's command through (𝓘)")
-            .with(BehaviourKind::SharedControl, "restrict_axes", &["axes"], "keeps the command along the named world axes (x y z rx ry rz)")
-            .with(
-                BehaviourKind::SharedControl,
-                "project_to",
-                &["target"],
-                "moves the bottle only along the line towards the target (`cup`), eq 6.17",
-            )
-            .with(
-                BehaviourKind::SharedControl,
-                "rotate_around",
-                &["pivot", "axis"],
-                "turns the bottle about a pivot (`base`, `neck`) around an axis (`pour`), eq 6.18/6.19",
-            )
-            .with(BehaviourKind::SharedControl, "scale", &["factor"], "scales the operator's command")
+        with_scans(BehaviourCatalogue::new("the pouring cell"))
     }
 
     fn registry() -> BehaviorRegistry<Self> {

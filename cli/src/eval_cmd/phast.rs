@@ -33,12 +33,14 @@ pub struct PhastRun {
     pub seed: u64,
     /// The task was done (drawer open; the target poured) before the time limit.
     pub success: bool,
+    /// Seconds to success; NaN for a run that failed (compared over successful pairs only).
     pub time_secs: f64,
     /// Mean and largest distance from the ideal path (drawer: the TCP from start → handle →
     /// open; pouring: the neck from the cup's centre while water flows), mm.
     pub deviation_mean_mm: f64,
     pub deviation_max_mm: f64,
-    /// Largest orientation error: the drawer's grip while pulling (degrees); NaN for pouring.
+    /// Largest orientation error: the drawer's grip while pulling (degrees); NaN for pouring
+    /// and for a drawer run that failed.
     pub angle_max_deg: f64,
     /// Pouring: spilled / (spilled + poured); NaN for the drawer.
     pub spilled_fraction: f64,
@@ -100,13 +102,15 @@ pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<PhastEvaluation
                 let config = DrawerConfig { operator: operator.clone(), ..DrawerConfig::default() };
                 let report = simulate::<DrawerCell>(&config, document, seed)?;
                 let metric = |name: &str| metric(&report, "drawer", name);
+                let success = report.outcome == Outcome::TaskComplete;
+                let if_success = |value: f64| if success { value } else { f64::NAN };
                 let run = PhastRun {
                     seed,
-                    success: report.outcome == Outcome::TaskComplete,
-                    time_secs: metric("time_s")?,
+                    success,
+                    time_secs: if_success(metric("time_s")?),
                     deviation_mean_mm: metric("path_deviation_mean_mm")?,
                     deviation_max_mm: metric("path_deviation_max_mm")?,
-                    angle_max_deg: metric("pull_misalignment_max_deg")?,
+                    angle_max_deg: if_success(metric("pull_misalignment_max_deg")?),
                     spilled_fraction: f64::NAN,
                     misses: metric("handle_misses")?,
                 };
@@ -117,10 +121,11 @@ pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<PhastEvaluation
                 let report = simulate::<PouringCell>(&config, document, seed)?;
                 let metric = |name: &str| metric(&report, "pouring", name);
                 let (poured, spilled) = (metric("poured_l")?, metric("spilled_l")?);
+                let success = report.outcome == Outcome::TaskComplete && poured >= config.target_l - 1e-9;
                 let run = PhastRun {
                     seed,
-                    success: report.outcome == Outcome::TaskComplete && poured >= config.target_l - 1e-9,
-                    time_secs: metric("time_s")?,
+                    success,
+                    time_secs: if success { metric("time_s")? } else { f64::NAN },
                     deviation_mean_mm: metric("neck_offset_mean_mm")?,
                     deviation_max_mm: metric("neck_offset_max_mm")?,
                     angle_max_deg: f64::NAN,

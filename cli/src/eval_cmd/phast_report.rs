@@ -15,14 +15,17 @@ fn spread(values: &[f64], digits: usize) -> String {
     Summary::of(values).map_or_else(|| "–".to_owned(), |s| format!("{:.digits$} ± {:.digits$} (p95 {:.digits$})", s.mean, s.std_dev, s.p95))
 }
 
+/// Paired differences this small are numerical noise, not an effect.
+const EQUAL: f64 = 1e-6;
+
 /// A paired difference: mean, its 95 % confidence interval (normal approximation) and on how
 /// many seeds assistance gave the lower and the higher value.
 fn effect(differences: &[f64], digits: usize) -> String {
     let Some(summary) = Summary::of(differences) else { return "–".to_owned() };
     #[allow(clippy::cast_precision_loss)] // seed counts
     let half_width = 1.96 * summary.std_dev / (summary.count as f64).sqrt();
-    let lower = differences.iter().filter(|d| **d < 0.0).count();
-    let higher = differences.iter().filter(|d| **d > 0.0).count();
+    let lower = differences.iter().filter(|d| **d < -EQUAL).count();
+    let higher = differences.iter().filter(|d| **d > EQUAL).count();
     format!(
         "{:+.digits$} [{:+.digits$}, {:+.digits$}]; lower in {lower}, higher in {higher} of {}",
         summary.mean,
@@ -73,7 +76,11 @@ pub fn phast_markdown(evaluation: &PhastEvaluation, command: &str) -> String {
     );
     for cell in CELLS {
         let _ = writeln!(out, "## {cell}\n");
-        let _ = writeln!(out, "| level | mode | success | time (s) | deviation mean (mm) | deviation max (mm) | {} |", extra_header(cell));
+        let _ = writeln!(
+            out,
+            "| level | mode | success | time to success (s) | deviation mean (mm) | deviation max (mm) | {} |",
+            extra_header(cell)
+        );
         let _ = writeln!(out, "|---|---|---|---|---|---|---|");
         for level in LEVELS {
             for (assisted, mode) in [(true, "assisted"), (false, "unassisted")] {
@@ -92,9 +99,13 @@ pub fn phast_markdown(evaluation: &PhastEvaluation, command: &str) -> String {
         }
         let _ = writeln!(
             out,
-            "\nEffect of assistance (assisted − unassisted, paired by seed: mean [95 % CI]; seeds where assisted is lower):\n"
+            "\nEffect of assistance (assisted − unassisted, paired by seed: mean [95 % CI]; on how many seeds assisted is lower and higher, differences within 10⁻⁶ counting as equal):\n"
         );
-        let _ = writeln!(out, "| level | time (s) | deviation mean (mm) | deviation max (mm) | {} |", extra_header(cell));
+        let _ = writeln!(
+            out,
+            "| level | time to success (s; seeds where both succeeded) | deviation mean (mm) | deviation max (mm) | {} |",
+            extra_header(cell)
+        );
         let _ = writeln!(out, "|---|---|---|---|---|");
         for level in LEVELS {
             let extra_effect = if cell == "drawer" {
@@ -113,7 +124,7 @@ pub fn phast_markdown(evaluation: &PhastEvaluation, command: &str) -> String {
         let _ = writeln!(out);
     }
     sanity(evaluation, &mut out);
-    let _ = writeln!(out, "![completion time](phast_time.png)\n\n![path deviation](phast_deviation.png)");
+    let _ = writeln!(out, "![time to success](phast_time.png)\n\n![path deviation](phast_deviation.png)");
     out
 }
 
@@ -139,7 +150,7 @@ fn sanity(evaluation: &PhastEvaluation, out: &mut String) {
 }
 
 fn extra_header(cell: &str) -> &'static str {
-    if cell == "drawer" { "handle misses (grip max °)" } else { "spilled fraction" }
+    if cell == "drawer" { "handle misses (grip max °, successful runs)" } else { "spilled fraction" }
 }
 
 fn extra(cell: &str, runs: &[PhastRun]) -> String {
@@ -156,7 +167,7 @@ pub fn phast_plots(evaluation: &PhastEvaluation, directory: &Path) -> Result<Vec
     register_plot_font()?;
     let mut files = Vec::new();
     let plots: [(&str, &str, &str, Value); 2] = [
-        ("phast_time.png", "Teleoperation: mean completion time", "seconds", |r| r.time_secs),
+        ("phast_time.png", "Teleoperation: mean time to success (successful runs)", "seconds", |r| r.time_secs),
         ("phast_deviation.png", "Teleoperation: mean deviation from the ideal path", "mm", |r| r.deviation_mean_mm),
     ];
     for (file, title, unit, value) in plots {

@@ -29,7 +29,8 @@ use crate::status::Status;
 use crate::tree::{LeafCall, NodeKind, TreeDocument};
 
 /// Document metadata: the trees of the document that run on one robot through the
-/// dispatcher, by name, in priority order (first = highest), separated by spaces or commas —
+/// dispatcher, by name, in priority order (first = highest), separated by spaces or commas (so a
+/// listed tree's name has neither, [`is_dispatchable_name`]) —
 /// e.g. `Lamp Gearbox` for Fig 6.10a. Read by [`dispatch_list`]; absent, the document runs its
 /// main tree alone.
 pub const DISPATCH_KEY: &str = "umbra:dispatch";
@@ -367,7 +368,7 @@ pub enum DispatchListError {
 pub fn dispatch_list(document: &TreeDocument) -> Result<Vec<&str>, DispatchListError> {
     let Some(value) = document.metadata.get(DISPATCH_KEY) else { return Ok(Vec::new()) };
     let mut names: Vec<&str> = Vec::new();
-    for name in value.split([' ', ',']).map(str::trim).filter(|name| !name.is_empty()) {
+    for name in dispatch_names(value) {
         let Some((tree, _)) = document.trees.get_key_value(name) else {
             let known = document.trees.keys().map(String::as_str).collect::<Vec<_>>().join(", ");
             return Err(DispatchListError::UnknownTree { name: name.to_owned(), known });
@@ -380,7 +381,19 @@ pub fn dispatch_list(document: &TreeDocument) -> Result<Vec<&str>, DispatchListE
     Ok(names)
 }
 
-/// The [`DISPATCH_KEY`] value that names `trees` in this order.
+/// The names a [`DISPATCH_KEY`] value lists, as written (unchecked).
+pub fn dispatch_names(value: &str) -> impl Iterator<Item = &str> {
+    value.split([' ', ',']).map(str::trim).filter(|name| !name.is_empty())
+}
+
+/// `true` if a tree called `name` can be listed in [`DISPATCH_KEY`] (no spaces or commas, which
+/// separate the names).
+pub fn is_dispatchable_name(name: &str) -> bool {
+    !name.is_empty() && !name.contains([' ', ','])
+}
+
+/// The [`DISPATCH_KEY`] value that names `trees` in this order (each
+/// [`is_dispatchable_name`]; others could not be read back).
 pub fn dispatch_value<'a>(trees: impl IntoIterator<Item = &'a str>) -> String {
     trees.into_iter().collect::<Vec<_>>().join(" ")
 }

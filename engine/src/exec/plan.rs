@@ -530,9 +530,9 @@ impl<'a, W: 'static> Compiler<'a, W> {
         self.plan.root_phases = root_children
             .iter()
             .enumerate()
-            .map(|(position, &child)| match self.label_of(child) {
-                Some(label) if label != INITIAL_PHASE => (PhaseRef::RootChild(position as u32), label.to_owned()),
-                _ => (PhaseRef::Initial, INITIAL_PHASE.to_owned()),
+            .map(|(position, &child)| match crate::phast::phase_of_label(self.label_of(child)) {
+                Some(label) => (PhaseRef::RootChild(position as u32), label.to_owned()),
+                None => (PhaseRef::Initial, INITIAL_PHASE.to_owned()),
             })
             .collect();
         for (delta, phase) in std::mem::take(&mut self.deltas) {

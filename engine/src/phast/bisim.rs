@@ -36,6 +36,8 @@ use crate::tree::{LeafCall, NodeId, NodeKind, Tree, TreeDocument};
 
 /// The most atoms one state pair may depend on (2^n valuations are tried).
 pub const MAX_ATOMS: usize = 16;
+/// The most steps (state pair × valuation) one check compares before it gives up.
+pub const MAX_STEPS: usize = 10_000_000;
 /// Samples per comparison of two function lists that differ as data.
 pub const MOTION_SAMPLES: usize = 32;
 
@@ -112,6 +114,9 @@ pub enum CheckError {
         /// The parser's message.
         message: String,
     },
+    /// The check would compare more than [`MAX_STEPS`] steps.
+    #[error("the check needs more than {MAX_STEPS} steps (phase pairs × valuations); split the activity into smaller trees")]
+    TooManySteps,
     /// A state pair depends on more than [`MAX_ATOMS`] atoms.
     #[error("phases ({tree_phase}, {sct_phase}) depend on {count} atoms; the checker enumerates at most {MAX_ATOMS}")]
     TooManyAtoms {
@@ -130,6 +135,12 @@ pub fn check(document: &TreeDocument, name: &str, sct: &Sct, library: &ScanLibra
     let tree_error = |node: Option<NodeId>, message: &str| CheckError::Tree { tree: name.to_owned(), node, message: message.to_owned() };
     let tree = document.tree(name).ok_or_else(|| tree_error(None, "no such tree in the document"))?;
     let root = tree.root().ok_or_else(|| tree_error(None, "the tree is empty"))?;
+    // The tree must have Fig 6.11's shape (distinct phase labels, δs under a fallback …).
+    super::translate::tree_to_sct(document, name).map_err(|error| CheckError::Tree {
+        tree: name.to_owned(),
+        node: error.node,
+        message: error.message,
+    })?;
     let system = TreeSystem::new(name, tree, root)?;
     let labels: HashMap<&str, Formula> =
         sct.edges.iter().map(|edge| parse(&edge.label).map(|formula| (edge.label.as_str(), formula))).collect::<Result<_, _>>()?;
@@ -153,6 +164,9 @@ pub fn check(document: &TreeDocument, name: &str, sct: &Sct, library: &ScanLibra
         }
         for valuation in 0u32..(1 << atoms.len()) {
             steps += 1;
+            if steps > MAX_STEPS {
+                return Err(CheckError::TooManySteps);
+            }
             let holds = |atom: &str| atoms.iter().position(|known| known == atom).is_some_and(|bit| valuation & (1 << bit) != 0);
             let (tree_next, tree_calls) = system.step(&tree_phase, &holds);
             let sct_next = sct.next_phase(&sct_phase, &mut |label| evaluate(&labels[label], &holds)).to_owned();
@@ -254,10 +268,7 @@ impl<'t> TreeSystem<'t> {
         let phases = tree
             .children(root)
             .iter()
-            .map(|&child| match tree.get(child).and_then(|node| node.label.as_deref()) {
-                Some(label) if label != INITIAL_PHASE => label.to_owned(),
-                _ => INITIAL_PHASE.to_owned(),
-            })
+            .map(|&child| super::phase_of_label(tree.get(child).and_then(|node| node.label.as_deref())).unwrap_or(INITIAL_PHASE).to_owned())
             .collect();
         Ok(Self { tree, root, phases, formulas })
     }

@@ -22,7 +22,14 @@ use scan::{ScanFunction, ScanLibrary, ScanState, ScanWorld};
 /// check its shape.
 pub const PHAST_METADATA_KEY: &str = "umbra:phast";
 
-use crate::exec::{BehaviorRegistry, LeafContext, SharedControlFunction};
+use crate::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext, SharedControlFunction};
+
+/// The phase a child of a PHAST root stands for, by its label: the label, or `None` for the
+/// initial phase p₀ (unlabelled, or labelled `p0`). The executor, the translations and the
+/// checker all name phases this way.
+pub fn phase_of_label(label: Option<&str>) -> Option<&str> {
+    label.filter(|label| *label != crate::INITIAL_PHASE)
+}
 
 /// A world whose controlled frame the SCANs of a tick move: at the start of a tick it sets the
 /// state (the frame's pose, the operator's input, the step), each SCAN ticked maps it in turn
@@ -43,6 +50,24 @@ pub fn register_scans<W: SharedControlWorld + 'static>(registry: &mut BehaviorRe
             ScanFunction::from_call(call, &library).map(|function| Box::new(Scan(function)) as Box<dyn SharedControlFunction<W>>)
         });
     }
+}
+
+/// `catalogue` with the built-in functions [`register_scans`] registers, described (for checking
+/// a tree against a cell without running it); the cell's documentation names its points.
+pub fn with_scans(catalogue: BehaviourCatalogue) -> BehaviourCatalogue {
+    let kind = BehaviourKind::SharedControl;
+    catalogue
+        .with(kind, "identity", &[], "passes the operator's command through (𝓘)")
+        .with(kind, "restrict_axes", &["axes"], "keeps the command along the named world axes (x y z rx ry rz)")
+        .with(kind, "project_to", &["target"], "moves the frame's position only along the line to the named point (eq 6.17)")
+        .with(kind, "rotate_around", &["pivot", "axis"], "turns the frame about the named point around the named axis (eq 6.18/6.19)")
+        .with_optional(
+            kind,
+            "scale",
+            &["factor", "angular_factor"],
+            1,
+            "scales the operator's command (its angular part by the second factor, if given)",
+        )
 }
 
 /// A SCAN node's function, applied to the world's [`ScanState`].

@@ -247,9 +247,11 @@ impl ScanFunction {
         }
     }
 
-    /// `s' = f(I, s)` for one step. A point or axis the world does not know leaves the state
-    /// as it is (the frame does not move where the function cannot say how).
+    /// `s' = f(I, s)` for one step. Where the function cannot say how to move — a point or
+    /// axis the world does not know, a zero-length axis — it drops the command, so the frame
+    /// stays rather than following the unconstrained input.
     pub fn apply(&self, state: ScanState, world: &dyn ScanWorld) -> ScanState {
+        let hold = ScanState { command: Twist::zero(), ..state };
         match self {
             Self::Identity => state,
             Self::RestrictAxes { linear, angular } => {
@@ -258,7 +260,7 @@ impl ScanFunction {
                 ScanState { command, ..state }
             }
             Self::ProjectTo { target } => {
-                let Some(target) = world.point(target) else { return state };
+                let Some(target) = world.point(target) else { return hold };
                 let here = Point3::from(state.world_from_frame.translation.vector);
                 let along = (target - here)
                     .try_normalize(1e-12)
@@ -266,8 +268,8 @@ impl ScanFunction {
                 ScanState { command: Twist::new(along, state.command.angular_rad_per_s), ..state }
             }
             Self::RotateAround { pivot, axis } => {
-                let (Some(pivot), Some(axis)) = (world.point(pivot), world.axis(axis)) else { return state };
-                let Some(axis) = Unit::try_new(axis, 1e-12) else { return state };
+                let (Some(pivot), Some(axis)) = (world.point(pivot), world.axis(axis)) else { return hold };
+                let Some(axis) = Unit::try_new(axis, 1e-12) else { return hold };
                 let angle = state.command.angular_rad_per_s.dot(&axis) * state.dt_secs;
                 let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_axis_angle(&axis, angle));
                 let world_from_frame = rotation_about(pivot, &rotation) * state.world_from_frame;

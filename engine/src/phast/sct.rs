@@ -27,6 +27,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::scan::{ScanFunction, ScanLibrary};
 use crate::INITIAL_PHASE;
 use crate::limits::{LimitExceeded, Limits};
 use crate::logic::parse_formula;
@@ -40,6 +41,7 @@ pub const SCT_FORMAT_VERSION: u32 = 1;
 /// An activity phase ⟨f_p, m_p⟩ (Def 6.4.2): its functions in the order they apply (eq 6.12).
 /// Active constraints and input mappings are one list, as for SCANs (§6.4.3).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Phase {
     /// Its name (the label of its sequence in a PHAST tree).
     pub name: String,
@@ -50,6 +52,7 @@ pub struct Phase {
 
 /// A labelled transition ⟨from, λ, to⟩.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Edge {
     /// The source phase.
     pub from: String,
@@ -91,6 +94,7 @@ pub enum SctError {
 }
 
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct SctFile {
     format: String,
     format_version: u32,
@@ -178,6 +182,18 @@ impl Sct {
         }
         if self.phases.len() == 1 && self.phases[0].functions.is_empty() {
             return Err(SctError::Invalid(format!("the SCT has only the initial phase `{INITIAL_PHASE}`, and it applies no function")));
+        }
+        Ok(())
+    }
+
+    /// Checks that every phase's functions are functions `library` knows, with arguments they
+    /// take (what running the SCT's tree would refuse).
+    pub fn check_functions(&self, library: &ScanLibrary) -> Result<(), SctError> {
+        for phase in &self.phases {
+            for call in &phase.functions {
+                ScanFunction::from_call(call, library)
+                    .map_err(|message| SctError::Invalid(format!("phase `{}`, function `{call}`: {message}", phase.name)))?;
+            }
         }
         Ok(())
     }

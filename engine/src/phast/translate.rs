@@ -55,6 +55,7 @@ pub fn tree_to_sct(document: &TreeDocument, name: &str) -> Result<Sct, NotPhast>
     }
     let mut phases = vec![initial];
     let mut edges = Vec::new();
+    let mut deltas = Vec::new();
     // Line 3: reversed, so the root's first child (the highest priority) is the last phase.
     for &child in guarded.iter().rev() {
         let phase_name = match (kind(tree, child), tree.get(child).and_then(|node| node.label.as_deref())) {
@@ -65,7 +66,7 @@ pub fn tree_to_sct(document: &TreeDocument, name: &str) -> Result<Sct, NotPhast>
             _ => {
                 return Err(fail(
                     Some(child),
-                    "every child of a PHAST root but the last must be a sequence (an activity phase)".to_owned(),
+                    "every child of a PHAST root must be a sequence (an activity phase), but for an unlabelled last child of SCANs (the fall-back p0)".to_owned(),
                 ));
             }
         };
@@ -89,10 +90,16 @@ pub fn tree_to_sct(document: &TreeDocument, name: &str) -> Result<Sct, NotPhast>
             let Some(NodeKind::Delta { phase: from }) = kind(tree, delta) else {
                 return Err(fail(Some(delta), "the guard fallback of a phase may only hold δ nodes".to_owned()));
             };
-            let label = match tree.children(delta).first().and_then(|&condition| kind(tree, condition)) {
-                Some(NodeKind::Condition { formula }) => formula.clone(),
+            let label = match tree.children(delta).first().map(|&condition| (condition, kind(tree, condition))) {
+                Some((condition, Some(NodeKind::Condition { formula }))) => {
+                    if let Err(error) = crate::logic::parse_formula(formula) {
+                        return Err(fail(Some(condition), format!("the condition λ does not parse: {error}")));
+                    }
+                    formula.clone()
+                }
                 _ => return Err(fail(Some(delta), "a δ node's child must be a condition formula (λ)".to_owned())),
             };
+            deltas.push((delta, from.clone()));
             // E is a set: a δ repeated in the tree is one edge.
             let edge = Edge { from: from.clone(), label, to: phase_name.clone() };
             if !edges.contains(&edge) {
@@ -108,29 +115,34 @@ pub fn tree_to_sct(document: &TreeDocument, name: &str) -> Result<Sct, NotPhast>
             .collect::<Result<Vec<LeafCall>, NotPhast>>()?;
         phases.push(Phase { name: phase_name, functions });
     }
+    // Each δ waits for a phase of the tree (said at the δ, before the SCT's own check).
+    for (delta, from) in deltas {
+        if from != INITIAL_PHASE && !phases.iter().any(|phase| phase.name == from) {
+            return Err(fail(Some(delta), format!("δ phase `{from}` is neither `{INITIAL_PHASE}` nor the label of a phase")));
+        }
+    }
     let sct = Sct { name: name.to_owned(), phases, edges };
     sct.validate().map_err(|error| fail(None, error.to_string()))?;
     Ok(sct)
 }
 
-/// The functions of the root's last child when it is the fall-back phase p₀: a bare SCAN, or
-/// a sequence of SCANs only, labelled `p0` or unlabelled.
+/// The functions of the root's last child when it is the fall-back phase p₀: unlabelled (or
+/// labelled `p0`), a bare SCAN or a sequence of SCANs only.
 fn fall_back_functions(tree: &Tree, child: NodeId) -> Option<Vec<LeafCall>> {
+    // A labelled child is a phase of its own (as the executor sees it), not the fall-back.
+    if super::phase_of_label(tree.get(child)?.label.as_deref()).is_some() {
+        return None;
+    }
     match kind(tree, child)? {
         NodeKind::SharedControl(call) => Some(vec![call.clone()]),
-        NodeKind::Sequence { .. } => {
-            let label = tree.get(child)?.label.as_deref();
-            if label.is_some_and(|label| label != INITIAL_PHASE) {
-                return None;
-            }
-            tree.children(child)
-                .iter()
-                .map(|&scan| match kind(tree, scan) {
-                    Some(NodeKind::SharedControl(call)) => Some(call.clone()),
-                    _ => None,
-                })
-                .collect()
-        }
+        NodeKind::Sequence { .. } => tree
+            .children(child)
+            .iter()
+            .map(|&scan| match kind(tree, scan) {
+                Some(NodeKind::SharedControl(call)) => Some(call.clone()),
+                _ => None,
+            })
+            .collect(),
         _ => None,
     }
 }

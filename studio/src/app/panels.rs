@@ -267,17 +267,30 @@ fn dispatch_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
              waits while the robot works on the next ready one, and resumes when the human's effects appear in the KB. \
              Checked first = highest priority. Unchecked all: the main tree runs alone.",
         );
-        let chosen = match umbra_engine::dispatch::dispatch_list(document) {
+        let chosen: Vec<&str> = match umbra_engine::dispatch::dispatch_list(document) {
             Ok(chosen) => chosen,
             Err(error) => {
                 ui.label(RichText::new(error.to_string()).small().color(visuals::ERROR_COLOR));
-                Vec::new()
+                // Keep the names that are still trees, so the next click does not lose them.
+                let listed = document.metadata.get(umbra_engine::dispatch::DISPATCH_KEY).map_or("", String::as_str);
+                let mut known: Vec<&str> = Vec::new();
+                for name in umbra_engine::dispatch::dispatch_names(listed) {
+                    if document.trees.contains_key(name) && !known.contains(&name) {
+                        known.push(name);
+                    }
+                }
+                known
             }
         };
         for name in document.trees.keys() {
             let position = chosen.iter().position(|chosen| chosen == name);
             let mut checked = position.is_some();
             let text = position.map_or_else(|| name.clone(), |position| format!("{name} #{}", position + 1));
+            if !umbra_engine::dispatch::is_dispatchable_name(name) {
+                ui.add_enabled(false, egui::Checkbox::new(&mut checked, RichText::new(text).small()))
+                    .on_disabled_hover_text("A dispatched tree's name cannot hold spaces or commas: rename the tree to dispatch it");
+                continue;
+            }
             if ui.checkbox(&mut checked, RichText::new(text).small()).changed() {
                 let mut next: Vec<String> = chosen.iter().map(|&chosen| chosen.to_owned()).filter(|chosen| chosen != name).collect();
                 if checked {

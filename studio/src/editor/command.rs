@@ -5,6 +5,7 @@
 //! history can undo and redo any number of steps.
 
 use thiserror::Error;
+use umbra_engine::dispatch::{DISPATCH_KEY, dispatch_names, dispatch_value, is_dispatchable_name};
 use umbra_engine::tree::{EditError, NodeKind, Position};
 use umbra_engine::{Node, NodeId, Tree, TreeDocument};
 
@@ -225,7 +226,13 @@ impl Command {
                 if was_main {
                     document.main_tree = None;
                 }
-                Ok(Applied { inverse: Self::AddTree { name: name.clone(), tree, make_main: was_main }, focus: None })
+                let add_back = Self::AddTree { name: name.clone(), tree, make_main: was_main };
+                // A removed tree leaves the dispatch list; undo puts both back.
+                let inverse = match rewrite_dispatch_list(document, name, None) {
+                    Some(old) => Self::Batch(vec![add_back, Self::SetMetadata { key: DISPATCH_KEY.to_owned(), value: Some(old) }]),
+                    None => add_back,
+                };
+                Ok(Applied { inverse, focus: None })
             }
             Self::RenameTree { from, to } => apply_rename(document, from, to),
             Self::SetMainTree { name } => {
@@ -374,6 +381,17 @@ fn apply_rename(document: &mut TreeDocument, from: &str, to: &str) -> Result<App
     if document.trees.contains_key(to) {
         return Err(CommandError::TreeExists(to.to_owned()));
     }
+    if !document.trees.contains_key(from) {
+        return Err(CommandError::NoSuchTree(from.to_owned()));
+    }
+    let dispatched = document.metadata.get(DISPATCH_KEY).is_some_and(|value| dispatch_names(value).any(|name| name == from));
+    if dispatched && !is_dispatchable_name(to) {
+        return Err(CommandError::Invalid(format!(
+            "`{from}` runs through the dispatcher (`{DISPATCH_KEY}`), whose list separates names by spaces and commas: `{to}` cannot be listed"
+        )));
+    }
+    // Renaming back (the inverse) rewrites the list back.
+    rewrite_dispatch_list(document, from, Some(to));
     let tree = document.trees.remove(from).ok_or_else(|| CommandError::NoSuchTree(from.to_owned()))?;
     document.trees.insert(to.to_owned(), tree);
     if document.main_tree.as_deref() == Some(from) {
@@ -390,6 +408,22 @@ fn apply_rename(document: &mut TreeDocument, from: &str, to: &str) -> Result<App
         }
     }
     Ok(Applied { inverse: Command::RenameTree { from: to.to_owned(), to: from.to_owned() }, focus: focus(to, vec![NodePath::root()]) })
+}
+
+/// Renames (`Some`) or drops (`None`) tree `name` in the document's dispatch list; returns the
+/// list as it was if it named the tree (the key is removed when the list becomes empty).
+fn rewrite_dispatch_list(document: &mut TreeDocument, name: &str, to: Option<&str>) -> Option<String> {
+    let old = document.metadata.get(DISPATCH_KEY)?.clone();
+    if !dispatch_names(&old).any(|listed| listed == name) {
+        return None;
+    }
+    let names: Vec<&str> = dispatch_names(&old).filter_map(|listed| if listed == name { to } else { Some(listed) }).collect();
+    if names.is_empty() {
+        document.metadata.remove(DISPATCH_KEY);
+    } else {
+        document.metadata.insert(DISPATCH_KEY.to_owned(), dispatch_value(names));
+    }
+    Some(old)
 }
 
 fn apply_batch(document: &mut TreeDocument, commands: &[Command]) -> Result<Applied, CommandError> {

@@ -135,7 +135,7 @@ impl CellRun {
                 let outcome = simulation.step();
                 let view = simulation.view();
                 let tick = view.tick();
-                let instances = view.instances().iter().map(|instance| (instance.status, instance.ticked_at == tick && tick > 0)).collect();
+                let instances = view.instances().iter().map(|instance| (instance.status, instance.ticked_this_tick)).collect();
                 // The timeline shows the ticked tree's root; PAUSED when the robot waited.
                 let root = view.ticked().map_or(Status::Paused, |(_, status)| status);
                 let trees = view.trees();
@@ -216,11 +216,15 @@ impl CellRun {
     }
 
     /// `true` while the root is PAUSED, waiting for the cell's simulated human (in a
-    /// dispatched run: while no tree is ready).
+    /// dispatched run: while a tree is paused and none is ready).
     pub fn is_paused(&self) -> bool {
         match &self.simulation {
             Some(Running::Tree(simulation)) => simulation.is_paused(),
-            Some(Running::Dispatched(_)) => self.dispatched.iter().all(|row| row.list != umbra_engine::dispatch::TreeList::Ready),
+            Some(Running::Dispatched(_)) => {
+                use umbra_engine::dispatch::TreeList;
+                self.dispatched.iter().any(|row| row.list == TreeList::Paused)
+                    && !self.dispatched.iter().any(|row| row.list == TreeList::Ready)
+            }
             None => false,
         }
     }
