@@ -343,3 +343,34 @@ fn an_autosaved_btcpp_file_is_written_back_as_it_was() {
     let written = write_document(restored.editor.document(), TreeFormat::BtCppXml, &umbra_engine::Limits::default()).unwrap();
     assert_ne!(lines(&written), lines(file), "without its source the file is written in Umbra's layout");
 }
+
+/// The dispatch list (`umbra:dispatch`) follows its trees: a rename rewrites it, a removal
+/// drops the tree from it, undo restores both; a name the list cannot hold is refused.
+#[test]
+fn the_dispatch_list_follows_renamed_and_removed_trees() {
+    use umbra_engine::dispatch::{DISPATCH_KEY, dispatch_list};
+    use umbra_studio::editor::Command;
+    let mut document = TreeDocument::single("Lamp", sequence([action("fasten", &["s1"])]).build());
+    document.trees.insert("Gearbox".to_owned(), sequence([action("fasten", &["g1"])]).build());
+    document.metadata.insert(DISPATCH_KEY.to_owned(), "Lamp Gearbox".to_owned());
+    let mut editor = Editor::new(document);
+    let listed = |editor: &Editor| dispatch_list(editor.document()).unwrap().into_iter().map(str::to_owned).collect::<Vec<_>>();
+
+    editor.execute("rename", Command::RenameTree { from: "Lamp".to_owned(), to: "DeskLamp".to_owned() }).unwrap();
+    assert_eq!(listed(&editor), ["DeskLamp", "Gearbox"]);
+    editor.undo().unwrap();
+    assert_eq!(listed(&editor), ["Lamp", "Gearbox"]);
+
+    let refused = editor.execute("rename", Command::RenameTree { from: "Gearbox".to_owned(), to: "gear box".to_owned() });
+    assert!(refused.unwrap_err().to_string().contains("cannot be listed"));
+    assert_eq!(listed(&editor), ["Lamp", "Gearbox"], "nothing changed");
+
+    editor.execute("remove", Command::RemoveTree { name: "Gearbox".to_owned() }).unwrap();
+    assert_eq!(listed(&editor), ["Lamp"]);
+    editor.execute("remove", Command::RemoveTree { name: "Lamp".to_owned() }).unwrap();
+    assert!(!editor.document().metadata.contains_key(DISPATCH_KEY), "an empty list is removed");
+    editor.undo().unwrap();
+    editor.undo().unwrap();
+    assert_eq!(listed(&editor), ["Lamp", "Gearbox"]);
+    assert!(editor.document().trees.contains_key("Gearbox"));
+}
