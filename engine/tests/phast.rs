@@ -573,3 +573,35 @@ fn mutated_pairs_give_both_verdicts() {
     }
     assert!(lengths.len() >= 2, "counterexample lengths {lengths:?}");
 }
+
+/// A PHAST tree that keeps its SCT (`umbra:sct`) is checked against it by the analysis: no
+/// finding while they are bisimilar, a warning with the distinguishing trace after an edit.
+#[test]
+fn the_analysis_warns_when_a_tree_stops_implementing_its_sct() {
+    use umbra_engine::analysis::{AnalysisInput, Code, ExplanationSource, analyze};
+    use umbra_engine::phast::SCT_METADATA_KEY;
+    let sct = Sct::from_json(include_str!("../../assets/sct/drawer.json"), &Limits::default()).unwrap();
+    let mut document = sct_to_tree(&sct);
+    let name = document.main_tree_name().unwrap().to_owned();
+    document.trees.get_mut(&name).unwrap().metadata.insert(SCT_METADATA_KEY.to_owned(), sct.to_json());
+    let findings = |document: &TreeDocument| {
+        analyze(&AnalysisInput::new(document)).diagnostics.into_iter().filter(|d| d.code == Code::PhastStructure).collect::<Vec<_>>()
+    };
+    assert!(findings(&document).is_empty(), "{:?}", findings(&document));
+    // Edit the tree: the approach now starts only within 5 cm.
+    let tree = document.trees.get_mut(&name).unwrap();
+    let condition = tree
+        .iter()
+        .find(|(_, node)| matches!(&node.kind, NodeKind::Condition { formula } if formula == "(> (distance tcp handle) 0.01)"))
+        .map(|(id, _)| id)
+        .unwrap();
+    tree.get_mut(condition).unwrap().kind = NodeKind::Condition { formula: "(> (distance tcp handle) 0.05)".to_owned() };
+    let warnings = findings(&document);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].message.contains("not bisimilar to the SCT it keeps in `umbra:sct`"), "{}", warnings[0].message);
+    assert!(!warnings[0].explanation.is_empty());
+    assert!(warnings[0].explanation.iter().all(|step| step.source == ExplanationSource::DistinguishingStep));
+    // A broken SCT in the metadata is said so.
+    document.trees.get_mut(&name).unwrap().metadata.insert(SCT_METADATA_KEY.to_owned(), "{".to_owned());
+    assert!(findings(&document)[0].message.contains("`umbra:sct` cannot be checked"));
+}

@@ -70,6 +70,10 @@ pub enum Action {
     SaveAs,
     /// Export as BehaviorTree.CPP XML.
     ExportXml,
+    /// Save the current PHAST tree's shared control template (Alg 11).
+    ExportSct,
+    /// Write the current PHAST tree's SCT to this path (native) or download it (web).
+    SaveSctTo(String),
     /// Open an embedded example tree.
     LoadExample(usize),
     /// Open a generated tree of about this many nodes.

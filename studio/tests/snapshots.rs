@@ -273,3 +273,37 @@ fn a_phast_run_shows_its_phase() {
     common::settle(&mut harness);
     harness.get_by_label("PHAST phase: n");
 }
+
+#[test]
+fn an_sct_opens_as_a_phast_tree_and_the_tree_saves_its_sct() {
+    let app = StudioApp::with_document(umbra_studio::examples::default_document());
+    let mut harness = common::harness(app);
+    common::settle(&mut harness);
+    let text = include_str!("../../assets/sct/drawer.json");
+    harness.state_mut().open_text("drawer.json", text);
+    common::settle(&mut harness);
+    let document = harness.state().editor.document().clone();
+    let tree = document.main().unwrap();
+    assert_eq!(tree.metadata["umbra:phast"], "true");
+    assert!(tree.metadata.contains_key(umbra_engine::phast::SCT_METADATA_KEY), "the tree keeps its SCT");
+    harness.get_by_label("OpenDrawer as a shared control template (Alg 11)");
+    assert!(
+        harness.state().diagnostics.all().iter().all(|d| d.code != Code::PhastStructure),
+        "the tree implements its SCT: {:?}",
+        harness.state().diagnostics.all()
+    );
+    // Saving the tree's SCT writes Alg 11 of it: the SCT it was opened from.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("drawer.sct.json");
+    let ctx = egui::Context::default();
+    harness.state_mut().perform(Action::SaveSctTo(path.display().to_string()), &ctx);
+    let saved =
+        umbra_engine::phast::sct::Sct::from_json(&std::fs::read_to_string(&path).unwrap(), &umbra_engine::Limits::default()).unwrap();
+    let original = umbra_engine::phast::sct::Sct::from_json(text, &umbra_engine::Limits::default()).unwrap();
+    assert_eq!(saved.phases, original.phases);
+    assert_eq!(saved.edges.len(), original.edges.len());
+    // A broken SCT file is refused with the reason; the document stays.
+    harness.state_mut().open_text("broken.json", r#"{"format": "umbra-sct", "format_version": 1, "phases": []}"#);
+    assert_eq!(harness.state().editor.document().main_tree_name(), Some("OpenDrawer"));
+    assert!(harness.state().log.last().unwrap().text.contains("initial phase `p0` is missing"));
+}

@@ -219,6 +219,8 @@ pub enum ExplanationSource {
     DeclaredInvariant,
     /// The order of the real numbers between two comparisons of one quantity.
     NumericOrder,
+    /// A step of a trace that tells a PHAST tree from its SCT (Def 6.4.4).
+    DistinguishingStep,
 }
 
 /// One reason in an explanation (an element of the unsat core, mapped back).

@@ -5,7 +5,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use super::AnalysisInput;
-use super::report::{Code, Diagnostic, NodeRef, Severity, TextLocation};
+use super::report::{Code, Diagnostic, Explanation, ExplanationSource, NodeRef, Severity, TextLocation};
 use super::sliced::Pacer;
 use crate::INITIAL_PHASE;
 use crate::exec::{BehaviourKind, CatalogueMismatch};
@@ -383,10 +383,43 @@ impl Checker<'_, '_> {
     /// with their names, each a fallback of δ nodes then SCANs — and at the end, optionally, the
     /// fall-back phase p₀. The shape is what Alg 11 translates, so the check is the translation.
     fn phast(&mut self, name: &str, tree: &Tree) {
-        if let Err(error) = crate::phast::translate::tree_to_sct(self.input.document, name)
-            && let Some(node) = error.node.or_else(|| tree.root())
-        {
-            self.push(Severity::Error, Code::PhastStructure, name, tree, node, error.message);
+        match crate::phast::translate::tree_to_sct(self.input.document, name) {
+            Err(error) => {
+                if let Some(node) = error.node.or_else(|| tree.root()) {
+                    self.push(Severity::Error, Code::PhastStructure, name, tree, node, error.message);
+                }
+            }
+            Ok(_) => self.conforms_to_sct(name, tree),
+        }
+    }
+
+    /// A PHAST tree that keeps the SCT it implements (`umbra:sct`) must stay bisimilar to it
+    /// (Def 6.4.4); if not, the warning carries a shortest distinguishing trace.
+    fn conforms_to_sct(&mut self, name: &str, tree: &Tree) {
+        use crate::phast::{SCT_METADATA_KEY, bisim, scan::ScanLibrary, sct::Sct};
+        let (Some(text), Some(root)) = (tree.metadata.get(SCT_METADATA_KEY), tree.root()) else { return };
+        let verdict = Sct::from_json(text, &crate::Limits::default())
+            .map_err(|error| error.to_string())
+            .and_then(|sct| bisim::check(self.input.document, name, &sct, &ScanLibrary::new()).map_err(|error| error.to_string()));
+        match verdict {
+            Err(message) => {
+                let message = format!("metadata `{SCT_METADATA_KEY}` cannot be checked: {message}");
+                self.push(Severity::Warning, Code::PhastStructure, name, tree, root, message);
+            }
+            Ok(verdict) if !verdict.is_bisimilar() => {
+                let described = verdict.describe();
+                let steps: Vec<&str> = described.lines().collect();
+                let message = format!(
+                    "the tree is not bisimilar to the SCT it keeps in `{SCT_METADATA_KEY}` (Def 6.4.4): {} step(s) from p0 tell them apart",
+                    steps.len()
+                );
+                let index = self.push(Severity::Warning, Code::PhastStructure, name, tree, root, message);
+                self.diagnostics[index].explanation = steps
+                    .into_iter()
+                    .map(|step| Explanation { text: step.to_owned(), node: None, source: ExplanationSource::DistinguishingStep })
+                    .collect();
+            }
+            Ok(_) => {}
         }
     }
 

@@ -21,6 +21,9 @@ use scan::{ScanFunction, ScanLibrary, ScanState, ScanWorld};
 /// Tree metadata marking a PHAST tree (§6.4.2): `umbra:phast = "true"` makes the analysis
 /// check its shape.
 pub const PHAST_METADATA_KEY: &str = "umbra:phast";
+/// Tree metadata: the SCT a PHAST tree implements (its `umbra-sct` JSON text), e.g. the one it
+/// was made from (Alg 12); the analysis checks that the tree stays bisimilar to it.
+pub const SCT_METADATA_KEY: &str = "umbra:sct";
 
 use crate::exec::{BehaviorRegistry, BehaviourCatalogue, BehaviourKind, LeafContext, SharedControlFunction};
 

@@ -31,6 +31,8 @@ pub(super) struct Dialogs {
 enum DialogMode {
     Open,
     Save(TreeFormat),
+    /// The current PHAST tree's SCT (Alg 11).
+    SaveSct,
 }
 
 #[cfg_attr(target_arch = "wasm32", allow(dead_code))] // the directory listing is native only
@@ -203,6 +205,9 @@ impl StudioApp {
         if std::path::Path::new(name).extension().is_some_and(|extension| extension.eq_ignore_ascii_case("csv")) {
             return self.add_demonstration(name, text);
         }
+        if super::sct_files::is_sct(text) {
+            return self.open_sct(name, text);
+        }
         if !text.trim_start().starts_with('<') && text.contains(umbra_library::library::FORMAT_NAME) {
             let is_library = serde_json::from_str::<serde_json::Value>(text)
                 .is_ok_and(|value| value.get("format").and_then(serde_json::Value::as_str) == Some(umbra_library::library::FORMAT_NAME));
@@ -335,6 +340,11 @@ impl StudioApp {
         }
     }
 
+    /// Asks where to save the current PHAST tree's SCT (native).
+    pub(super) fn ask_sct_path(&mut self, file_name: String) {
+        self.panels.dialogs.file_dialog = Some(FileDialog::new(DialogMode::SaveSct, file_name));
+    }
+
     /// Writes the document to `path` (native) or downloads it as `path` (web).
     pub(super) fn write_file(&mut self, path: &str, format: TreeFormat) {
         let text = write_document(self.editor.document(), format, &self.limits).map_err(|error| error.to_string());
@@ -416,6 +426,7 @@ impl StudioApp {
             DialogMode::Open => "Open a tree file",
             DialogMode::Save(TreeFormat::Json) => "Save as Umbra JSON",
             DialogMode::Save(TreeFormat::BtCppXml) => "Export BehaviorTree.CPP XML",
+            DialogMode::SaveSct => "Save the tree's shared control template (SCT)",
         };
         let mut open = true;
         let mut chosen = None;
@@ -463,6 +474,7 @@ impl StudioApp {
             actions.push(match mode {
                 DialogMode::Open => Action::OpenPath(path),
                 DialogMode::Save(format) => Action::SaveTo(path, format),
+                DialogMode::SaveSct => Action::SaveSctTo(path),
             });
         } else if !open {
             self.panels.dialogs.file_dialog = None;
@@ -483,6 +495,10 @@ impl StudioApp {
         self.error(format!("Cannot read {path} in the browser; use the file picker."));
     }
 }
+
+/// Downloads `text` as the file `name` (the browser's way to save).
+#[cfg(target_arch = "wasm32")]
+pub(super) use web::download;
 
 #[cfg(target_arch = "wasm32")]
 mod web {

@@ -159,7 +159,10 @@ fn file_menu(ui: &mut Ui, actions: &mut Vec<Action>) {
     if item(ui, "📤 Export BehaviorTree.CPP XML…", "Export BehaviorTree.CPP XML", true) {
         actions.push(Action::ExportXml);
     }
-    ui.weak("Open also imports BT.CPP XML; drop files on the window.");
+    if item(ui, "📤 Save the tree's SCT…", "Save the tree's shared control template", true) {
+        actions.push(Action::ExportSct);
+    }
+    ui.weak("Open also imports BT.CPP XML and SCT files (as PHAST trees); drop files on the window.");
 }
 
 fn edit_menu(ui: &mut Ui, editor: &Editor, actions: &mut Vec<Action>) {

@@ -10,6 +10,7 @@ pub mod menus;
 mod monitor_panel;
 pub(crate) mod panels;
 mod perform;
+mod sct_files;
 mod state;
 mod store_dialogs;
 mod store_libraries;

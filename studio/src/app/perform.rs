@@ -37,6 +37,8 @@ impl StudioApp {
             Action::SaveAs => self.save(true),
             Action::SaveTo(path, format) => self.write_file(&path, format),
             Action::ExportXml => self.export_xml(),
+            Action::ExportSct => self.export_sct(),
+            Action::SaveSctTo(path) => self.save_sct_to(&path),
             Action::LoadExample(index) => self.load_example(index),
             Action::LoadGenerated(nodes) => self.load_generated(nodes),
             Action::LoadCellTree(name) => self.load_cell_tree(&name),
