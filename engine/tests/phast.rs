@@ -605,3 +605,35 @@ fn the_analysis_warns_when_a_tree_stops_implementing_its_sct() {
     document.trees.get_mut(&name).unwrap().metadata.insert(SCT_METADATA_KEY.to_owned(), "{".to_owned());
     assert!(findings(&document)[0].message.contains("`umbra:sct` cannot be checked"));
 }
+
+/// The executor keeps a PHAST tree's phase on the root blackboard (`umbra_phase`).
+#[test]
+fn the_phase_is_on_the_blackboard() {
+    use umbra_engine::blackboard::{Blackboard, Value};
+    use umbra_engine::exec::PHASE_ENTRY;
+    let sct = Sct {
+        name: "Two".to_owned(),
+        phases: vec![
+            Phase { name: INITIAL_PHASE.to_owned(), functions: vec![LeafCall::new("identity", &[])] },
+            Phase { name: "t".to_owned(), functions: vec![LeafCall::new("project_to", &["target"])] },
+        ],
+        edges: vec![
+            Edge { from: INITIAL_PHASE.to_owned(), label: "(a0)".to_owned(), to: "t".to_owned() },
+            Edge { from: "t".to_owned(), label: "(a0)".to_owned(), to: "t".to_owned() },
+        ],
+    };
+    let document = sct_to_tree(&sct);
+    let mut kb = KnowledgeBase::new();
+    let mut executor = Executor::new(&document, &oracle_registry(), &mut kb).unwrap();
+    let mut log = Log::default();
+    let phase = |executor: &Executor<Log>| executor.blackboard().get(Blackboard::ROOT, PHASE_ENTRY).cloned();
+    executor.tick(&mut kb, &mut log);
+    assert_eq!(phase(&executor), Some(Value::Str("p0".to_owned())));
+    set_valuation(&mut kb, 1);
+    executor.tick(&mut kb, &mut log);
+    assert_eq!(phase(&executor), Some(Value::Str("t".to_owned())));
+    assert_eq!(executor.phase_name(), "t");
+    set_valuation(&mut kb, 0);
+    executor.tick(&mut kb, &mut log);
+    assert_eq!(phase(&executor), Some(Value::Str("p0".to_owned())), "no edge enabled: back to p0");
+}

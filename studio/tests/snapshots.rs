@@ -253,10 +253,15 @@ fn a_phast_run_shows_its_phase() {
     app.run.set_cell("pouring", 1).unwrap();
     let mut harness = common::harness(app);
     common::settle(&mut harness);
-    // With nothing selected the inspector shows the tree as its SCT (Alg 11).
+    // With nothing selected the inspector shows the tree as its SCT (Alg 11): a graph of the
+    // phases and numbered edges, then each phase's functions and conditions.
     harness.get_by_label("PourWater as a shared control template (Alg 11)");
     harness.get_by_label("n: rotate_around(neck, pour)");
     harness.get_by_label("approach: identity");
+    harness.get_by_label("  1: ← p0 when (>= (distance bottle cup) 0)");
+    harness.remove_cursor();
+    common::settle(&mut harness);
+    common::snapshot(&mut harness, "phast_sct_view");
     harness.get_by_label("▶ Run & knowledge base").click();
     harness.run_ok();
     let ctx = egui::Context::default();

@@ -66,6 +66,11 @@ use crate::tree::{NodeId, TreeDocument};
 /// The phase a PHAST tree is in before any second-level sequence ran (thesis Alg 11, p₀).
 pub const INITIAL_PHASE: &str = "p0";
 
+/// The root blackboard entry where a tree with δ nodes keeps its current phase's name (a
+/// string, [`INITIAL_PHASE`] until a phase is entered), for scripts, monitors and the studio.
+/// It is written when the phase changes, so ticking stays allocation-free in between.
+pub const PHASE_ENTRY: &str = "umbra_phase";
+
 /// A compiled tree ready to be ticked. `W` is the world type behaviours see (default `()`).
 pub struct Executor<W = ()> {
     plan: Plan,
@@ -434,7 +439,13 @@ impl<W> Executor<W> {
             return;
         }
         let entered = kids.iter().rposition(|child| ticked(child) && self.state[*child as usize].status != Some(Status::Failure));
-        self.phase = entered.and_then(|position| self.plan.root_phases.get(position)).map_or(PhaseRef::Initial, |(phase, _)| *phase);
+        let phase = entered.and_then(|position| self.plan.root_phases.get(position)).map_or(PhaseRef::Initial, |(phase, _)| *phase);
+        let announce = self.plan.has_deltas && (phase != self.phase || self.tick_count == 1);
+        self.phase = phase;
+        if announce {
+            let name = self.phase_name().to_owned();
+            self.blackboard.set(Blackboard::ROOT, PHASE_ENTRY, crate::blackboard::Value::Str(name));
+        }
     }
 
     /// The current PHAST phase's name: the label of its root child, or [`INITIAL_PHASE`].

@@ -116,6 +116,8 @@ pub(crate) struct Plan {
     /// Per child of the root, the PHAST phase it stands for and that phase's name: its label,
     /// or p₀ for an unlabelled child or one labelled `p0` (the fall-back phase, Alg 12).
     pub root_phases: Vec<(PhaseRef, String)>,
+    /// The tree has δ nodes (a PHAST tree): its phase is kept on the blackboard.
+    pub has_deltas: bool,
 }
 
 /// Everything compilation produces.
@@ -161,6 +163,7 @@ pub(crate) fn compile<W: 'static>(
             unset_keys: Vec::new(),
             durations: Vec::new(),
             root_phases: Vec::new(),
+            has_deltas: false,
         },
         blackboard: Blackboard::new(),
         scope: Blackboard::ROOT,
@@ -524,6 +527,7 @@ impl<'a, W: 'static> Compiler<'a, W> {
 
     /// δ_p(λ) waits for the root child labelled p (the phases of a PHAST tree, §6.4.4).
     fn resolve_deltas(&mut self) {
+        self.plan.has_deltas = !self.deltas.is_empty();
         let Some(root) = self.plan.nodes.first().copied() else { return };
         let root_children: Vec<PlanIndex> =
             self.plan.children[root.children.start as usize..(root.children.start + root.children.len) as usize].to_vec();
