@@ -118,6 +118,8 @@ pub struct PouringCell {
     /// and the ticks summed (the path deviation that matters when pouring).
     neck_offset_sum_m: f64,
     neck_offset_max_m: f64,
+    /// The largest angle of the bottle's axis out of the ideal tilting plane while water flows.
+    off_plane_max_deg: f64,
     pouring_ticks: u64,
     trail: Vec<Point3<f64>>,
     finished: bool,
@@ -262,6 +264,13 @@ impl PouringCell {
         let offset_m = (neck.xy() - rim.xy()).norm();
         self.neck_offset_sum_m += offset_m;
         self.neck_offset_max_m = self.neck_offset_max_m.max(offset_m);
+        // The ideal tilt turns the bottle's axis about eq 6.18's axis r, in the plane normal to
+        // it: how far the axis leans out of that plane, in degrees.
+        if let Some(pour_axis) = self.pour_axis() {
+            let axis = self.world_from_bottle.rotation * Vector3::z();
+            let off_plane_deg = axis.dot(&pour_axis).clamp(-1.0, 1.0).asin().abs().to_degrees();
+            self.off_plane_max_deg = self.off_plane_max_deg.max(off_plane_deg);
+        }
         self.pouring_ticks += 1;
     }
 
@@ -313,6 +322,7 @@ impl Cell for PouringCell {
             max_tilt_deg: 0.0,
             neck_offset_sum_m: 0.0,
             neck_offset_max_m: 0.0,
+            off_plane_max_deg: 0.0,
             pouring_ticks: 0,
             trail: Vec::new(),
             finished: false,
@@ -381,6 +391,7 @@ impl Cell for PouringCell {
             Metric::new("time_s", self.now()),
             Metric::new("neck_offset_mean_mm", 1000.0 * mean_of(self.neck_offset_sum_m, self.pouring_ticks)),
             Metric::new("neck_offset_max_mm", 1000.0 * self.neck_offset_max_m),
+            Metric::new("tilt_off_plane_max_deg", self.off_plane_max_deg),
         ]
     }
 

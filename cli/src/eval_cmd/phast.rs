@@ -39,8 +39,8 @@ pub struct PhastRun {
     /// open; pouring: the neck from the cup's centre while water flows), mm.
     pub deviation_mean_mm: f64,
     pub deviation_max_mm: f64,
-    /// Largest orientation error: the drawer's grip while pulling (degrees); NaN for pouring
-    /// and for a drawer run that failed.
+    /// Largest orientation error (degrees): the drawer's grip while pulling (NaN for a run that
+    /// failed); pouring: the bottle's axis out of the ideal tilting plane while water flows.
     pub angle_max_deg: f64,
     /// Pouring: spilled / (spilled + poured); NaN for the drawer.
     pub spilled_fraction: f64,
@@ -128,7 +128,7 @@ pub fn evaluate(seeds: &[u64], progress: &dyn Fn(u64)) -> Result<PhastEvaluation
                     time_secs: if success { metric("time_s")? } else { f64::NAN },
                     deviation_mean_mm: metric("neck_offset_mean_mm")?,
                     deviation_max_mm: metric("neck_offset_max_mm")?,
-                    angle_max_deg: f64::NAN,
+                    angle_max_deg: metric("tilt_off_plane_max_deg")?,
                     spilled_fraction: if poured + spilled > 0.0 { spilled / (poured + spilled) } else { 0.0 },
                     misses: f64::NAN,
                 };

@@ -72,7 +72,7 @@ pub fn phast_markdown(evaluation: &PhastEvaluation, command: &str) -> String {
     }
     let _ = writeln!(
         out,
-        "\n**Drawer** (§6.4.1): approach the handle along a line (`project_to(handle)`), align the grasp (`restrict_axes(rx ry rz)`), pull along the rail (`restrict_axes(x)`); 6-D input. Deviation: the TCP's distance from the ideal path start → handle → open drawer; angle: the grip's largest misalignment while pulling; misses: reaching the drawer front beside the handle, or the grip slipping. Success: 0.25 m open within 40 s.\n\n**Pouring** (§6.4.7, Fig 6.13): translate on the line to the cup, rotate about the bottle's base, then about its neck; the operator's joystick has three axes and a 0.5 s mode switch between translating and rotating (with assistance the phases make the switch, without it the operator must). Deviation: the neck's horizontal distance from the cup's centre while water flows. Success: 0.2 l in the cup within 60 s.\n"
+        "\n**Drawer** (§6.4.1): approach the handle along a line (`project_to(handle)`), align the grasp (`restrict_axes(rx ry rz)`), pull along the rail (`restrict_axes(x)`); 6-D input. Deviation: the TCP's distance from the ideal path start → handle → open drawer; angle: the grip's largest misalignment while pulling; misses: reaching the drawer front beside the handle, or the grip slipping. Success: 0.25 m open within 40 s.\n\n**Pouring** (§6.4.7, Fig 6.13): translate on the line to the cup, rotate about the bottle's base, then about its neck; the operator's joystick has three axes and a 0.5 s mode switch between translating and rotating (with assistance the phases make the switch, without it the operator must). Deviation: the neck's horizontal distance from the cup's centre while water flows; angle: how far the bottle's axis leans out of the ideal tilting plane (normal to eq 6.18's axis) while water flows. Success: 0.2 l in the cup within 60 s.\n"
     );
     for cell in CELLS {
         let _ = writeln!(out, "## {cell}\n");
@@ -150,14 +150,14 @@ fn sanity(evaluation: &PhastEvaluation, out: &mut String) {
 }
 
 fn extra_header(cell: &str) -> &'static str {
-    if cell == "drawer" { "handle misses (grip max °, successful runs)" } else { "spilled fraction" }
+    if cell == "drawer" { "handle misses (grip max °, successful runs)" } else { "spilled fraction (axis off the tilting plane, max °)" }
 }
 
 fn extra(cell: &str, runs: &[PhastRun]) -> String {
     if cell == "drawer" {
         format!("{} ({})", spread(&values(runs, |r| r.misses), 2), spread(&values(runs, |r| r.angle_max_deg), 1))
     } else {
-        spread(&values(runs, |r| r.spilled_fraction), 3)
+        format!("{} ({})", spread(&values(runs, |r| r.spilled_fraction), 3), spread(&values(runs, |r| r.angle_max_deg), 1))
     }
 }
 
