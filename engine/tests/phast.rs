@@ -515,9 +515,9 @@ proptest! {
     }
 }
 
-#[test]
-fn a_counterexample_names_the_atoms_and_phases_that_differ() {
-    let sct = Sct {
+/// p0 (𝓘) and t (`project_to(target)`), entered on `(a0)` and kept while `stay` holds.
+fn two_phases(stay: &str) -> Sct {
+    Sct {
         name: "Two".to_owned(),
         phases: vec![
             Phase { name: INITIAL_PHASE.to_owned(), functions: vec![LeafCall::new("identity", &[])] },
@@ -525,9 +525,14 @@ fn a_counterexample_names_the_atoms_and_phases_that_differ() {
         ],
         edges: vec![
             Edge { from: INITIAL_PHASE.to_owned(), label: "(a0)".to_owned(), to: "t".to_owned() },
-            Edge { from: "t".to_owned(), label: "(a1)".to_owned(), to: "t".to_owned() },
+            Edge { from: "t".to_owned(), label: stay.to_owned(), to: "t".to_owned() },
         ],
-    };
+    }
+}
+
+#[test]
+fn a_counterexample_names_the_atoms_and_phases_that_differ() {
+    let sct = two_phases("(a1)");
     let tree = mutate(&sct_to_tree(&sct), Mutation::RetargetFirstDelta);
     let verdict = check(&tree, "Mutated", &sct, &ScanLibrary::new()).unwrap();
     assert!(!verdict.is_bisimilar());
@@ -611,17 +616,7 @@ fn the_analysis_warns_when_a_tree_stops_implementing_its_sct() {
 fn the_phase_is_on_the_blackboard() {
     use umbra_engine::blackboard::{Blackboard, Value};
     use umbra_engine::exec::PHASE_ENTRY;
-    let sct = Sct {
-        name: "Two".to_owned(),
-        phases: vec![
-            Phase { name: INITIAL_PHASE.to_owned(), functions: vec![LeafCall::new("identity", &[])] },
-            Phase { name: "t".to_owned(), functions: vec![LeafCall::new("project_to", &["target"])] },
-        ],
-        edges: vec![
-            Edge { from: INITIAL_PHASE.to_owned(), label: "(a0)".to_owned(), to: "t".to_owned() },
-            Edge { from: "t".to_owned(), label: "(a0)".to_owned(), to: "t".to_owned() },
-        ],
-    };
+    let sct = two_phases("(a0)");
     let document = sct_to_tree(&sct);
     let mut kb = KnowledgeBase::new();
     let mut executor = Executor::new(&document, &oracle_registry(), &mut kb).unwrap();
