@@ -63,6 +63,35 @@ pub enum CellError {
     Observer(String),
 }
 
+/// The mean and the largest of non-negative samples (a path deviation per tick, …), for metrics;
+/// both 0 before the first sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tally {
+    sum: f64,
+    max: f64,
+    count: u64,
+}
+
+impl Tally {
+    /// Adds a sample.
+    pub fn add(&mut self, value: f64) {
+        self.sum += value;
+        self.max = self.max.max(value);
+        self.count += 1;
+    }
+
+    /// The mean of the samples.
+    #[allow(clippy::cast_precision_loss)] // tick counts of one run
+    pub fn mean(&self) -> f64 {
+        if self.count == 0 { 0.0 } else { self.sum / self.count as f64 }
+    }
+
+    /// The largest sample.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+}
+
 /// Static facts about a cell.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct CellInfo {

@@ -38,7 +38,7 @@ mod runner;
 pub mod safety;
 pub mod scene;
 
-pub use cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, SimClock, parse_config};
+pub use cell::{Cell, CellError, CellEvent, CellInfo, EventLevel, Metric, SimClock, Tally, parse_config};
 pub use hrc::AnyDispatch;
 pub use registry::{AnySimulation, CellEntry, cell_entries, find_cell};
 pub use runner::{DsnOrder, HumanWait, NoObserver, NodeView, Observer, Outcome, RunOptions, Simulation, SimulationReport, SimulationView};

@@ -24,7 +24,7 @@ use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::phast::scan::{ScanLibrary, ScanState, ScanTick, ScanWorld, Twist};
 use umbra_engine::phast::{SharedControlWorld, register_scans, with_scans};
 
-use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock, Tally};
 use crate::operator::{Hand, OperatorModel};
 use crate::random::SimRng;
 use crate::scene::{Scene, colors};
@@ -101,12 +101,10 @@ pub struct DrawerCell {
     scan: ScanTick,
     handle_misses: u32,
     front_hits: u32,
-    deviation_sum_m: f64,
-    deviation_max_m: f64,
-    deviation_ticks: u64,
-    pull_error_sum_deg: f64,
-    pull_error_max_deg: f64,
-    pull_ticks: u64,
+    /// The TCP's distance from the ideal path, per tick (m).
+    deviation_m: Tally,
+    /// The grip's misalignment while pulling, per tick (degrees).
+    pull_error_deg: Tally,
     trail: Vec<Point3<f64>>,
     clock: SimClock,
 }
@@ -137,10 +135,7 @@ impl DrawerCell {
 
     /// Degrees from the TCP's orientation to the nearer of the handle's two grasp poses.
     pub fn misalignment_deg(&self) -> f64 {
-        let grasp = grasp_rotation();
-        let flipped = grasp * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
-        let rotation = self.world_from_tcp.rotation;
-        rotation.angle_to(&grasp).min(rotation.angle_to(&flipped)).to_degrees()
+        self.world_from_tcp.rotation.angle_to(&self.nearer_grasp()).to_degrees()
     }
 
     /// The grasp pose nearer to the TCP's orientation.
@@ -296,12 +291,8 @@ impl Cell for DrawerCell {
             scan: ScanTick::begin(world_from_tcp, Twist::zero(), config.tick_period_secs),
             handle_misses: 0,
             front_hits: 0,
-            deviation_sum_m: 0.0,
-            deviation_max_m: 0.0,
-            deviation_ticks: 0,
-            pull_error_sum_deg: 0.0,
-            pull_error_max_deg: 0.0,
-            pull_ticks: 0,
+            deviation_m: Tally::default(),
+            pull_error_deg: Tally::default(),
             trail: Vec::new(),
             clock: SimClock::new(config.tick_period_secs),
         };
@@ -334,14 +325,10 @@ impl Cell for DrawerCell {
         }
         self.update_grasp();
         let deviation = self.deviation_m();
-        self.deviation_sum_m += deviation;
-        self.deviation_max_m = self.deviation_max_m.max(deviation);
-        self.deviation_ticks += 1;
+        self.deviation_m.add(deviation);
         if self.grasped {
             let error = self.misalignment_deg();
-            self.pull_error_sum_deg += error;
-            self.pull_error_max_deg = self.pull_error_max_deg.max(error);
-            self.pull_ticks += 1;
+            self.pull_error_deg.add(error);
         }
         if self.clock.steps().is_multiple_of(5) {
             self.trail.push(self.tcp());
@@ -357,15 +344,13 @@ impl Cell for DrawerCell {
     }
 
     fn metrics(&self) -> Vec<Metric> {
-        #[allow(clippy::cast_precision_loss)] // tick counts of one run
-        let mean = |sum: f64, count: u64| if count == 0 { 0.0 } else { sum / count as f64 };
         vec![
             Metric::new("opened_m", self.opened_m),
             Metric::new("time_s", self.now()),
-            Metric::new("path_deviation_mean_mm", 1000.0 * mean(self.deviation_sum_m, self.deviation_ticks)),
-            Metric::new("path_deviation_max_mm", 1000.0 * self.deviation_max_m),
-            Metric::new("pull_misalignment_mean_deg", mean(self.pull_error_sum_deg, self.pull_ticks)),
-            Metric::new("pull_misalignment_max_deg", self.pull_error_max_deg),
+            Metric::new("path_deviation_mean_mm", 1000.0 * self.deviation_m.mean()),
+            Metric::new("path_deviation_max_mm", 1000.0 * self.deviation_m.max()),
+            Metric::new("pull_misalignment_mean_deg", self.pull_error_deg.mean()),
+            Metric::new("pull_misalignment_max_deg", self.pull_error_deg.max()),
             Metric::new("handle_misses", f64::from(self.handle_misses)),
             Metric::new("front_hits", f64::from(self.front_hits)),
         ]

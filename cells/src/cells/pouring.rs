@@ -23,7 +23,7 @@ use umbra_engine::kb::KnowledgeBase;
 use umbra_engine::phast::scan::{ScanLibrary, ScanState, ScanTick, ScanWorld, Twist};
 use umbra_engine::phast::{SharedControlWorld, register_scans, with_scans};
 
-use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock};
+use crate::cell::{Cell, CellError, CellInfo, EventLevel, Metric, SimClock, Tally};
 use crate::operator::{Hand, OperatorModel};
 use crate::scene::{Scene, colors};
 
@@ -114,13 +114,11 @@ pub struct PouringCell {
     spilled_l: f64,
     path_m: f64,
     max_tilt_deg: f64,
-    /// The neck's horizontal distance from the cup's centre while water flows: sum, largest,
-    /// and the ticks summed (the path deviation that matters when pouring).
-    neck_offset_sum_m: f64,
-    neck_offset_max_m: f64,
+    /// The neck's horizontal distance from the cup's centre while water flows, per tick (m):
+    /// the path deviation that matters when pouring.
+    neck_offset_m: Tally,
     /// The largest angle of the bottle's axis out of the ideal tilting plane while water flows.
     off_plane_max_deg: f64,
-    pouring_ticks: u64,
     trail: Vec<Point3<f64>>,
     finished: bool,
     /// What this tick's SCANs made of the operator's command (the bottle is the frame they move).
@@ -262,8 +260,7 @@ impl PouringCell {
             self.spilled_l += flow;
         }
         let offset_m = (neck.xy() - rim.xy()).norm();
-        self.neck_offset_sum_m += offset_m;
-        self.neck_offset_max_m = self.neck_offset_max_m.max(offset_m);
+        self.neck_offset_m.add(offset_m);
         // The ideal tilt turns the bottle's axis about eq 6.18's axis r, in the plane normal to
         // it: how far the axis leans out of that plane, in degrees.
         if let Some(pour_axis) = self.pour_axis() {
@@ -271,7 +268,6 @@ impl PouringCell {
             let off_plane_deg = axis.dot(&pour_axis).clamp(-1.0, 1.0).asin().abs().to_degrees();
             self.off_plane_max_deg = self.off_plane_max_deg.max(off_plane_deg);
         }
-        self.pouring_ticks += 1;
     }
 
     fn perceive(&self, kb: &mut KnowledgeBase) {
@@ -320,10 +316,8 @@ impl Cell for PouringCell {
             spilled_l: 0.0,
             path_m: 0.0,
             max_tilt_deg: 0.0,
-            neck_offset_sum_m: 0.0,
-            neck_offset_max_m: 0.0,
+            neck_offset_m: Tally::default(),
             off_plane_max_deg: 0.0,
-            pouring_ticks: 0,
             trail: Vec::new(),
             finished: false,
             scan: ScanTick::begin(Isometry3::identity(), Twist::zero(), config.tick_period_secs),
@@ -389,8 +383,8 @@ impl Cell for PouringCell {
             Metric::new("max_tilt_deg", self.max_tilt_deg),
             Metric::new("mode_switches", f64::from(self.mode_switches)),
             Metric::new("time_s", self.now()),
-            Metric::new("neck_offset_mean_mm", 1000.0 * mean_of(self.neck_offset_sum_m, self.pouring_ticks)),
-            Metric::new("neck_offset_max_mm", 1000.0 * self.neck_offset_max_m),
+            Metric::new("neck_offset_mean_mm", 1000.0 * self.neck_offset_m.mean()),
+            Metric::new("neck_offset_max_mm", 1000.0 * self.neck_offset_m.max()),
             Metric::new("tilt_off_plane_max_deg", self.off_plane_max_deg),
         ]
     }
@@ -443,12 +437,6 @@ impl Cell for PouringCell {
         scene.add_signal("poured_l", self.poured_l);
         scene.add_signal("spilled_l", self.spilled_l);
     }
-}
-
-/// `sum / count`, 0 for no count.
-#[allow(clippy::cast_precision_loss)] // tick counts of one run
-fn mean_of(sum: f64, count: u64) -> f64 {
-    if count == 0 { 0.0 } else { sum / count as f64 }
 }
 
 /// Degrees between the axis of a bottle at `world_from_bottle` and the vertical.

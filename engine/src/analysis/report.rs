@@ -299,18 +299,7 @@ impl Diagnostic {
 
     /// A finding about a place in a file, not about a node.
     pub fn in_file(severity: Severity, code: Code, message: String, location: TextLocation) -> Self {
-        Self {
-            severity,
-            code,
-            message,
-            node: None,
-            location: Some(location),
-            related: Vec::new(),
-            dead: Vec::new(),
-            path: Vec::new(),
-            literal: None,
-            explanation: Vec::new(),
-        }
+        Self { location: Some(location), ..Self::about_document(severity, code, message) }
     }
 
     /// A finding about the document as a whole (its metadata), not about a node or a text.

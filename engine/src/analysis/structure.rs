@@ -18,8 +18,6 @@ fn article(noun: &str) -> &'static str {
     if noun.starts_with(['a', 'e', 'i', 'o', 'u']) { "n" } else { "" }
 }
 
-use crate::phast::PHAST_METADATA_KEY;
-
 /// What a runtime metadata value must be.
 #[derive(Clone, Copy)]
 enum Number {
@@ -95,7 +93,7 @@ impl Checker<'_, '_> {
     }
 
     async fn tree(&mut self, name: &str, tree: &Tree, pacer: &mut Pacer) {
-        let is_phast = tree.metadata.get(PHAST_METADATA_KEY).is_some_and(|value| value == "true");
+        let is_phast = crate::phast::is_phast(tree);
         for id in tree.iter_depth_first_from_root() {
             pacer.unit().await;
             for problem in tree.node_structure_problems(id) {

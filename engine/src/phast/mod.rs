@@ -21,6 +21,11 @@ use scan::{ScanFunction, ScanLibrary, ScanState, ScanWorld};
 /// Tree metadata marking a PHAST tree (§6.4.2): `umbra:phast = "true"` makes the analysis
 /// check its shape.
 pub const PHAST_METADATA_KEY: &str = "umbra:phast";
+/// `true` if `tree` is marked as a PHAST tree ([`PHAST_METADATA_KEY`] = `true`).
+pub fn is_phast(tree: &crate::Tree) -> bool {
+    tree.metadata.get(PHAST_METADATA_KEY).is_some_and(|value| value == "true")
+}
+
 /// Tree metadata: the SCT a PHAST tree implements (its `umbra-sct` JSON text), e.g. the one it
 /// was made from (Alg 12); the analysis checks that the tree stays bisimilar to it.
 pub const SCT_METADATA_KEY: &str = "umbra:sct";

@@ -233,11 +233,7 @@ fn world_picker(ui: &mut Ui, app: &StudioApp, actions: &mut Vec<Action>) {
             ui.weak(metrics.join(" · "));
         }
         let phase = app.run.cell().map_or("", crate::run::cell::CellRun::phase);
-        let is_phast = app
-            .editor
-            .document()
-            .main()
-            .is_some_and(|tree| tree.metadata.get(umbra_engine::phast::PHAST_METADATA_KEY).is_some_and(|value| value == "true"));
+        let is_phast = app.editor.document().main().is_some_and(umbra_engine::phast::is_phast);
         if is_phast && !phase.is_empty() {
             ui.label(RichText::new(format!("PHAST phase: {phase}")).small().strong())
                 .on_hover_text("The phase whose sequence ran last (thesis §6.4.4); δ nodes wait for it");

@@ -53,7 +53,7 @@ impl StudioApp {
     fn current_sct_text(&self) -> Result<(String, String), String> {
         let name = self.editor.current_tree_name().to_owned();
         let tree = self.editor.current_tree();
-        if tree.metadata.get(PHAST_METADATA_KEY).is_none_or(|value| value != "true") {
+        if !umbra_engine::phast::is_phast(tree) {
             return Err(format!("tree `{name}` is not marked as a PHAST tree (`{PHAST_METADATA_KEY}`)"));
         }
         let sct = tree_to_sct(self.editor.document(), &name).map_err(|error| error.to_string())?;

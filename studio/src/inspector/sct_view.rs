@@ -4,7 +4,6 @@
 
 use egui::{Align2, Color32, FontId, Pos2, RichText, Sense, Shape, Stroke, Ui, Vec2, pos2, vec2};
 use umbra_engine::TreeDocument;
-use umbra_engine::phast::PHAST_METADATA_KEY;
 use umbra_engine::phast::sct::Sct;
 use umbra_engine::phast::translate::tree_to_sct;
 
@@ -14,7 +13,7 @@ use crate::visuals;
 /// applies and the edges that enter it; or the reason Alg 11 refuses the tree.
 pub fn show(ui: &mut Ui, document: &TreeDocument) {
     for (name, tree) in &document.trees {
-        if tree.metadata.get(PHAST_METADATA_KEY).is_none_or(|value| value != "true") {
+        if !umbra_engine::phast::is_phast(tree) {
             continue;
         }
         ui.add_space(8.0);

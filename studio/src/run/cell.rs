@@ -115,7 +115,7 @@ impl CellRun {
     /// Advances the world and ticks the tree (or the dispatcher) once; `None` if the cell is
     /// not started.
     pub fn step(&mut self) -> Option<CellTick> {
-        let tick = match self.simulation.as_mut()? {
+        let (tick, dispatched) = match self.simulation.as_mut()? {
             Running::Tree(simulation) => {
                 let outcome = simulation.step();
                 let view = simulation.view();
@@ -129,7 +129,7 @@ impl CellRun {
                     .collect();
                 let root = instances.first().and_then(|(status, _)| *status).unwrap_or(Status::Running);
                 let events = view.events().iter().map(|event| format!("t={:.2} s: {}", event.sim_time_secs, event.message)).collect();
-                CellTick { tick, root, instances, events, outcome }
+                (CellTick { tick, root, instances, events, outcome }, None)
             }
             Running::Dispatched(simulation) => {
                 let outcome = simulation.step();
@@ -144,10 +144,14 @@ impl CellRun {
                     .iter()
                     .map(|event| format!("t={:.2} s: {}", view.sim_time_secs(), umbra_cells::hrc::describe_event(event, &trees)))
                     .collect();
-                CellTick { tick, root, instances, events, outcome }
+                (CellTick { tick, root, instances, events, outcome }, Some(trees))
             }
         };
-        self.read_views();
+        // A dispatched run's rows were read for the events already.
+        match dispatched {
+            Some(trees) => self.dispatched = trees,
+            None => self.read_views(),
+        }
         Some(tick)
     }
 
